@@ -1,0 +1,194 @@
+//! A compact undirected edge-weighted graph in compressed sparse row (CSR) form.
+//!
+//! Used for the dual graph of a mesh and by every stage after it (component tree, watershed),
+//! which only ever see this type and so never know how the graph was built.
+
+use serde::{Deserialize, Serialize};
+
+use crate::InvariantError;
+
+/// An undirected graph with `vertex_count` vertices and a weight per edge.
+///
+/// Edge `e` joins `edges[e][0]` and `edges[e][1]` with weight `weights[e]`; edge ids are the
+/// order of construction. Parallel edges are allowed, self-loops are not. The adjacency of
+/// vertex `v` is `adjacency[offsets[v]..offsets[v + 1]]`, sorted by edge id, each entry a
+/// `(neighbour, edge id)` pair.
+#[derive(
+    Clone,
+    Debug,
+    Default,
+    PartialEq,
+    Serialize,
+    Deserialize,
+    wincode::SchemaWrite,
+    wincode::SchemaRead,
+)]
+pub struct EdgeWeightedGraph {
+    /// Number of vertices (#V).
+    pub vertex_count: u32,
+    /// #E endpoint pairs, in edge-id order.
+    pub edges: Vec<[u32; 2]>,
+    /// #E edge weights, finite.
+    pub weights: Vec<f64>,
+    /// #V + 1 offsets into `adjacency`.
+    pub offsets: Vec<u32>,
+    /// 2·#E `(neighbour, edge id)` pairs, grouped by vertex.
+    pub adjacency: Vec<[u32; 2]>,
+}
+
+/// Why an edge list cannot become a graph.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum GraphError {
+    /// An endpoint is not a vertex.
+    #[error("edge {edge} ({u}, {v}) has an endpoint ≥ the vertex count {vertex_count}")]
+    EndpointOutOfRange {
+        /// Offending edge.
+        edge: usize,
+        /// First endpoint.
+        u: u32,
+        /// Second endpoint.
+        v: u32,
+        /// Number of vertices.
+        vertex_count: u32,
+    },
+    /// An edge joins a vertex to itself.
+    #[error("edge {edge} is a self-loop on vertex {vertex}")]
+    SelfLoop {
+        /// Offending edge.
+        edge: usize,
+        /// Its vertex.
+        vertex: u32,
+    },
+    /// A weight is NaN or infinite.
+    #[error("edge {edge} has a non-finite weight {weight}")]
+    NonFiniteWeight {
+        /// Offending edge.
+        edge: usize,
+        /// Its weight.
+        weight: f64,
+    },
+    /// Edge and weight arrays differ in length.
+    #[error("{edges} edges but {weights} weights")]
+    LengthMismatch {
+        /// Number of edges.
+        edges: usize,
+        /// Number of weights.
+        weights: usize,
+    },
+    /// More than `u32::MAX / 2` edges.
+    #[error("{0} edges: more than this graph type can index")]
+    TooManyEdges(usize),
+}
+
+impl EdgeWeightedGraph {
+    /// Builds the CSR adjacency from an edge list in O(V + E) (counting sort).
+    pub fn from_edges(
+        vertex_count: u32,
+        edges: Vec<[u32; 2]>,
+        weights: Vec<f64>,
+    ) -> Result<Self, GraphError> {
+        if edges.len() != weights.len() {
+            return Err(GraphError::LengthMismatch {
+                edges: edges.len(),
+                weights: weights.len(),
+            });
+        }
+        if edges.len() > (u32::MAX / 2) as usize {
+            return Err(GraphError::TooManyEdges(edges.len()));
+        }
+        for (edge, (&[u, v], &weight)) in edges.iter().zip(&weights).enumerate() {
+            if u >= vertex_count || v >= vertex_count {
+                return Err(GraphError::EndpointOutOfRange {
+                    edge,
+                    u,
+                    v,
+                    vertex_count,
+                });
+            }
+            if u == v {
+                return Err(GraphError::SelfLoop { edge, vertex: u });
+            }
+            if !weight.is_finite() {
+                return Err(GraphError::NonFiniteWeight { edge, weight });
+            }
+        }
+        let mut offsets = vec![0u32; vertex_count as usize + 1];
+        for &[u, v] in &edges {
+            offsets[u as usize + 1] += 1;
+            offsets[v as usize + 1] += 1;
+        }
+        for i in 0..vertex_count as usize {
+            offsets[i + 1] += offsets[i];
+        }
+        let mut cursor = offsets.clone();
+        let mut adjacency = vec![[0u32; 2]; edges.len() * 2];
+        for (e, &[u, v]) in edges.iter().enumerate() {
+            adjacency[cursor[u as usize] as usize] = [v, e as u32];
+            cursor[u as usize] += 1;
+            adjacency[cursor[v as usize] as usize] = [u, e as u32];
+            cursor[v as usize] += 1;
+        }
+        Ok(Self {
+            vertex_count,
+            edges,
+            weights,
+            offsets,
+            adjacency,
+        })
+    }
+
+    /// Number of edges (#E).
+    #[must_use]
+    pub fn edge_count(&self) -> usize {
+        self.edges.len()
+    }
+
+    /// `(neighbour, edge id)` pairs of vertex `v`, by increasing edge id.
+    #[must_use]
+    pub fn neighbours(&self, v: u32) -> &[[u32; 2]] {
+        let (lo, hi) = (self.offsets[v as usize], self.offsets[v as usize + 1]);
+        &self.adjacency[lo as usize..hi as usize]
+    }
+
+    /// Checks every documented invariant (array lengths, ranges, finiteness, CSR consistency).
+    pub fn validate(&self) -> Result<(), InvariantError> {
+        let rebuilt = Self::from_edges(self.vertex_count, self.edges.clone(), self.weights.clone())
+            .map_err(|e| InvariantError::Other(e.to_string()))?;
+        if rebuilt.offsets != self.offsets || rebuilt.adjacency != self.adjacency {
+            return Err(InvariantError::Other(
+                "CSR adjacency does not match the edge list".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{EdgeWeightedGraph, GraphError};
+
+    #[test]
+    fn path_graph_adjacency() {
+        let g = EdgeWeightedGraph::from_edges(3, vec![[0, 1], [2, 1]], vec![1.0, 2.0]).unwrap();
+        assert_eq!(g.neighbours(0), &[[1, 0]]);
+        assert_eq!(g.neighbours(1), &[[0, 0], [2, 1]]);
+        assert_eq!(g.neighbours(2), &[[1, 1]]);
+        g.validate().unwrap();
+    }
+
+    #[test]
+    fn rejects_bad_edges() {
+        assert_eq!(
+            EdgeWeightedGraph::from_edges(2, vec![[1, 1]], vec![0.0]),
+            Err(GraphError::SelfLoop { edge: 0, vertex: 1 })
+        );
+        assert!(matches!(
+            EdgeWeightedGraph::from_edges(2, vec![[0, 2]], vec![0.0]),
+            Err(GraphError::EndpointOutOfRange { edge: 0, .. })
+        ));
+        assert!(matches!(
+            EdgeWeightedGraph::from_edges(2, vec![[0, 1]], vec![f64::NAN]),
+            Err(GraphError::NonFiniteWeight { edge: 0, .. })
+        ));
+    }
+}

@@ -1,0 +1,102 @@
+//! Synthetic meshes with known geometry, for tests, benchmarks and examples.
+
+use rustc_hash::FxHashMap;
+
+use crate::Mesh;
+
+/// A unit icosphere: the icosahedron with every triangle split into four `subdivisions` times,
+/// vertices pushed onto the unit sphere. `20 · 4^subdivisions` faces (8 subdivisions:
+/// 1,310,720 faces, 655,362 vertices), outward-oriented, closed, genus 0.
+#[must_use]
+pub fn icosphere(subdivisions: u32) -> Mesh {
+    let t = f64::midpoint(1.0, 5f64.sqrt());
+    let mut positions: Vec<[f64; 3]> = [
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
+    ]
+    .into_iter()
+    .map(normalized)
+    .collect();
+    let mut faces: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..subdivisions {
+        let mut midpoint_of: FxHashMap<(u32, u32), u32> = FxHashMap::default();
+        let mut midpoint = |a: u32, b: u32, positions: &mut Vec<[f64; 3]>| {
+            *midpoint_of.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                let (pa, pb) = (positions[a as usize], positions[b as usize]);
+                positions.push(normalized([pa[0] + pb[0], pa[1] + pb[1], pa[2] + pb[2]]));
+                (positions.len() - 1) as u32
+            })
+        };
+        let mut next = Vec::with_capacity(faces.len() * 4);
+        for &[a, b, c] in &faces {
+            let ab = midpoint(a, b, &mut positions);
+            let bc = midpoint(b, c, &mut positions);
+            let ca = midpoint(c, a, &mut positions);
+            next.extend_from_slice(&[[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        faces = next;
+    }
+    Mesh { positions, faces }
+}
+
+/// A torus around the z axis with tube radius `minor` at distance `major` from the axis,
+/// `rings × sides` quads split into two triangles each; outward-oriented, closed, genus 1.
+#[must_use]
+pub fn torus(major: f64, minor: f64, rings: u32, sides: u32) -> Mesh {
+    use std::f64::consts::TAU;
+    let mut positions = Vec::with_capacity((rings * sides) as usize);
+    for i in 0..rings {
+        let u = TAU * f64::from(i) / f64::from(rings);
+        for j in 0..sides {
+            let v = TAU * f64::from(j) / f64::from(sides);
+            let r = major + minor * v.cos();
+            positions.push([r * u.cos(), r * u.sin(), minor * v.sin()]);
+        }
+    }
+    let id = |i: u32, j: u32| (i % rings) * sides + (j % sides);
+    let mut faces = Vec::with_capacity((2 * rings * sides) as usize);
+    for i in 0..rings {
+        for j in 0..sides {
+            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+            faces.push([a, b, c]);
+            faces.push([a, c, d]);
+        }
+    }
+    Mesh { positions, faces }
+}
+
+fn normalized(p: [f64; 3]) -> [f64; 3] {
+    let n = crate::mesh::norm(p);
+    p.map(|c| c / n)
+}

@@ -1,0 +1,333 @@
+//! Topology of a triangle mesh: the undirected edge table and the defect counts of `morphoseg info`.
+//!
+//! Everything here is O(F) plus small per-vertex sorts (no global sort of edges), and works on the
+//! file's own indices: two vertices at the same position are two vertices.
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::Mesh;
+use crate::union_find::UnionFind;
+
+/// Marks a side of a face whose two corners are the same vertex (no undirected edge).
+pub const NO_EDGE: u32 = u32::MAX;
+
+/// Undirected edges of a mesh with the faces that use them.
+///
+/// A *side* is the directed pair `(faces[f][s], faces[f][(s + 1) % 3])` for `s` in 0..3; side id
+/// `3f + s`. Every side with two distinct vertices belongs to exactly one edge.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct EdgeTable {
+    /// #E edges `[a, b]` with `a < b`, sorted lexicographically.
+    pub edges: Vec<[u32; 2]>,
+    /// #E + 1 offsets into `edge_sides`.
+    pub offsets: Vec<u32>,
+    /// The sides of each edge (side id `3f + s`), ascending; 1 side = boundary edge,
+    /// 2 = manifold, 3 or more = non-manifold. A degenerate face can use an edge twice.
+    pub edge_sides: Vec<u32>,
+    /// #F × 3: edge id of each side, or [`NO_EDGE`] when both corners are the same vertex.
+    pub face_edges: Vec<[u32; 3]>,
+}
+
+impl EdgeTable {
+    /// Builds the table in O(F) with counting sorts (sides grouped by their lower vertex, then a
+    /// stable sort of each small group by the higher vertex).
+    ///
+    /// The mesh must be valid ([`Mesh::validate`]).
+    #[must_use]
+    pub fn new(mesh: &Mesh) -> Self {
+        let vertex_count = mesh.positions.len();
+        let side = |id: usize| -> [u32; 2] {
+            let face = mesh.faces[id / 3];
+            [face[id % 3], face[(id + 1) % 3]]
+        };
+        let side_count = mesh.faces.len() * 3;
+        let mut bucket_start = vec![0u32; vertex_count + 1];
+        for id in 0..side_count {
+            let [u, v] = side(id);
+            if u != v {
+                bucket_start[u.min(v) as usize + 1] += 1;
+            }
+        }
+        for i in 0..vertex_count {
+            bucket_start[i + 1] += bucket_start[i];
+        }
+        let mut cursor = bucket_start.clone();
+        let mut sides_by_lower = vec![0u32; bucket_start[vertex_count] as usize];
+        for id in 0..side_count {
+            let [u, v] = side(id);
+            if u != v {
+                let slot = &mut cursor[u.min(v) as usize];
+                sides_by_lower[*slot as usize] = id as u32;
+                *slot += 1;
+            }
+        }
+        // Within a bucket, order by the higher vertex; stable, so side ids stay ascending.
+        let higher = |id: u32| {
+            let [u, v] = side(id as usize);
+            u.max(v)
+        };
+        let mut edges = Vec::with_capacity(sides_by_lower.len() / 2 + 1);
+        let mut offsets = Vec::with_capacity(sides_by_lower.len() / 2 + 2);
+        let mut face_edges = vec![[NO_EDGE; 3]; mesh.faces.len()];
+        offsets.push(0u32);
+        for a in 0..vertex_count {
+            let bucket =
+                &mut sides_by_lower[bucket_start[a] as usize..bucket_start[a + 1] as usize];
+            if bucket.len() > 1 {
+                bucket.sort_by_key(|&id| higher(id));
+            }
+            let base = bucket_start[a] as usize;
+            let mut i = 0;
+            while i < bucket.len() {
+                let b = higher(bucket[i]);
+                let mut j = i + 1;
+                while j < bucket.len() && higher(bucket[j]) == b {
+                    j += 1;
+                }
+                let edge_id = edges.len() as u32;
+                edges.push([a as u32, b]);
+                for &id in &bucket[i..j] {
+                    face_edges[id as usize / 3][id as usize % 3] = edge_id;
+                }
+                offsets.push((base + j) as u32);
+                i = j;
+            }
+        }
+        Self {
+            edges,
+            offsets,
+            edge_sides: sides_by_lower,
+            face_edges,
+        }
+    }
+
+    /// Number of edges (#E).
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.edges.len()
+    }
+
+    /// True when the mesh has no edge.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.edges.is_empty()
+    }
+
+    /// The sides (`3f + s`) that use edge `edge`, ascending.
+    #[must_use]
+    pub fn sides(&self, edge: usize) -> &[u32] {
+        &self.edge_sides[self.offsets[edge] as usize..self.offsets[edge + 1] as usize]
+    }
+}
+
+/// Counts and flags reported by `morphoseg info`, all on the mesh's own indices.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TopologyReport {
+    /// Number of vertices, referenced or not.
+    pub vertices: usize,
+    /// Number of triangles.
+    pub faces: usize,
+    /// Number of undirected edges between distinct vertices.
+    pub edges: usize,
+    /// Edges used by exactly one face side.
+    pub boundary_edges: usize,
+    /// Edges used by three or more face sides.
+    pub nonmanifold_edges: usize,
+    /// Vertices on no non-manifold edge whose incident faces form more than one fan
+    /// (MeshLab's convention: vertices on non-manifold edges are counted as edge defects only).
+    pub nonmanifold_vertices: usize,
+    /// Connected components, faces joined through shared edges.
+    pub components: usize,
+    /// Faces with a repeated index or an area ≤ 1e-12 · (bounding-box diagonal)².
+    pub degenerate_faces: usize,
+    /// Faces whose vertex set equals that of an earlier face (in any order).
+    pub duplicate_faces: usize,
+    /// Vertices used by no face.
+    pub unreferenced_vertices: usize,
+    /// Manifold edges whose two faces traverse them in the same direction.
+    pub inconsistent_edges: usize,
+    /// No inconsistent edge.
+    pub oriented: bool,
+    /// No boundary edge (and at least one face).
+    pub closed: bool,
+    /// No non-manifold edge and no non-manifold vertex.
+    pub manifold: bool,
+    /// Euler characteristic V − E + F over referenced vertices.
+    pub euler: i64,
+    /// Genus, summed over components: `components − euler / 2`; only for closed manifolds.
+    pub genus: Option<i64>,
+    /// Total surface area.
+    pub area: f64,
+    /// Bounding box minimum (`None` for a mesh without vertices).
+    pub bbox_min: Option<[f64; 3]>,
+    /// Bounding box maximum.
+    pub bbox_max: Option<[f64; 3]>,
+}
+
+/// Relative area under which a triangle counts as degenerate, times the squared bbox diagonal.
+pub const DEGENERATE_AREA_FRACTION: f64 = 1e-12;
+
+/// Computes every count of [`TopologyReport`]. The mesh must be valid ([`Mesh::validate`]).
+#[must_use]
+pub fn analyze(mesh: &Mesh) -> TopologyReport {
+    let table = EdgeTable::new(mesh);
+    analyze_with(mesh, &table)
+}
+
+/// [`analyze`] with an edge table the caller already has.
+#[must_use]
+pub fn analyze_with(mesh: &Mesh, table: &EdgeTable) -> TopologyReport {
+    let vertex_count = mesh.positions.len();
+    let face_count = mesh.faces.len();
+    let bbox = mesh.bounding_box();
+    let mut edges = edge_defects(mesh, table);
+    let (nonmanifold_vertices, referenced_vertices) = vertex_defects(mesh, &mut edges);
+
+    let diagonal_sq = bbox.map_or(0.0, |(lo, hi)| {
+        (0..3)
+            .map(|k| (hi[k] - lo[k]) * (hi[k] - lo[k]))
+            .sum::<f64>()
+    });
+    let face_areas: Vec<f64> = (0..face_count)
+        .into_par_iter()
+        .map(|f| mesh.face_area(f))
+        .collect();
+    let degenerate_faces = mesh
+        .faces
+        .iter()
+        .zip(&face_areas)
+        .filter(|&(&[a, b, c], &area)| {
+            a == b || b == c || a == c || area <= DEGENERATE_AREA_FRACTION * diagonal_sq
+        })
+        .count();
+
+    let component_count = if face_count == 0 {
+        0
+    } else {
+        edges.components.labels().1
+    };
+    let euler = referenced_vertices as i64 - table.len() as i64 + face_count as i64;
+    let closed = face_count > 0 && edges.boundary == 0;
+    let manifold = edges.nonmanifold == 0 && nonmanifold_vertices == 0;
+    let genus = (closed && manifold && euler % 2 == 0).then(|| component_count as i64 - euler / 2);
+
+    TopologyReport {
+        vertices: vertex_count,
+        faces: face_count,
+        edges: table.len(),
+        boundary_edges: edges.boundary,
+        nonmanifold_edges: edges.nonmanifold,
+        nonmanifold_vertices,
+        components: component_count,
+        degenerate_faces,
+        duplicate_faces: count_duplicate_faces(&mesh.faces),
+        unreferenced_vertices: vertex_count - referenced_vertices,
+        inconsistent_edges: edges.inconsistent,
+        oriented: edges.inconsistent == 0,
+        closed,
+        manifold,
+        euler,
+        genus,
+        area: face_areas.iter().sum(),
+        bbox_min: bbox.map(|b| b.0),
+        bbox_max: bbox.map(|b| b.1),
+    }
+}
+
+/// What one pass over the edges finds.
+struct EdgeDefects {
+    boundary: usize,
+    nonmanifold: usize,
+    inconsistent: usize,
+    on_nonmanifold_edge: Vec<bool>,
+    /// Over corners `3f + c`: corners of one vertex joined across its manifold edges, so each
+    /// remaining root is one fan of faces around that vertex.
+    fans: UnionFind,
+    /// Over faces, joined through shared edges.
+    components: UnionFind,
+}
+
+fn edge_defects(mesh: &Mesh, table: &EdgeTable) -> EdgeDefects {
+    let face_count = mesh.faces.len();
+    let mut d = EdgeDefects {
+        boundary: 0,
+        nonmanifold: 0,
+        inconsistent: 0,
+        on_nonmanifold_edge: vec![false; mesh.positions.len()],
+        fans: UnionFind::new(face_count * 3),
+        components: UnionFind::new(face_count),
+    };
+    let corner_of = |face: u32, vertex: u32| -> u32 {
+        let c = mesh.faces[face as usize]
+            .iter()
+            .position(|&v| v == vertex)
+            .unwrap_or(0);
+        face * 3 + c as u32
+    };
+    let first_vertex_of_side = |side: u32| mesh.faces[side as usize / 3][side as usize % 3];
+    for (edge, &[a, b]) in table.edges.iter().enumerate() {
+        let sides = table.sides(edge);
+        for pair in sides.windows(2) {
+            d.components.union(pair[0] / 3, pair[1] / 3);
+        }
+        match sides.len() {
+            1 => d.boundary += 1,
+            2 => {
+                let (f, g) = (sides[0] / 3, sides[1] / 3);
+                if f != g {
+                    // Consistent neighbours traverse the shared edge in opposite directions.
+                    if first_vertex_of_side(sides[0]) == first_vertex_of_side(sides[1]) {
+                        d.inconsistent += 1;
+                    }
+                    d.fans.union(corner_of(f, a), corner_of(g, a));
+                    d.fans.union(corner_of(f, b), corner_of(g, b));
+                }
+            }
+            _ => {
+                d.nonmanifold += 1;
+                d.on_nonmanifold_edge[a as usize] = true;
+                d.on_nonmanifold_edge[b as usize] = true;
+            }
+        }
+    }
+    d
+}
+
+/// Non-manifold vertices (more than one fan, on no non-manifold edge) and referenced vertices.
+fn vertex_defects(mesh: &Mesh, edges: &mut EdgeDefects) -> (usize, usize) {
+    let vertex_count = mesh.positions.len();
+    let mut referenced = vec![false; vertex_count];
+    let mut fan_count = vec![0u32; vertex_count];
+    for (f, face) in mesh.faces.iter().enumerate() {
+        for (c, &v) in face.iter().enumerate() {
+            // A repeated index is one corner of that vertex, not two fans.
+            if face[..c].contains(&v) {
+                continue;
+            }
+            referenced[v as usize] = true;
+            let corner = (f * 3 + c) as u32;
+            if edges.fans.find(corner) == corner {
+                fan_count[v as usize] += 1;
+            }
+        }
+    }
+    let nonmanifold = (0..vertex_count)
+        .filter(|&v| fan_count[v] > 1 && !edges.on_nonmanifold_edge[v])
+        .count();
+    (nonmanifold, referenced.iter().filter(|&&r| r).count())
+}
+
+/// Faces whose vertex set (as a sorted triple) already appeared earlier.
+fn count_duplicate_faces(faces: &[[u32; 3]]) -> usize {
+    let mut keys: Vec<u128> = faces
+        .par_iter()
+        .map(|f| {
+            let mut s = *f;
+            s.sort_unstable();
+            (u128::from(s[0]) << 64) | (u128::from(s[1]) << 32) | u128::from(s[2])
+        })
+        .collect();
+    keys.par_sort_unstable();
+    keys.windows(2).filter(|w| w[0] == w[1]).count()
+}
