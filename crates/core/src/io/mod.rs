@@ -1,0 +1,255 @@
+//! Mesh readers and writers: OBJ, PLY (ASCII, binary little and big endian), OFF, STL, and the
+//! Princeton benchmark's `.seg` label files.
+//!
+//! Readers keep the file's vertex and face order exactly; polygons are split into triangle fans
+//! in place. Every failure is a [`MeshIoError`] naming the file and the offending element or
+//! line; nothing here panics on bad bytes, and no allocation is sized by a header count that the
+//! file size cannot back. Writers go through [`write_atomically`], so a crash never leaves a
+//! half-written output behind.
+//!
+//! This module is the only place (with [`crate::artifact`]) that touches the file system.
+
+mod builder;
+mod error;
+mod obj;
+mod off;
+pub mod palette;
+mod ply;
+mod seg;
+mod stl;
+mod text;
+
+use std::fs::{self, File};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use serde::Serialize;
+
+pub use error::{FormatError, FormatResult, Location, MeshIoError};
+pub use seg::{parse_seg, read_seg, write_seg};
+
+use crate::Mesh;
+
+/// The mesh file formats morphoseg reads and writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MeshFormat {
+    /// Wavefront OBJ.
+    Obj,
+    /// Stanford PLY.
+    Ply,
+    /// Object File Format.
+    Off,
+    /// Stereolithography.
+    Stl,
+}
+
+impl MeshFormat {
+    /// The format a file extension names (case-insensitive), if any.
+    #[must_use]
+    pub fn from_extension(path: &Path) -> Option<Self> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "obj" => Some(Self::Obj),
+            "ply" => Some(Self::Ply),
+            "off" => Some(Self::Off),
+            "stl" => Some(Self::Stl),
+            _ => None,
+        }
+    }
+
+    /// Guesses the format from the first bytes of a file.
+    #[must_use]
+    pub fn sniff(bytes: &[u8]) -> Option<Self> {
+        let head = &bytes[..bytes.len().min(512)];
+        let trimmed = head.trim_ascii_start();
+        if head.starts_with(b"ply") {
+            Some(Self::Ply)
+        } else if stl::looks_like_binary(bytes) || trimmed.starts_with(b"solid") {
+            Some(Self::Stl)
+        } else if off::looks_like_off(trimmed) {
+            Some(Self::Off)
+        } else if trimmed.split(|&b| b == b'\n').any(|l| l.starts_with(b"v ")) {
+            Some(Self::Obj)
+        } else {
+            None
+        }
+    }
+
+    /// Lowercase name, also the usual extension.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Obj => "obj",
+            Self::Ply => "ply",
+            Self::Off => "off",
+            Self::Stl => "stl",
+        }
+    }
+}
+
+/// How a file stored its data.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Encoding {
+    /// Text.
+    Ascii,
+    /// Binary, little endian.
+    BinaryLittleEndian,
+    /// Binary, big endian.
+    BinaryBigEndian,
+}
+
+/// A mesh as read from a file, with what the reader had to do to it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadedMesh {
+    /// The triangles, in file order.
+    pub mesh: Mesh,
+    /// The file's format.
+    pub format: MeshFormat,
+    /// The file's encoding.
+    pub encoding: Encoding,
+    /// Number of polygons in the file (equals the face count when all are triangles).
+    pub polygon_count: usize,
+    /// For each triangle, the polygon of the file it came from; empty when every polygon was a
+    /// triangle (then triangle `i` is polygon `i`).
+    pub polygon_of_face: Vec<u32>,
+    /// STL only: corners merged because their positions were exactly equal.
+    pub welded_vertices: usize,
+    /// Things a user should know that did not stop the read.
+    pub warnings: Vec<String>,
+}
+
+/// Reads a mesh, choosing the format by extension, else by content.
+pub fn read_mesh(path: &Path) -> Result<LoadedMesh, MeshIoError> {
+    let bytes = fs::read(path).map_err(|e| FormatError::from(e).at_path(path))?;
+    parse_mesh_file(path, &bytes)
+}
+
+/// Parses the bytes of the file at `path` (already read by the caller, e.g. to digest them),
+/// choosing the format by extension, else by content.
+pub fn parse_mesh_file(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, MeshIoError> {
+    let format = MeshFormat::from_extension(path)
+        .or_else(|| MeshFormat::sniff(bytes))
+        .ok_or_else(|| {
+            let reason = if bytes.is_empty() {
+                "empty file without a known extension".to_string()
+            } else {
+                format!(
+                    "extension {:?} and content not recognised",
+                    extension_of(path)
+                )
+            };
+            FormatError::UnknownFormat(reason).at_path(path)
+        })?;
+    parse_mesh(bytes, format).map_err(|e| e.at_path(path))
+}
+
+/// Parses a whole file's bytes in a known format.
+pub fn parse_mesh(bytes: &[u8], format: MeshFormat) -> FormatResult<LoadedMesh> {
+    if bytes.is_empty() {
+        return Err(FormatError::Empty);
+    }
+    let loaded = match format {
+        MeshFormat::Obj => obj::parse(bytes),
+        MeshFormat::Ply => ply::parse(bytes),
+        MeshFormat::Off => off::parse(bytes),
+        MeshFormat::Stl => stl::parse(bytes),
+    }?;
+    debug_assert!(loaded.mesh.validate().is_ok());
+    Ok(loaded)
+}
+
+/// PLY only: parse with the general `ply-rs-bw` reader instead of the binary fast path
+/// (the reference the fast path is tested and benchmarked against).
+pub fn parse_ply_generic(bytes: &[u8]) -> FormatResult<LoadedMesh> {
+    ply::parse_generic(bytes)
+}
+
+fn extension_of(path: &Path) -> String {
+    path.extension()
+        .map(|e| e.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// Per-face data a writer can attach.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct WriteOptions<'a> {
+    /// One region label per face (`u32::MAX` = unassigned): face colours in every format that
+    /// has them, `quality` and `label` in PLY, groups and materials in OBJ.
+    pub face_labels: Option<&'a [u32]>,
+    /// PLY only: write ASCII instead of binary little endian.
+    pub ascii: bool,
+}
+
+/// Writes a mesh in the format its extension names, atomically.
+///
+/// OBJ with labels also writes a `.mtl` beside it (same stem).
+pub fn write_mesh(path: &Path, mesh: &Mesh, options: &WriteOptions<'_>) -> Result<(), MeshIoError> {
+    let format = MeshFormat::from_extension(path).ok_or_else(|| {
+        FormatError::UnknownFormat(format!("cannot write extension {:?}", extension_of(path)))
+            .at_path(path)
+    })?;
+    if let Some(labels) = options.face_labels
+        && labels.len() != mesh.faces.len()
+    {
+        return Err(FormatError::Unsupported(format!(
+            "{} labels for {} faces",
+            labels.len(),
+            mesh.faces.len()
+        ))
+        .at_path(path));
+    }
+    let result = match format {
+        MeshFormat::Ply => write_atomically(path, |w| ply::write(w, mesh, options)),
+        MeshFormat::Off => write_atomically(path, |w| off::write(w, mesh, options.face_labels)),
+        MeshFormat::Stl => write_atomically(path, |w| stl::write(w, mesh)),
+        MeshFormat::Obj => {
+            let mtl = options
+                .face_labels
+                .map(|labels| (path.with_extension("mtl"), labels));
+            if let Some((mtl_path, labels)) = &mtl {
+                write_atomically(mtl_path, |w| obj::write_mtl(w, labels))
+                    .map_err(|e| FormatError::from(e).at_path(mtl_path))?;
+            }
+            let mtl_name = mtl
+                .as_ref()
+                .and_then(|(p, _)| p.file_name())
+                .map(|n| n.to_string_lossy().into_owned());
+            write_atomically(path, |w| {
+                obj::write(w, mesh, options.face_labels, mtl_name.as_deref())
+            })
+        }
+    };
+    result.map_err(|e| FormatError::from(e).at_path(path))
+}
+
+/// Writes a file through a temporary sibling and a rename, so readers see either the old file
+/// or the complete new one, never a partial write.
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let file_name = path
+        .file_name()
+        .map_or_else(|| "out".into(), |n| n.to_string_lossy());
+    let temp: PathBuf = path.with_file_name(format!(
+        ".{file_name}.tmp-{}-{}",
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    ));
+    let result = (|| {
+        let mut writer = BufWriter::with_capacity(1 << 20, File::create(&temp)?);
+        write(&mut writer)?;
+        writer.flush()?;
+        writer.get_ref().sync_data()?;
+        drop(writer);
+        fs::rename(&temp, path)
+    })();
+    if result.is_err() {
+        let _ignored = fs::remove_file(&temp); // best effort: the original error matters more
+    }
+    result
+}

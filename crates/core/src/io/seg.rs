@@ -1,0 +1,60 @@
+//! The Princeton Segmentation Benchmark's `.seg`: one segment id per face per line, in the face
+//! order of the mesh, no header.
+
+use std::io::Write;
+use std::path::Path;
+
+use super::text::{lines, parse_count, strip_comment, tokens};
+use super::{FormatError, FormatResult, Location, MeshIoError, write_atomically};
+
+/// Parses `.seg` text into one label per line (blank lines are skipped).
+pub fn parse_seg(bytes: &[u8]) -> FormatResult<Vec<u32>> {
+    let mut labels = Vec::with_capacity(bytes.len() / 2);
+    for (n, line) in lines(bytes) {
+        let mut toks = tokens(strip_comment(line));
+        let Some(token) = toks.next() else { continue };
+        if toks.next().is_some() {
+            return Err(FormatError::Syntax {
+                at: Location::Line(n),
+                message: "expected one label per line".into(),
+            });
+        }
+        let value = parse_count(token, n)?;
+        let label = u32::try_from(value)
+            .ok()
+            .filter(|&l| l != u32::MAX)
+            .ok_or_else(|| FormatError::Syntax {
+                at: Location::Line(n),
+                message: format!("label {value} too large"),
+            })?;
+        labels.push(label);
+    }
+    Ok(labels)
+}
+
+/// Reads a `.seg` file; with `face_count`, checks that it has one label per face.
+pub fn read_seg(path: &Path, face_count: Option<usize>) -> Result<Vec<u32>, MeshIoError> {
+    let bytes = std::fs::read(path).map_err(|e| FormatError::from(e).at_path(path))?;
+    let labels = parse_seg(&bytes).map_err(|e| e.at_path(path))?;
+    if let Some(faces) = face_count
+        && labels.len() != faces
+    {
+        return Err(FormatError::Syntax {
+            at: Location::Line(labels.len().min(faces) + 1),
+            message: format!("{} labels for a mesh of {faces} faces", labels.len()),
+        }
+        .at_path(path));
+    }
+    Ok(labels)
+}
+
+/// Writes one label per line, atomically.
+pub fn write_seg(path: &Path, labels: &[u32]) -> Result<(), MeshIoError> {
+    write_atomically(path, |w| {
+        for label in labels {
+            writeln!(w, "{label}")?;
+        }
+        Ok(())
+    })
+    .map_err(|e| FormatError::from(e).at_path(path))
+}
