@@ -1,0 +1,134 @@
+//! `morphoseg info`: counts and defects of a mesh, as a table or JSON.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Result;
+use morphoseg_core::topology::{self, TopologyReport};
+use serde::Serialize;
+
+use crate::Global;
+use crate::input::load_mesh;
+
+/// Arguments of `morphoseg info`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Mesh file (.obj, .ply, .off, .stl) or mesh artifact (.art).
+    mesh: PathBuf,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Add wall-clock timings of reading, parsing and analysis (`timings_ms`).
+    #[arg(long)]
+    timings: bool,
+}
+
+#[derive(Serialize)]
+struct Timings {
+    read: f64,
+    parse: f64,
+    analyze: f64,
+}
+
+#[derive(Serialize)]
+struct Report {
+    file: String,
+    format: Option<&'static str>,
+    encoding: Option<morphoseg_core::io::Encoding>,
+    polygons: usize,
+    welded_vertices: usize,
+    #[serde(flatten)]
+    topology: TopologyReport,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    timings_ms: Option<Timings>,
+}
+
+pub fn run(args: &Args, global: Global) -> Result<()> {
+    let input = load_mesh(&args.mesh, |w| global.warn(w))?;
+    let started = Instant::now();
+    let topology = topology::analyze(&input.mesh);
+    let analyze = started.elapsed();
+    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+    let report = Report {
+        file: args.mesh.display().to_string(),
+        format: input.source.map(|(f, _)| f.name()),
+        encoding: input.source.map(|(_, e)| e),
+        polygons: input.polygon_count,
+        welded_vertices: input.welded_vertices,
+        topology,
+        timings_ms: args.timings.then(|| Timings {
+            read: ms(input.read_time),
+            parse: ms(input.parse_time),
+            analyze: ms(analyze),
+        }),
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print_table(&report);
+    }
+    Ok(())
+}
+
+fn print_table(r: &Report) {
+    let t = &r.topology;
+    let source = match (r.format, r.encoding) {
+        (Some(f), Some(e)) => format!(
+            "{f}, {}",
+            serde_json::to_value(e).map_or_else(
+                |_| String::new(),
+                |v| v.as_str().unwrap_or_default().to_string()
+            )
+        ),
+        _ => "mesh artifact".into(),
+    };
+    let yes_no = |b: bool| if b { "yes" } else { "no" };
+    let point = |p: Option<[f64; 3]>| {
+        p.map_or_else(
+            || "-".into(),
+            |p| format!("{:.6} {:.6} {:.6}", p[0], p[1], p[2]),
+        )
+    };
+    let rows: Vec<(&str, String)> = vec![
+        ("file", format!("{} ({source})", r.file)),
+        ("vertices", t.vertices.to_string()),
+        ("faces", t.faces.to_string()),
+        ("polygons in file", r.polygons.to_string()),
+        ("edges", t.edges.to_string()),
+        ("boundary edges", t.boundary_edges.to_string()),
+        ("non-manifold edges", t.nonmanifold_edges.to_string()),
+        ("non-manifold vertices", t.nonmanifold_vertices.to_string()),
+        ("components", t.components.to_string()),
+        ("degenerate faces", t.degenerate_faces.to_string()),
+        ("duplicate faces", t.duplicate_faces.to_string()),
+        ("unreferenced vertices", t.unreferenced_vertices.to_string()),
+        ("welded vertices (STL)", r.welded_vertices.to_string()),
+        ("inconsistent edges", t.inconsistent_edges.to_string()),
+        ("oriented", yes_no(t.oriented).into()),
+        ("closed", yes_no(t.closed).into()),
+        ("manifold", yes_no(t.manifold).into()),
+        ("euler characteristic", t.euler.to_string()),
+        (
+            "genus",
+            t.genus
+                .map_or_else(|| "- (not a closed manifold)".into(), |g| g.to_string()),
+        ),
+        ("area", format!("{:.6}", t.area)),
+        ("bbox min", point(t.bbox_min)),
+        ("bbox max", point(t.bbox_max)),
+    ];
+    let mut rows = rows;
+    if let Some(t) = &r.timings_ms {
+        rows.push((
+            "time (ms)",
+            format!(
+                "read {:.1}, parse {:.1}, analyze {:.1}",
+                t.read, t.parse, t.analyze
+            ),
+        ));
+    }
+    let width = rows.iter().map(|(k, _)| k.len()).max().unwrap_or(0);
+    for (key, value) in rows {
+        println!("{key:<width$}  {value}");
+    }
+}

@@ -1,0 +1,83 @@
+//! The `morphoseg` command-line tool: one subcommand per pipeline stage, file IO policy, reports.
+//!
+//! This is the only crate that prints, parses arguments or uses `anyhow`; the library crates
+//! return typed errors and this binary reports each once (`error: …` on stderr, exit code 1;
+//! usage errors exit with 2).
+
+mod commands;
+mod input;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Segment triangle meshes into regions with mathematical morphology.
+///
+/// Reads OBJ, PLY (ASCII and binary), OFF and STL, keeping the file's vertex and face order.
+/// Stages exchange versioned artifacts (`.art`) so each can be rerun or cached.
+#[derive(Debug, Parser)]
+#[command(
+    name = "morphoseg",
+    version,
+    propagate_version = true,
+    max_term_width = 100
+)]
+struct Cli {
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, global = true, value_name = "N")]
+    threads: Option<usize>,
+    /// Print no warnings, only errors and requested output.
+    #[arg(long, short, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Counts and defects of a mesh: edges, boundary and non-manifold edges and vertices,
+    /// components, orientation, Euler characteristic, genus, area, bounding box.
+    Info(commands::info::Args),
+    /// Convert a mesh between OBJ, PLY, OFF and STL, or into a mesh artifact (`.art`).
+    Convert(commands::convert::Args),
+}
+
+/// Options every command sees.
+#[derive(Clone, Copy, Debug)]
+pub struct Global {
+    /// Suppress warnings.
+    pub quiet: bool,
+}
+
+impl Global {
+    /// Prints a warning on stderr unless `--quiet`.
+    pub fn warn(self, message: &str) {
+        if !self.quiet {
+            eprintln!("warning: {message}");
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    if let Some(threads) = cli.threads
+        && let Err(error) = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build_global()
+    {
+        eprintln!("error: cannot start {threads} threads: {error}");
+        return ExitCode::FAILURE;
+    }
+    let global = Global { quiet: cli.quiet };
+    let result = match cli.command {
+        Command::Info(args) => commands::info::run(&args, global),
+        Command::Convert(args) => commands::convert::run(&args, global),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,241 @@
+//! The `morphoseg` binary as a user runs it: exit codes, messages, JSON keys, conversions.
+
+// Test helpers unwrap: a failure there is a failed test, not a crash on user data.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn morphoseg(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_morphoseg"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn testdata(relative: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../testdata")
+        .join(relative)
+}
+
+fn shared(relative: &str) -> Option<PathBuf> {
+    let root = std::env::var_os("MORPHOSEG_TESTDATA").map_or_else(
+        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/testdata"),
+        PathBuf::from,
+    );
+    root.is_dir().then(|| root.join(relative))
+}
+
+fn info_json(path: &Path) -> serde_json::Value {
+    let out = morphoseg(&["info", "--json", path.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+const REQUIRED_KEYS: &[&str] = &[
+    "vertices",
+    "faces",
+    "edges",
+    "boundary_edges",
+    "nonmanifold_edges",
+    "nonmanifold_vertices",
+    "components",
+    "degenerate_faces",
+    "duplicate_faces",
+    "unreferenced_vertices",
+    "welded_vertices",
+    "oriented",
+    "closed",
+    "manifold",
+    "euler",
+    "genus",
+    "area",
+    "bbox_min",
+    "bbox_max",
+];
+
+#[test]
+fn info_json_has_every_key_with_checked_values() {
+    let report = info_json(&testdata("meshes/cube_quads.obj"));
+    for key in REQUIRED_KEYS {
+        assert!(report.get(key).is_some(), "missing key {key}");
+    }
+    assert_eq!(report["vertices"], 8);
+    assert_eq!(report["faces"], 12);
+    assert_eq!(report["edges"], 18);
+    assert_eq!(report["genus"], 0);
+    assert_eq!(report["closed"], true);
+    assert_eq!(report["area"], 6.0);
+    assert_eq!(report["bbox_max"], serde_json::json!([1.0, 1.0, 1.0]));
+    let open = info_json(&testdata("meshes/strip.ply"));
+    assert_eq!(open["genus"], serde_json::Value::Null);
+    assert_eq!(open["boundary_edges"], 6);
+    let stl = info_json(&testdata("meshes/tet_ascii.stl"));
+    assert_eq!(stl["welded_vertices"], 8);
+}
+
+#[test]
+fn info_table_is_readable() {
+    let out = morphoseg(&["info", testdata("meshes/tet_be.ply").to_str().unwrap()]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("binary_big_endian"), "{text}");
+    assert!(
+        text.lines()
+            .any(|l| l.starts_with("genus") && l.ends_with(" 0")),
+        "{text}"
+    );
+}
+
+#[test]
+fn malformed_inputs_exit_1_with_one_line_naming_the_file() {
+    for entry in std::fs::read_dir(testdata("malformed")).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let out = morphoseg(&["info", path.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{name}: {stderr}");
+        assert!(
+            stderr.starts_with("error: ") && stderr.contains(&name),
+            "{name}: {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{name}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{name}: {stderr}");
+        assert!(out.stdout.is_empty());
+    }
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    assert_eq!(morphoseg(&["info"]).status.code(), Some(2));
+    assert_eq!(morphoseg(&["frobnicate"]).status.code(), Some(2));
+    assert_eq!(
+        morphoseg(&["--threads", "x", "info", "a.ply"])
+            .status
+            .code(),
+        Some(2)
+    );
+    assert_eq!(morphoseg(&["--help"]).status.code(), Some(0));
+}
+
+#[test]
+fn convert_chain_keeps_the_mesh_and_artifacts_are_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let source = testdata("meshes/mixed_polygons.off");
+    let source_report = info_json(&source);
+    for (from, to) in [
+        (source.to_str().unwrap().to_string(), p("a.ply")),
+        (p("a.ply"), p("b.obj")),
+        (p("b.obj"), p("c.off")),
+        (p("c.off"), p("d.art")),
+    ] {
+        let out = morphoseg(&["convert", &from, &to]);
+        assert!(
+            out.status.success(),
+            "{from} -> {to}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let mut from_artifact = info_json(Path::new(&p("d.art")));
+    let mut original = source_report;
+    for report in [&mut from_artifact, &mut original] {
+        for key in ["file", "format", "encoding", "polygons"] {
+            report.as_object_mut().unwrap().remove(key);
+        }
+    }
+    assert_eq!(from_artifact, original);
+}
+
+#[test]
+fn convert_with_seg_colours_faces() {
+    let dir = tempfile::tempdir().unwrap();
+    let seg = dir.path().join("labels.seg");
+    std::fs::write(&seg, "0\n0\n1\n1\n2\n2\n").unwrap();
+    let out_path = dir.path().join("coloured.ply");
+    let out = morphoseg(&[
+        "convert",
+        testdata("meshes/mixed_polygons.off").to_str().unwrap(),
+        out_path.to_str().unwrap(),
+        "--seg",
+        seg.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(&out_path).unwrap();
+    assert!(String::from_utf8_lossy(&bytes[..300]).contains("property int label"));
+    // A .seg of the wrong length is refused.
+    std::fs::write(&seg, "0\n1\n").unwrap();
+    let out = morphoseg(&[
+        "convert",
+        testdata("meshes/mixed_polygons.off").to_str().unwrap(),
+        out_path.to_str().unwrap(),
+        "--seg",
+        seg.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("2 labels for a mesh of 6 faces"));
+}
+
+#[test]
+fn outputs_do_not_depend_on_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let source = testdata("meshes/cube_quads.obj");
+    let mut outputs = Vec::new();
+    for threads in ["1", "2"] {
+        let out_path = dir.path().join(format!("t{threads}.art"));
+        let out = morphoseg(&[
+            "--threads",
+            threads,
+            "convert",
+            source.to_str().unwrap(),
+            out_path.to_str().unwrap(),
+        ]);
+        assert!(out.status.success());
+        let info = morphoseg(&[
+            "--threads",
+            threads,
+            "info",
+            "--json",
+            source.to_str().unwrap(),
+        ]);
+        outputs.push((std::fs::read(&out_path).unwrap(), info.stdout));
+    }
+    assert_eq!(outputs[0], outputs[1]);
+}
+
+/// Acceptance: on a representative set of real meshes, `info --json` reports the files' own
+/// vertex and face counts (from their headers where they have one).
+#[test]
+fn info_on_real_meshes_reports_file_counts() {
+    let cases = [
+        ("models/igea.ply", 134_345, 268_686),
+        ("models/nefertiti.obj", 49_971, 99_938),
+        ("models/plate_holes.stl", 618, 1252),
+        ("models/bunny-lowres.off", 3485, 6966),
+        ("psb/data/off/1.off", 4706, 9408),
+        ("broken/bunny-trimesh.ply", 8171, 16_301),
+        ("broken/chair-shapenet.off", 2564, 1804),
+        ("broken/cycloidal.ply", 21_384, 43_368),
+    ];
+    for (name, vertices, faces) in cases {
+        let Some(path) = shared(name) else {
+            eprintln!("skipping: shared test data not found");
+            return;
+        };
+        let report = info_json(&path);
+        assert_eq!(
+            (report["vertices"].as_u64(), report["faces"].as_u64()),
+            (Some(vertices), Some(faces)),
+            "{name}"
+        );
+    }
+}
