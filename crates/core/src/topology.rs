@@ -30,8 +30,8 @@ pub struct EdgeTable {
 }
 
 impl EdgeTable {
-    /// Builds the table in O(F) with counting sorts (sides grouped by their lower vertex, then a
-    /// stable sort of each small group by the higher vertex).
+    /// Builds the table in O(F): sides grouped by their lower vertex with a counting sort, then
+    /// each small group sorted by (higher vertex, side id).
     ///
     /// The mesh must be valid ([`Mesh::validate`]).
     #[must_use]
@@ -52,48 +52,45 @@ impl EdgeTable {
         for i in 0..vertex_count {
             bucket_start[i + 1] += bucket_start[i];
         }
+        // Each slot holds `higher vertex << 32 | side id`, so that sorting a bucket's keys
+        // orders it by the higher vertex and then by side id, touching no face data.
         let mut cursor = bucket_start.clone();
-        let mut sides_by_lower = vec![0u32; bucket_start[vertex_count] as usize];
+        let mut keys = vec![0u64; bucket_start[vertex_count] as usize];
         for id in 0..side_count {
             let [u, v] = side(id);
             if u != v {
                 let slot = &mut cursor[u.min(v) as usize];
-                sides_by_lower[*slot as usize] = id as u32;
+                keys[*slot as usize] = (u64::from(u.max(v)) << 32) | id as u64;
                 *slot += 1;
             }
         }
-        // Within a bucket, order by the higher vertex; stable, so side ids stay ascending.
-        let higher = |id: u32| {
-            let [u, v] = side(id as usize);
-            u.max(v)
-        };
-        let mut edges = Vec::with_capacity(sides_by_lower.len() / 2 + 1);
-        let mut offsets = Vec::with_capacity(sides_by_lower.len() / 2 + 2);
+        drop(cursor);
+        let mut edges = Vec::with_capacity(keys.len() / 2 + 1);
+        let mut offsets = Vec::with_capacity(keys.len() / 2 + 2);
         let mut face_edges = vec![[NO_EDGE; 3]; mesh.faces.len()];
         offsets.push(0u32);
         for a in 0..vertex_count {
-            let bucket =
-                &mut sides_by_lower[bucket_start[a] as usize..bucket_start[a + 1] as usize];
-            if bucket.len() > 1 {
-                bucket.sort_by_key(|&id| higher(id));
-            }
             let base = bucket_start[a] as usize;
+            let bucket = &mut keys[base..bucket_start[a + 1] as usize];
+            insertion_sort(bucket);
             let mut i = 0;
             while i < bucket.len() {
-                let b = higher(bucket[i]);
+                let b = bucket[i] >> 32;
                 let mut j = i + 1;
-                while j < bucket.len() && higher(bucket[j]) == b {
+                while j < bucket.len() && bucket[j] >> 32 == b {
                     j += 1;
                 }
                 let edge_id = edges.len() as u32;
-                edges.push([a as u32, b]);
-                for &id in &bucket[i..j] {
-                    face_edges[id as usize / 3][id as usize % 3] = edge_id;
+                edges.push([a as u32, b as u32]);
+                for &key in &bucket[i..j] {
+                    let id = (key & 0xFFFF_FFFF) as usize;
+                    face_edges[id / 3][id % 3] = edge_id;
                 }
                 offsets.push((base + j) as u32);
                 i = j;
             }
         }
+        let sides_by_lower: Vec<u32> = keys.iter().map(|&k| k as u32).collect();
         Self {
             edges,
             offsets,
@@ -165,6 +162,24 @@ pub struct TopologyReport {
     pub bbox_max: Option<[f64; 3]>,
 }
 
+/// Sorts the few sides around one vertex (typically 3 to 6) without the call overhead of a
+/// general sort; falls back to it for unusually large fans.
+fn insertion_sort(keys: &mut [u64]) {
+    if keys.len() > 32 {
+        keys.sort_unstable();
+        return;
+    }
+    for i in 1..keys.len() {
+        let key = keys[i];
+        let mut j = i;
+        while j > 0 && keys[j - 1] > key {
+            keys[j] = keys[j - 1];
+            j -= 1;
+        }
+        keys[j] = key;
+    }
+}
+
 /// Relative area under which a triangle counts as degenerate, times the squared bbox diagonal.
 pub const DEGENERATE_AREA_FRACTION: f64 = 1e-12;
 
@@ -181,26 +196,23 @@ pub fn analyze_with(mesh: &Mesh, table: &EdgeTable) -> TopologyReport {
     let vertex_count = mesh.positions.len();
     let face_count = mesh.faces.len();
     let bbox = mesh.bounding_box();
-    let mut edges = edge_defects(mesh, table);
-    let (nonmanifold_vertices, referenced_vertices) = vertex_defects(mesh, &mut edges);
-
     let diagonal_sq = bbox.map_or(0.0, |(lo, hi)| {
         (0..3)
             .map(|k| (hi[k] - lo[k]) * (hi[k] - lo[k]))
             .sum::<f64>()
     });
-    let face_areas: Vec<f64> = (0..face_count)
-        .into_par_iter()
-        .map(|f| mesh.face_area(f))
-        .collect();
-    let degenerate_faces = mesh
-        .faces
-        .iter()
-        .zip(&face_areas)
-        .filter(|&(&[a, b, c], &area)| {
-            a == b || b == c || a == c || area <= DEGENERATE_AREA_FRACTION * diagonal_sq
-        })
-        .count();
+    // The edge pass is sequential (union-find); the per-face counts run beside it.
+    let (
+        (mut edges, (nonmanifold_vertices, referenced_vertices)),
+        (area, degenerate_faces, duplicate_faces),
+    ) = rayon::join(
+        || {
+            let mut edges = edge_defects(mesh, table);
+            let vertices = vertex_defects(mesh, &mut edges);
+            (edges, vertices)
+        },
+        || face_defects(mesh, diagonal_sq),
+    );
 
     let component_count = if face_count == 0 {
         0
@@ -221,7 +233,7 @@ pub fn analyze_with(mesh: &Mesh, table: &EdgeTable) -> TopologyReport {
         nonmanifold_vertices,
         components: component_count,
         degenerate_faces,
-        duplicate_faces: count_duplicate_faces(&mesh.faces),
+        duplicate_faces,
         unreferenced_vertices: vertex_count - referenced_vertices,
         inconsistent_edges: edges.inconsistent,
         oriented: edges.inconsistent == 0,
@@ -229,10 +241,31 @@ pub fn analyze_with(mesh: &Mesh, table: &EdgeTable) -> TopologyReport {
         manifold,
         euler,
         genus,
-        area: face_areas.iter().sum(),
+        area,
         bbox_min: bbox.map(|b| b.0),
         bbox_max: bbox.map(|b| b.1),
     }
+}
+
+/// Total area, degenerate faces and duplicate faces.
+fn face_defects(mesh: &Mesh, diagonal_sq: f64) -> (f64, usize, usize) {
+    let threshold = DEGENERATE_AREA_FRACTION * diagonal_sq;
+    let areas: Vec<f64> = (0..mesh.faces.len())
+        .into_par_iter()
+        .map(|f| mesh.face_area(f))
+        .collect();
+    let degenerate = mesh
+        .faces
+        .iter()
+        .zip(&areas)
+        .filter(|&(&[a, b, c], &area)| a == b || b == c || a == c || area <= threshold)
+        .count();
+    // Summed in face order, so the total does not depend on the thread count.
+    (
+        areas.iter().sum(),
+        degenerate,
+        count_duplicate_faces(&mesh.faces),
+    )
 }
 
 /// What one pass over the edges finds.

@@ -358,11 +358,21 @@ fn parse_binary(bytes: &[u8], header: &Header) -> FormatResult<LoadedMesh> {
     let big_endian = header.encoding == Encoding::BinaryBigEndian;
     let (vertex_index, xyz) = vertex_element(header)?;
     let vertex_count = header.elements[vertex_index].count as usize;
+    // Capacity for the faces, bounded by what the body can hold as triangles (a header may
+    // promise many one-byte empty faces; those fail on the first one, before any growth).
+    let body_len = (bytes.len() - header.body_offset) as u64;
     let face_hint: u64 = header
         .elements
         .iter()
         .filter(|e| e.name == "face")
-        .map(|e| e.count)
+        .map(|e| {
+            let index_bytes = e.index_list().map_or(1, |p| match e.properties[p].kind {
+                PropertyKind::List { item, .. } => item.size(),
+                PropertyKind::Scalar(_) => 1,
+            });
+            e.count
+                .min(body_len / (e.min_binary_size() + 3 * index_bytes as u64))
+        })
         .sum();
     let mut builder = MeshBuilder::new(vertex_count, face_hint as usize, Some(vertex_count));
     let mut cursor = Cursor {
