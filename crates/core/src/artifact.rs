@@ -225,6 +225,55 @@ impl Artifact for MeshArtifact {
     }
 }
 
+/// Per-vertex principal curvatures, written by the curvature stage.
+///
+/// Signed, `kmax[v] ≥ kmin[v]`, positive on convex surfaces with outward faces (unit sphere:
+/// both +1), in inverse file units.
+#[derive(Clone, Debug, Default, PartialEq, wincode::SchemaWrite, wincode::SchemaRead)]
+pub struct CurvatureField {
+    /// #V maximal principal curvature.
+    pub kmax: Vec<f64>,
+    /// #V minimal principal curvature.
+    pub kmin: Vec<f64>,
+    /// #V unit direction of `kmax` (zero where undefined).
+    pub dir_max: Vec<[f64; 3]>,
+    /// #V unit direction of `kmin`, `normal × dir_max` (zero where undefined).
+    pub dir_min: Vec<[f64; 3]>,
+    /// #V unit vertex normal used by the estimator (zero where undefined).
+    pub normals: Vec<[f64; 3]>,
+}
+
+impl Artifact for CurvatureField {
+    const KIND: ArtifactKind = ArtifactKind::Curvature;
+
+    fn validate(&self) -> Result<(), InvariantError> {
+        let n = self.kmax.len();
+        for (what, len) in [
+            ("kmin", self.kmin.len()),
+            ("dir_max", self.dir_max.len()),
+            ("dir_min", self.dir_min.len()),
+            ("normals", self.normals.len()),
+        ] {
+            if len != n {
+                return Err(InvariantError::LengthMismatch {
+                    what,
+                    expected: n,
+                    found: len,
+                });
+            }
+        }
+        for v in 0..n {
+            let (hi, lo) = (self.kmax[v], self.kmin[v]);
+            if !(hi.is_finite() && lo.is_finite()) || hi < lo {
+                return Err(InvariantError::Other(format!(
+                    "vertex {v}: curvatures ({hi}, {lo}) must be finite with kmax ≥ kmin"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
 fn producer() -> [u8; 32] {
     let text = concat!("morphoseg-core ", env!("CARGO_PKG_VERSION"));
     let mut field = [0u8; 32];

@@ -96,6 +96,40 @@ pub fn torus(major: f64, minor: f64, rings: u32, sides: u32) -> Mesh {
     Mesh { positions, faces }
 }
 
+/// [`torus`] with every vertex moved in parameter space by up to `jitter` grid steps in each
+/// direction (deterministic from `seed`): irregular sampling, vertices still exactly on the
+/// torus. Keep `jitter` ≤ 0.25 to avoid fold-overs.
+#[must_use]
+pub fn jittered_torus(
+    major: f64,
+    minor: f64,
+    rings: u32,
+    sides: u32,
+    jitter: f64,
+    seed: u64,
+) -> Mesh {
+    use std::f64::consts::TAU;
+    let mut mesh = torus(major, minor, rings, sides);
+    let mut state = seed ^ 0x9E37_79B9_7F4A_7C15;
+    let mut uniform = move || {
+        // SplitMix64: small, deterministic, good enough for test geometry.
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for i in 0..rings {
+        for j in 0..sides {
+            let u = TAU * (f64::from(i) + jitter * uniform()) / f64::from(rings);
+            let v = TAU * (f64::from(j) + jitter * uniform()) / f64::from(sides);
+            let r = major + minor * v.cos();
+            mesh.positions[(i * sides + j) as usize] = [r * u.cos(), r * u.sin(), minor * v.sin()];
+        }
+    }
+    mesh
+}
+
 fn normalized(p: [f64; 3]) -> [f64; 3] {
     let n = crate::mesh::norm(p);
     p.map(|c| c / n)

@@ -1,0 +1,3 @@
+//! One module per curvature estimator; each exposes `curvature(&Mesh) -> CurvatureField`.
+
+pub mod rusinkiewicz;
