@@ -274,6 +274,31 @@ impl Artifact for CurvatureField {
     }
 }
 
+/// The dual graph of a mesh with its edge weights, written by the graph stage.
+#[derive(Clone, Debug, Default, PartialEq, wincode::SchemaWrite, wincode::SchemaRead)]
+pub struct DualGraph {
+    /// Vertex `i` is face `i` of the mesh; one edge per mesh edge shared by exactly two faces.
+    pub graph: crate::graph::EdgeWeightedGraph,
+    /// #E: the mesh edge `[a, b]` (`a < b`) each graph edge crosses.
+    pub mesh_edges: Vec<[u32; 2]>,
+}
+
+impl Artifact for DualGraph {
+    const KIND: ArtifactKind = ArtifactKind::Graph;
+
+    fn validate(&self) -> Result<(), InvariantError> {
+        self.graph.validate()?;
+        if self.mesh_edges.len() != self.graph.edges.len() {
+            return Err(InvariantError::LengthMismatch {
+                what: "mesh_edges",
+                expected: self.graph.edges.len(),
+                found: self.mesh_edges.len(),
+            });
+        }
+        Ok(())
+    }
+}
+
 fn producer() -> [u8; 32] {
     let text = concat!("morphoseg-core ", env!("CARGO_PKG_VERSION"));
     let mut field = [0u8; 32];

@@ -11,6 +11,7 @@
 pub mod artifact;
 pub mod graph;
 pub mod io;
+pub mod maps;
 pub mod mesh;
 pub mod shapes;
 pub mod topology;

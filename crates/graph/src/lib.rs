@@ -1,0 +1,114 @@
+//! The dual (vertex per face) graph of a triangle mesh, weighted by a curvature map per mesh
+//! edge.
+//!
+//! Node `i` is face `i`; every mesh edge shared by exactly two faces becomes one graph edge,
+//! which remembers its mesh edge. Boundary edges give no graph edge; a non-manifold edge (three
+//! or more faces) is an error, since a dual edge would have to pick two of its faces. The weight
+//! of the edge over mesh edge `(a, b)` is `map(L·(kmax[a] + kmax[b]) / 2, L·(kmin[a] + kmin[b]) / 2)`
+//! with `L` the mesh's characteristic length (so weights do not change when the mesh is scaled).
+//!
+//! A pure function of a mesh, a curvature field and parameters: no IO, no other stage crate
+//! (the curvature field is the `core` artifact type, whoever computed it).
+
+use morphoseg_core::Mesh;
+use morphoseg_core::artifact::{Artifact, CurvatureField, DualGraph};
+use morphoseg_core::graph::EdgeWeightedGraph;
+use morphoseg_core::maps::{CurvatureMap, characteristic_length};
+use morphoseg_core::topology::EdgeTable;
+use rayon::prelude::*;
+
+/// Parameters of [`dual_graph`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GraphParams {
+    /// The map F applied to the averaged principal curvatures of each mesh edge.
+    pub map: CurvatureMap,
+}
+
+/// Why a dual graph cannot be built.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum DualGraphError {
+    /// The mesh breaks a structural invariant.
+    #[error("invalid mesh: {0}")]
+    InvalidMesh(#[from] morphoseg_core::InvariantError),
+    /// The curvature field is not the mesh's.
+    #[error("curvature field has {found} vertices, the mesh {expected}")]
+    FieldMismatch {
+        /// Mesh vertices.
+        expected: usize,
+        /// Field vertices.
+        found: usize,
+    },
+    /// Some edges have three or more faces.
+    #[error(
+        "{count} non-manifold edge(s), the first between vertices {} and {} with {faces} faces; \
+         repair the mesh first (split or remove the extra faces)",
+        first[0], first[1]
+    )]
+    NonManifoldEdges {
+        /// Number of non-manifold edges.
+        count: usize,
+        /// The first one, as `[a, b]` with `a < b`.
+        first: [u32; 2],
+        /// How many face sides use it.
+        faces: usize,
+    },
+}
+
+/// Builds the dual graph of `mesh` weighted by `params.map` of `field`.
+pub fn dual_graph(
+    mesh: &Mesh,
+    field: &CurvatureField,
+    params: &GraphParams,
+) -> Result<DualGraph, DualGraphError> {
+    mesh.validate()?;
+    if field.kmax.len() != mesh.positions.len() {
+        return Err(DualGraphError::FieldMismatch {
+            expected: mesh.positions.len(),
+            found: field.kmax.len(),
+        });
+    }
+    let table = EdgeTable::new(mesh);
+    let nonmanifold: Vec<usize> = (0..table.len())
+        .filter(|&e| table.sides(e).len() > 2)
+        .collect();
+    if let Some(&first) = nonmanifold.first() {
+        return Err(DualGraphError::NonManifoldEdges {
+            count: nonmanifold.len(),
+            first: table.edges[first],
+            faces: table.sides(first).len(),
+        });
+    }
+    // Interior edges, in edge-table order (sorted by mesh edge): deterministic.
+    let interior: Vec<usize> = (0..table.len())
+        .filter(|&e| {
+            let sides = table.sides(e);
+            sides.len() == 2 && sides[0] / 3 != sides[1] / 3
+        })
+        .collect();
+    let length = characteristic_length(mesh);
+    let map = params.map;
+    let weights: Vec<f64> = interior
+        .par_iter()
+        .map(|&e| {
+            let [a, b] = table.edges[e];
+            let (a, b) = (a as usize, b as usize);
+            let k1 = 0.5 * length * (field.kmax[a] + field.kmax[b]);
+            let k2 = 0.5 * length * (field.kmin[a] + field.kmin[b]);
+            map.apply(k1, k2)
+        })
+        .collect();
+    let edges: Vec<[u32; 2]> = interior
+        .iter()
+        .map(|&e| {
+            let sides = table.sides(e);
+            [sides[0] / 3, sides[1] / 3]
+        })
+        .collect();
+    let mesh_edges = interior.iter().map(|&e| table.edges[e]).collect();
+    let face_count = u32::try_from(mesh.faces.len()).unwrap_or(u32::MAX);
+    let graph = EdgeWeightedGraph::from_edges(face_count, edges, weights)
+        .map_err(|e| morphoseg_core::InvariantError::Other(e.to_string()))?;
+    let dual = DualGraph { graph, mesh_edges };
+    debug_assert!(dual.validate().is_ok());
+    Ok(dual)
+}

@@ -1,0 +1,140 @@
+//! The dual graph on hand-checked meshes, its error on non-manifold input, and invariance of
+//! the weights under scaling and rigid motion.
+
+// Test helpers unwrap: a failure there is a failed test, not a crash on user data.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use morphoseg_core::artifact::CurvatureField;
+use morphoseg_core::maps::CurvatureMap;
+use morphoseg_core::{Mesh, shapes};
+use morphoseg_curvature::{CurvatureParams, compute_curvature};
+use morphoseg_graph::{DualGraphError, GraphParams, dual_graph};
+
+fn field(mesh: &Mesh) -> CurvatureField {
+    compute_curvature(mesh, &CurvatureParams::default()).unwrap()
+}
+
+#[test]
+fn tetrahedron_dual_is_complete_graph_k4() {
+    let mesh = Mesh {
+        positions: vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ],
+        faces: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+    };
+    let dual = dual_graph(&mesh, &field(&mesh), &GraphParams::default()).unwrap();
+    // Mesh edges in sorted order, each with the two faces on its sides.
+    assert_eq!(
+        dual.mesh_edges,
+        vec![[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]]
+    );
+    assert_eq!(
+        dual.graph.edges,
+        vec![[0, 1], [0, 2], [1, 2], [0, 3], [1, 3], [2, 3]]
+    );
+    assert!(dual.graph.weights.iter().all(|w| w.is_finite()));
+}
+
+#[test]
+fn boundary_edges_give_no_dual_edge() {
+    // Two triangles sharing edge (1, 2): one dual edge.
+    let mesh = Mesh {
+        positions: vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [1.0, 1.0, 0.0],
+        ],
+        faces: vec![[0, 1, 2], [2, 1, 3]],
+    };
+    let dual = dual_graph(
+        &mesh,
+        &field(&mesh),
+        &GraphParams {
+            map: CurvatureMap::Mean,
+        },
+    )
+    .unwrap();
+    assert_eq!(dual.graph.edges, vec![[0, 1]]);
+    assert_eq!(dual.mesh_edges, vec![[1, 2]]);
+    assert_eq!(
+        dual.graph.weights,
+        vec![0.0],
+        "a flat sheet has zero mean curvature"
+    );
+}
+
+#[test]
+fn nonmanifold_edge_is_a_typed_error_naming_it() {
+    let mesh = Mesh {
+        positions: vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, -1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ],
+        faces: vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]],
+    };
+    let error = dual_graph(&mesh, &field(&mesh), &GraphParams::default()).unwrap_err();
+    assert_eq!(
+        error,
+        DualGraphError::NonManifoldEdges {
+            count: 1,
+            first: [0, 1],
+            faces: 3
+        }
+    );
+    assert!(error.to_string().contains("repair"));
+}
+
+#[test]
+fn weights_ignore_scale_and_rigid_motion() {
+    let mesh = shapes::torus(2.0, 0.6, 48, 24);
+    let moved = Mesh {
+        positions: mesh
+            .positions
+            .iter()
+            .map(|p| [1000.0 * p[1] + 3.0, -1000.0 * p[0], 1000.0 * p[2] - 7.0])
+            .collect(),
+        faces: mesh.faces.clone(),
+    };
+    for map in CurvatureMap::ALL {
+        let params = GraphParams { map };
+        let a = dual_graph(&mesh, &field(&mesh), &params).unwrap();
+        let b = dual_graph(&moved, &field(&moved), &params).unwrap();
+        assert_eq!(a.graph.edges, b.graph.edges);
+        for (x, y) in a.graph.weights.iter().zip(&b.graph.weights) {
+            assert!(
+                (x - y).abs() < 1e-6 * (1.0 + x.abs()),
+                "{map:?}: {x} vs {y}"
+            );
+        }
+    }
+}
+
+#[test]
+fn sphere_weights_are_the_map_of_unit_curvature() {
+    // Unit sphere: characteristic length 1 up to discretisation, kmax = kmin = 1.
+    let mesh = shapes::icosphere(4);
+    let dual = dual_graph(
+        &mesh,
+        &field(&mesh),
+        &GraphParams {
+            map: CurvatureMap::InverseMean,
+        },
+    )
+    .unwrap();
+    let length = morphoseg_core::maps::characteristic_length(&mesh);
+    let expected = CurvatureMap::InverseMean.apply(length, length);
+    assert!(
+        dual.graph
+            .weights
+            .iter()
+            .all(|w| (w - expected).abs() < 1e-9)
+    );
+    assert_eq!(dual.graph.edges.len(), mesh.faces.len() * 3 / 2);
+}
