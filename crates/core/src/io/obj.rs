@@ -10,7 +10,7 @@ use std::io::Write;
 
 use super::builder::MeshBuilder;
 use super::palette::label_colour;
-use super::text::{lines, parse_i64, parse_xyz, strip_comment, tokens, write_f64};
+use super::text::{lines, parse_i64, parse_xyz, strip_comment, tokens, write_xyz_line};
 use super::{Encoding, FormatError, FormatResult, LoadedMesh, Location, MeshFormat};
 use crate::Mesh;
 
@@ -110,12 +110,7 @@ pub(super) fn write(
     }
     for p in &mesh.positions {
         w.write_all(b"v ")?;
-        write_f64(w, p[0])?;
-        w.write_all(b" ")?;
-        write_f64(w, p[1])?;
-        w.write_all(b" ")?;
-        write_f64(w, p[2])?;
-        w.write_all(b"\n")?;
+        write_xyz_line(w, *p)?;
     }
     let mut current = None;
     for (f, [a, b, c]) in mesh.faces.iter().enumerate() {

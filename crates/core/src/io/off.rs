@@ -5,7 +5,9 @@ use std::io::Write;
 
 use super::builder::MeshBuilder;
 use super::palette::label_colour;
-use super::text::{lines, parse_count, parse_i64, parse_xyz, strip_comment, tokens, write_f64};
+use super::text::{
+    lines, parse_count, parse_i64, parse_xyz, strip_comment, tokens, write_xyz_line,
+};
 use super::{Encoding, FormatError, FormatResult, LoadedMesh, Location, MeshFormat};
 use crate::Mesh;
 
@@ -130,12 +132,7 @@ pub(super) fn write(
     writeln!(w, "OFF")?;
     writeln!(w, "{} {} 0", mesh.positions.len(), mesh.faces.len())?;
     for p in &mesh.positions {
-        write_f64(w, p[0])?;
-        w.write_all(b" ")?;
-        write_f64(w, p[1])?;
-        w.write_all(b" ")?;
-        write_f64(w, p[2])?;
-        w.write_all(b"\n")?;
+        write_xyz_line(w, *p)?;
     }
     for (f, [a, b, c]) in mesh.faces.iter().enumerate() {
         match labels {

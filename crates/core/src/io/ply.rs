@@ -13,7 +13,7 @@ use ply_rs_bw::ply::{DefaultElement, Property};
 
 use super::builder::MeshBuilder;
 use super::palette::label_colour;
-use super::text::write_f64;
+use super::text::write_xyz_line;
 use super::{Encoding, FormatError, FormatResult, LoadedMesh, Location, MeshFormat, WriteOptions};
 use crate::Mesh;
 
@@ -723,12 +723,7 @@ pub(super) fn write(
     let signed = |label: u32| if label == u32::MAX { -1 } else { label as i32 };
     if options.ascii {
         for p in &mesh.positions {
-            write_f64(w, p[0])?;
-            w.write_all(b" ")?;
-            write_f64(w, p[1])?;
-            w.write_all(b" ")?;
-            write_f64(w, p[2])?;
-            w.write_all(b"\n")?;
+            write_xyz_line(w, *p)?;
         }
         for (f, [a, b, c]) in mesh.faces.iter().enumerate() {
             write!(w, "3 {a} {b} {c}")?;

@@ -95,3 +95,13 @@ pub(super) fn write_f64(w: &mut impl std::io::Write, value: f64) -> std::io::Res
         write!(w, "{value}")
     }
 }
+
+/// Writes `x y z` and a newline, each coordinate as by [`write_f64`].
+pub(super) fn write_xyz_line(w: &mut impl std::io::Write, p: [f64; 3]) -> std::io::Result<()> {
+    write_f64(w, p[0])?;
+    w.write_all(b" ")?;
+    write_f64(w, p[1])?;
+    w.write_all(b" ")?;
+    write_f64(w, p[2])?;
+    w.write_all(b"\n")
+}
