@@ -73,13 +73,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
 fn print_table(r: &Report) {
     let t = &r.topology;
     let source = match (r.format, r.encoding) {
-        (Some(f), Some(e)) => format!(
-            "{f}, {}",
-            serde_json::to_value(e).map_or_else(
-                |_| String::new(),
-                |v| v.as_str().unwrap_or_default().to_string()
-            )
-        ),
+        (Some(format), Some(encoding)) => format!("{format}, {}", encoding.name()),
         _ => "mesh artifact".into(),
     };
     let yes_no = |b: bool| if b { "yes" } else { "no" };

@@ -101,6 +101,18 @@ pub enum Encoding {
     BinaryBigEndian,
 }
 
+impl Encoding {
+    /// The name PLY headers use (`ascii`, `binary_little_endian`, `binary_big_endian`).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Ascii => "ascii",
+            Self::BinaryLittleEndian => "binary_little_endian",
+            Self::BinaryBigEndian => "binary_big_endian",
+        }
+    }
+}
+
 /// A mesh as read from a file, with what the reader had to do to it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoadedMesh {
