@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use morphoseg_core::Mesh;
-use morphoseg_core::artifact::{self, Digest, MeshArtifact};
+use morphoseg_core::artifact::{self, MeshArtifact};
 use morphoseg_core::io::{self, Encoding, MeshFormat};
 
 /// A mesh and where it came from.
@@ -16,8 +16,6 @@ pub struct Input {
     pub polygon_count: usize,
     pub polygon_of_face: Vec<u32>,
     pub welded_vertices: usize,
-    /// Digest of the file's bytes (the input digest of artifacts made from it).
-    pub digest: Digest,
     /// Wall-clock time of reading the file into memory.
     pub read_time: Duration,
     /// Wall-clock time of parsing (or decoding) it.
@@ -26,13 +24,27 @@ pub struct Input {
 
 /// Reads a mesh or mesh artifact; reader warnings go to `warn`.
 pub fn load_mesh(path: &Path, warn: impl Fn(&str)) -> Result<Input> {
+    Ok(load_mesh_with_bytes(path, warn)?.0)
+}
+
+/// [`load_mesh`], also returning the file's bytes (for callers that digest them).
+pub fn load_mesh_with_bytes(path: &Path, warn: impl Fn(&str)) -> Result<(Input, Vec<u8>)> {
     let started = Instant::now();
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
     let read_time = started.elapsed();
-    let digest = Digest::of_bytes(&bytes);
+    let input = parse_input(path, &bytes, read_time, warn)?;
+    Ok((input, bytes))
+}
+
+fn parse_input(
+    path: &Path,
+    bytes: &[u8],
+    read_time: Duration,
+    warn: impl Fn(&str),
+) -> Result<Input> {
     let started = Instant::now();
-    if artifact::is_artifact(&bytes) {
-        let (_, art) = artifact::decode::<MeshArtifact>(&bytes)
+    if artifact::is_artifact(bytes) {
+        let (_, art) = artifact::decode::<MeshArtifact>(bytes)
             .with_context(|| format!("{}: not a usable mesh artifact", path.display()))?;
         let polygon_count = if art.polygon_of_face.is_empty() {
             art.mesh.faces.len()
@@ -45,12 +57,11 @@ pub fn load_mesh(path: &Path, warn: impl Fn(&str)) -> Result<Input> {
             welded_vertices: art.welded_vertices as usize,
             mesh: art.mesh,
             source: None,
-            digest,
             read_time,
             parse_time: started.elapsed(),
         });
     }
-    let loaded = io::parse_mesh_file(path, &bytes)?;
+    let loaded = io::parse_mesh_file(path, bytes)?;
     let parse_time = started.elapsed();
     for warning in &loaded.warnings {
         warn(&format!("{}: {warning}", path.display()));
@@ -61,7 +72,6 @@ pub fn load_mesh(path: &Path, warn: impl Fn(&str)) -> Result<Input> {
         polygon_count: loaded.polygon_count,
         polygon_of_face: loaded.polygon_of_face,
         welded_vertices: loaded.welded_vertices,
-        digest,
         read_time,
         parse_time,
     })

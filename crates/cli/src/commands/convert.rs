@@ -7,7 +7,7 @@ use morphoseg_core::artifact::{self, Digest, MeshArtifact};
 use morphoseg_core::io::{self, MeshFormat, WriteOptions};
 
 use crate::Global;
-use crate::input::load_mesh;
+use crate::input::load_mesh_with_bytes;
 
 /// Arguments of `morphoseg convert`.
 #[derive(Debug, clap::Args)]
@@ -39,17 +39,20 @@ fn load_params_digest() -> Digest {
 }
 
 pub fn run(args: &Args, global: Global) -> Result<()> {
-    let input = load_mesh(&args.input, |w| global.warn(w))?;
+    let is_artifact = args
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("art"));
+    let (input, source_bytes) = load_mesh_with_bytes(&args.input, |w| global.warn(w))?;
+    // Only an artifact records the source digest; the bytes are not kept beyond it.
+    let input_digest = is_artifact.then(|| Digest::of_bytes(&source_bytes));
+    drop(source_bytes);
     let labels = args
         .seg
         .as_deref()
         .map(|seg| io::read_seg(seg, Some(input.mesh.faces.len())))
         .transpose()?;
-    let is_artifact = args
-        .output
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("art"));
-    if is_artifact {
+    if let Some(input_digest) = input_digest {
         if labels.is_some() {
             bail!("--seg cannot be stored in a mesh artifact");
         }
@@ -58,7 +61,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
             polygon_of_face: input.polygon_of_face,
             welded_vertices: input.welded_vertices as u64,
         };
-        artifact::write(&args.output, &art, input.digest, load_params_digest())?;
+        artifact::write(&args.output, &art, input_digest, load_params_digest())?;
         return Ok(());
     }
     let format = MeshFormat::from_extension(&args.output).with_context(|| {

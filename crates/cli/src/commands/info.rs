@@ -83,7 +83,7 @@ fn print_table(r: &Report) {
             |p| format!("{:.6} {:.6} {:.6}", p[0], p[1], p[2]),
         )
     };
-    let rows: Vec<(&str, String)> = vec![
+    let mut rows: Vec<(&str, String)> = vec![
         ("file", format!("{} ({source})", r.file)),
         ("vertices", t.vertices.to_string()),
         ("faces", t.faces.to_string()),
@@ -111,7 +111,6 @@ fn print_table(r: &Report) {
         ("bbox min", point(t.bbox_min)),
         ("bbox max", point(t.bbox_max)),
     ];
-    let mut rows = rows;
     if let Some(t) = &r.timings_ms {
         rows.push((
             "time (ms)",

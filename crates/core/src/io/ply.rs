@@ -275,7 +275,7 @@ pub(super) fn parse(bytes: &[u8]) -> FormatResult<LoadedMesh> {
     let header = parse_header(bytes)?;
     check_counts(&header, (bytes.len() - header.body_offset) as u64)?;
     match header.encoding {
-        Encoding::Ascii => parse_generic(bytes),
+        Encoding::Ascii => parse_with_ply_rs_bw(bytes, &header),
         _ => parse_binary(bytes, &header),
     }
 }
@@ -629,7 +629,12 @@ fn one_line(message: &str) -> String {
 pub(super) fn parse_generic(bytes: &[u8]) -> FormatResult<LoadedMesh> {
     let header = parse_header(bytes)?;
     check_counts(&header, (bytes.len() - header.body_offset) as u64)?;
-    let (_, _) = vertex_element(&header)?;
+    parse_with_ply_rs_bw(bytes, &header)
+}
+
+/// The body through `ply-rs-bw`, given our already checked header (for counts and lines).
+fn parse_with_ply_rs_bw(bytes: &[u8], header: &Header) -> FormatResult<LoadedMesh> {
+    vertex_element(header)?;
     let ply = Parser::<DefaultElement>::new()
         .read_ply(&mut &bytes[..])
         .map_err(|e| FormatError::Parser(one_line(&e.to_string())))?;
