@@ -36,7 +36,7 @@ pub fn load_mesh_with_bytes(path: &Path, warn: impl Fn(&str)) -> Result<(Input, 
     Ok((input, bytes))
 }
 
-fn parse_input(
+pub fn parse_input(
     path: &Path,
     bytes: &[u8],
     read_time: Duration,

@@ -6,10 +6,11 @@
 
 mod commands;
 mod input;
+mod stages;
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 /// Segment triangle meshes into regions with mathematical morphology.
 ///
@@ -40,6 +41,12 @@ enum Command {
     Info(commands::info::Args),
     /// Convert a mesh between OBJ, PLY, OFF and STL, or into a mesh artifact (`.art`).
     Convert(commands::convert::Args),
+    /// Per-vertex principal curvatures and directions (Rusinkiewicz or quadric fit), as an
+    /// artifact and/or TSV.
+    Curvature(commands::curvature::Args),
+    /// The dual graph (one node per face, one edge per interior mesh edge) weighted by a
+    /// curvature map, as an artifact and/or `u v w` TSV.
+    Graph(commands::graph::Args),
 }
 
 /// Options every command sees.
@@ -59,7 +66,14 @@ impl Global {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let matches = Cli::command().get_matches();
+    let cli = match Cli::from_arg_matches(&matches) {
+        Ok(cli) => cli,
+        Err(error) => error.exit(),
+    };
+    let sub_matches = matches
+        .subcommand()
+        .map_or_else(clap::ArgMatches::default, |(_, m)| m.clone());
     if let Some(threads) = cli.threads
         && let Err(error) = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -72,6 +86,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Info(args) => commands::info::run(&args, global),
         Command::Convert(args) => commands::convert::run(&args, global),
+        Command::Curvature(args) => commands::curvature::run(&args, global, &sub_matches),
+        Command::Graph(args) => commands::graph::run(&args, global, &sub_matches),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

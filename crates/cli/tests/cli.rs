@@ -239,3 +239,103 @@ fn info_on_real_meshes_reports_file_counts() {
         );
     }
 }
+
+#[test]
+fn curvature_and_graph_chain_through_artifacts_and_tsv() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    // A closed icosahedral mesh: the tetrahedron fixture has too few vertices for a quadric.
+    let mesh = testdata("meshes/cube_quads.obj");
+    let out = morphoseg(&[
+        "curvature",
+        mesh.to_str().unwrap(),
+        "-o",
+        &path("c.art"),
+        "--export-tsv",
+        &path("c.tsv"),
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["vertices"], 8);
+    assert_eq!(summary["method"], "rusinkiewicz");
+    let tsv = std::fs::read_to_string(path("c.tsv")).unwrap();
+    let lines: Vec<&str> = tsv.lines().collect();
+    assert!(lines[0].starts_with("kmax\tkmin\t"));
+    assert_eq!(lines.len(), 1 + 8);
+    for row in &lines[1..] {
+        let values: Vec<f64> = row.split('\t').map(|v| v.parse().unwrap()).collect();
+        assert_eq!(values.len(), 11);
+        assert!(
+            values[0] >= values[1] && values[0] > 0.0,
+            "convex cube corner: {row}"
+        );
+    }
+
+    // The graph stage from the artifact and from the mesh give the same edges and weights.
+    let from_artifact = morphoseg(&[
+        "graph",
+        &path("c.art"),
+        "--map",
+        "d",
+        "--export-tsv",
+        &path("a.tsv"),
+    ]);
+    assert!(
+        from_artifact.status.success(),
+        "{}",
+        String::from_utf8_lossy(&from_artifact.stderr)
+    );
+    let from_mesh = morphoseg(&[
+        "graph",
+        mesh.to_str().unwrap(),
+        "--map",
+        "d",
+        "--export-tsv",
+        &path("m.tsv"),
+        "-o",
+        &path("g.art"),
+    ]);
+    assert!(from_mesh.status.success());
+    let edges = std::fs::read_to_string(path("a.tsv")).unwrap();
+    assert_eq!(edges, std::fs::read_to_string(path("m.tsv")).unwrap());
+    let rows: Vec<&str> = edges.lines().filter(|l| !l.starts_with('#')).collect();
+    // 12 triangles, 18 interior edges.
+    assert_eq!(rows.len(), 18);
+    assert!(rows.iter().all(|r| r.split('\t').count() == 3));
+
+    // A curvature artifact already has a method; asking for another is refused.
+    let refused = morphoseg(&["graph", &path("c.art"), "--method", "quadric"]);
+    assert_eq!(refused.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("already holds curvature"));
+    // An unknown map is a usage error that lists the maps.
+    let usage = morphoseg(&["graph", mesh.to_str().unwrap(), "--map", "x"]);
+    assert_eq!(usage.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&usage.stderr).contains("hinv"));
+    // A graph artifact is not a mesh.
+    let wrong = morphoseg(&["curvature", &path("g.art")]);
+    assert_eq!(wrong.status.code(), Some(1));
+}
+
+#[test]
+fn graph_of_a_nonmanifold_mesh_fails_naming_the_edge() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = dir.path().join("fin.obj");
+    // Three triangles on the edge 1–2.
+    std::fs::write(
+        &mesh,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 1 1 1\nf 1 2 3\nf 2 3 4\nf 2 3 5\n",
+    )
+    .unwrap();
+    let out = morphoseg(&["graph", mesh.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("fin.obj") && stderr.contains("non-manifold") && stderr.contains("repair"),
+        "{stderr}"
+    );
+}

@@ -243,10 +243,9 @@ pub struct CurvatureField {
     pub normals: Vec<[f64; 3]>,
 }
 
-impl Artifact for CurvatureField {
-    const KIND: ArtifactKind = ArtifactKind::Curvature;
-
-    fn validate(&self) -> Result<(), InvariantError> {
+impl CurvatureField {
+    /// Checks lengths and that every value is finite with `kmax ≥ kmin`.
+    pub fn validate(&self) -> Result<(), InvariantError> {
         let n = self.kmax.len();
         for (what, len) in [
             ("kmin", self.kmin.len()),
@@ -274,6 +273,34 @@ impl Artifact for CurvatureField {
     }
 }
 
+/// What the curvature stage writes: the mesh it measured and its curvature field, so that the
+/// graph stage needs this one file.
+#[derive(Clone, Debug, Default, PartialEq, wincode::SchemaWrite, wincode::SchemaRead)]
+pub struct CurvatureArtifact {
+    /// The mesh, as loaded.
+    pub mesh: Mesh,
+    /// One entry per mesh vertex.
+    pub field: CurvatureField,
+    /// The estimator and its parameters, for reports (`quadric rings=5`).
+    pub method: String,
+}
+
+impl Artifact for CurvatureArtifact {
+    const KIND: ArtifactKind = ArtifactKind::Curvature;
+
+    fn validate(&self) -> Result<(), InvariantError> {
+        self.mesh.validate()?;
+        if self.field.kmax.len() != self.mesh.positions.len() {
+            return Err(InvariantError::LengthMismatch {
+                what: "curvature field",
+                expected: self.mesh.positions.len(),
+                found: self.field.kmax.len(),
+            });
+        }
+        self.field.validate()
+    }
+}
+
 /// The dual graph of a mesh with its edge weights, written by the graph stage.
 #[derive(Clone, Debug, Default, PartialEq, wincode::SchemaWrite, wincode::SchemaRead)]
 pub struct DualGraph {
@@ -281,6 +308,9 @@ pub struct DualGraph {
     pub graph: crate::graph::EdgeWeightedGraph,
     /// #E: the mesh edge `[a, b]` (`a < b`) each graph edge crosses.
     pub mesh_edges: Vec<[u32; 2]>,
+    /// #V: the area of each face (the weight of each graph vertex for area and volume
+    /// attributes).
+    pub face_areas: Vec<f64>,
 }
 
 impl Artifact for DualGraph {
@@ -294,6 +324,23 @@ impl Artifact for DualGraph {
                 expected: self.graph.edges.len(),
                 found: self.mesh_edges.len(),
             });
+        }
+        if self.face_areas.len() != self.graph.vertex_count as usize {
+            return Err(InvariantError::LengthMismatch {
+                what: "face_areas",
+                expected: self.graph.vertex_count as usize,
+                found: self.face_areas.len(),
+            });
+        }
+        if let Some(f) = self
+            .face_areas
+            .iter()
+            .position(|a| !(a.is_finite() && *a >= 0.0))
+        {
+            return Err(InvariantError::Other(format!(
+                "face {f}: area {} must be finite and non-negative",
+                self.face_areas[f]
+            )));
         }
         Ok(())
     }

@@ -3,6 +3,7 @@
 //! Used for the dual graph of a mesh and by every stage after it (component tree, watershed),
 //! which only ever see this type and so never know how the graph was built.
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::InvariantError;
@@ -96,21 +97,29 @@ impl EdgeWeightedGraph {
         if edges.len() > (u32::MAX / 2) as usize {
             return Err(GraphError::TooManyEdges(edges.len()));
         }
-        for (edge, (&[u, v], &weight)) in edges.iter().zip(&weights).enumerate() {
-            if u >= vertex_count || v >= vertex_count {
-                return Err(GraphError::EndpointOutOfRange {
+        // Checked in parallel; the first offending edge (lowest index) is reported.
+        let invalid = |(&[u, v], &weight): (&[u32; 2], &f64)| {
+            u >= vertex_count || v >= vertex_count || u == v || !weight.is_finite()
+        };
+        if let Some(edge) = edges
+            .par_iter()
+            .zip(weights.par_iter())
+            .with_min_len(1 << 14)
+            .position_first(invalid)
+        {
+            let ([u, v], weight) = (edges[edge], weights[edge]);
+            return Err(if u >= vertex_count || v >= vertex_count {
+                GraphError::EndpointOutOfRange {
                     edge,
                     u,
                     v,
                     vertex_count,
-                });
-            }
-            if u == v {
-                return Err(GraphError::SelfLoop { edge, vertex: u });
-            }
-            if !weight.is_finite() {
-                return Err(GraphError::NonFiniteWeight { edge, weight });
-            }
+                }
+            } else if u == v {
+                GraphError::SelfLoop { edge, vertex: u }
+            } else {
+                GraphError::NonFiniteWeight { edge, weight }
+            });
         }
         let mut offsets = vec![0u32; vertex_count as usize + 1];
         for &[u, v] in &edges {

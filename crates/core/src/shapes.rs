@@ -110,15 +110,7 @@ pub fn jittered_torus(
 ) -> Mesh {
     use std::f64::consts::TAU;
     let mut mesh = torus(major, minor, rings, sides);
-    let mut state = seed ^ 0x9E37_79B9_7F4A_7C15;
-    let mut uniform = move || {
-        // SplitMix64: small, deterministic, good enough for test geometry.
-        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
+    let mut uniform = splitmix_uniform(seed);
     for i in 0..rings {
         for j in 0..sides {
             let u = TAU * (f64::from(i) + jitter * uniform()) / f64::from(rings);
@@ -128,6 +120,56 @@ pub fn jittered_torus(
         }
     }
     mesh
+}
+
+/// An open cylinder of `radius` around the z axis from `−length/2` to `length/2`: `rings`
+/// circles of `sides` vertices, each vertex moved in parameter space by up to `jitter` grid
+/// steps (deterministic from `seed`; the end circles keep their height). Faces point outward.
+#[must_use]
+pub fn jittered_cylinder(
+    radius: f64,
+    length: f64,
+    rings: u32,
+    sides: u32,
+    jitter: f64,
+    seed: u64,
+) -> Mesh {
+    use std::f64::consts::TAU;
+    let mut uniform = splitmix_uniform(seed);
+    let mut positions = Vec::with_capacity((rings * sides) as usize);
+    for i in 0..rings {
+        let interior = i > 0 && i + 1 < rings;
+        for j in 0..sides {
+            let di = if interior { jitter * uniform() } else { 0.0 };
+            let z = length * ((f64::from(i) + di) / f64::from(rings - 1) - 0.5);
+            let a = TAU * (f64::from(j) + jitter * uniform()) / f64::from(sides);
+            positions.push([radius * a.cos(), radius * a.sin(), z]);
+        }
+    }
+    let mut faces = Vec::with_capacity((2 * (rings - 1) * sides) as usize);
+    for i in 0..rings - 1 {
+        for j in 0..sides {
+            let a = i * sides + j;
+            let b = i * sides + (j + 1) % sides;
+            let (c, d) = (a + sides, b + sides);
+            faces.push([a, b, d]);
+            faces.push([a, d, c]);
+        }
+    }
+    Mesh { positions, faces }
+}
+
+/// Uniform values in [−1, 1) from SplitMix64: small, deterministic, good enough for test
+/// geometry.
+fn splitmix_uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed ^ 0x9E37_79B9_7F4A_7C15;
+    move || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
 }
 
 fn normalized(p: [f64; 3]) -> [f64; 3] {

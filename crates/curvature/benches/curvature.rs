@@ -25,3 +25,12 @@ fn rusinkiewicz_torus_faces_100352(bencher: divan::Bencher<'_, '_>) {
     let params = CurvatureParams::default();
     bencher.bench(|| compute_curvature(divan::black_box(&mesh), &params).unwrap());
 }
+
+#[divan::bench(sample_count = 5, args = [2, 5, 6])]
+fn quadric_icosphere_faces_1310720(bencher: divan::Bencher<'_, '_>, rings: u32) {
+    let mesh = shapes::icosphere(8);
+    let params = CurvatureParams {
+        method: morphoseg_curvature::CurvatureMethod::QuadricFit { rings },
+    };
+    bencher.bench(|| compute_curvature(divan::black_box(&mesh), &params).unwrap());
+}

@@ -9,9 +9,9 @@
 //! and depends on no other stage crate.
 
 mod methods;
+mod neighbourhood;
 
 use morphoseg_core::Mesh;
-use morphoseg_core::artifact::Artifact;
 pub use morphoseg_core::artifact::CurvatureField;
 
 /// How curvature is estimated.
@@ -21,6 +21,32 @@ pub enum CurvatureMethod {
     /// differences, averaged over Voronoi corner areas. One ring, O(F), exact on spheres.
     #[default]
     Rusinkiewicz,
+    /// Local quadric fit over the vertices within `rings` edges, after libigl's
+    /// `principal_curvature`: robust to noise (the fit averages it out), slower, and slightly
+    /// biased on coarse meshes by the size of its support. `rings` below 1 is treated as 1.
+    QuadricFit {
+        /// Neighbourhood size in edge rings ([`DEFAULT_QUADRIC_RINGS`] by default).
+        rings: u32,
+    },
+}
+
+/// Default neighbourhood of [`CurvatureMethod::QuadricFit`]. The support trades bias for noise:
+/// on the 100,110-face irregular torus (`tests/quadric.rs`), H rms clean / at normal noise
+/// 0.02 × mean edge is 0.0039 / 1.02 at 2 rings, 0.0080 / 0.29 at 4, 0.0118 / 0.19 at 5
+/// (libigl's default, which gives the same numbers) and 0.0164 / 0.137 at 6. Six rings is the
+/// smallest support within 0.02 clean and 0.15 noisy there. Coarse meshes want fewer rings
+/// (the bias grows with the support's size relative to the surface's radius of curvature).
+pub const DEFAULT_QUADRIC_RINGS: u32 = 6;
+
+impl CurvatureMethod {
+    /// The method's name on the command line.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Rusinkiewicz => "rusinkiewicz",
+            Self::QuadricFit { .. } => "quadric",
+        }
+    }
 }
 
 /// Parameters of [`compute_curvature`].
@@ -42,7 +68,9 @@ pub enum CurvatureError {
 ///
 /// Vertices in no usable face (isolated, or only in degenerate faces) get `kmax = kmin = 0`,
 /// zero directions and a zero normal; boundary vertices get the average over the faces they
-/// have. No output value is NaN.
+/// have (Rusinkiewicz) or a fit over the one-sided neighbourhood they have (quadric). A quadric
+/// fit whose neighbourhood has fewer than 7 vertices in its whole component, or is degenerate
+/// (collinear), also gives zeros. No output value is NaN.
 pub fn compute_curvature(
     mesh: &Mesh,
     params: &CurvatureParams,
@@ -50,6 +78,7 @@ pub fn compute_curvature(
     mesh.validate()?;
     let field = match params.method {
         CurvatureMethod::Rusinkiewicz => methods::rusinkiewicz::curvature(mesh),
+        CurvatureMethod::QuadricFit { rings } => methods::quadric::curvature(mesh, rings.max(1)),
     };
     debug_assert!(field.validate().is_ok());
     Ok(field)

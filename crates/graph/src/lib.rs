@@ -68,27 +68,33 @@ pub fn dual_graph(
         });
     }
     let table = EdgeTable::new(mesh);
-    let nonmanifold: Vec<usize> = (0..table.len())
-        .filter(|&e| table.sides(e).len() > 2)
-        .collect();
-    if let Some(&first) = nonmanifold.first() {
+    // Interior edges, in edge-table order (sorted by mesh edge): deterministic. Non-manifold
+    // edges are counted in the same pass.
+    let mut interior: Vec<usize> = Vec::with_capacity(table.len());
+    let (mut nonmanifold, mut first_nonmanifold) = (0usize, None);
+    for e in 0..table.len() {
+        let sides = table.sides(e);
+        match sides.len() {
+            2 if sides[0] / 3 != sides[1] / 3 => interior.push(e),
+            0..=2 => {}
+            _ => {
+                nonmanifold += 1;
+                first_nonmanifold.get_or_insert(e);
+            }
+        }
+    }
+    if let Some(first) = first_nonmanifold {
         return Err(DualGraphError::NonManifoldEdges {
-            count: nonmanifold.len(),
+            count: nonmanifold,
             first: table.edges[first],
             faces: table.sides(first).len(),
         });
     }
-    // Interior edges, in edge-table order (sorted by mesh edge): deterministic.
-    let interior: Vec<usize> = (0..table.len())
-        .filter(|&e| {
-            let sides = table.sides(e);
-            sides.len() == 2 && sides[0] / 3 != sides[1] / 3
-        })
-        .collect();
     let length = characteristic_length(mesh);
     let map = params.map;
     let weights: Vec<f64> = interior
         .par_iter()
+        .with_min_len(1 << 12)
         .map(|&e| {
             let [a, b] = table.edges[e];
             let (a, b) = (a as usize, b as usize);
@@ -98,17 +104,30 @@ pub fn dual_graph(
         })
         .collect();
     let edges: Vec<[u32; 2]> = interior
-        .iter()
+        .par_iter()
+        .with_min_len(1 << 12)
         .map(|&e| {
             let sides = table.sides(e);
             [sides[0] / 3, sides[1] / 3]
         })
         .collect();
-    let mesh_edges = interior.iter().map(|&e| table.edges[e]).collect();
+    let mesh_edges = interior
+        .par_iter()
+        .with_min_len(1 << 12)
+        .map(|&e| table.edges[e])
+        .collect();
     let face_count = u32::try_from(mesh.faces.len()).unwrap_or(u32::MAX);
     let graph = EdgeWeightedGraph::from_edges(face_count, edges, weights)
         .map_err(|e| morphoseg_core::InvariantError::Other(e.to_string()))?;
-    let dual = DualGraph { graph, mesh_edges };
+    let face_areas = (0..mesh.faces.len())
+        .into_par_iter()
+        .map(|f| mesh.face_area(f))
+        .collect();
+    let dual = DualGraph {
+        graph,
+        mesh_edges,
+        face_areas,
+    };
     debug_assert!(dual.validate().is_ok());
     Ok(dual)
 }

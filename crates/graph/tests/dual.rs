@@ -7,7 +7,7 @@
 use morphoseg_core::artifact::CurvatureField;
 use morphoseg_core::maps::CurvatureMap;
 use morphoseg_core::{Mesh, shapes};
-use morphoseg_curvature::{CurvatureParams, compute_curvature};
+use morphoseg_curvature::{CurvatureMethod, CurvatureParams, compute_curvature};
 use morphoseg_graph::{DualGraphError, GraphParams, dual_graph};
 
 fn field(mesh: &Mesh) -> CurvatureField {
@@ -137,4 +137,59 @@ fn sphere_weights_are_the_map_of_unit_curvature() {
             .all(|w| (w - expected).abs() < 1e-9)
     );
     assert_eq!(dual.graph.edges.len(), mesh.faces.len() * 3 / 2);
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+
+    /// Any rotation, translation and uniform scale leaves every map's weights unchanged, for
+    /// both curvature methods.
+    #[test]
+    fn maps_are_invariant_under_similarity_transforms(
+        axis in proptest::array::uniform3(-1.0f64..1.0),
+        angle in 0.0f64..std::f64::consts::TAU,
+        shift in proptest::array::uniform3(-100.0f64..100.0),
+        log_scale in -3.0f64..3.0,
+        map_index in 0usize..CurvatureMap::ALL.len(),
+        quadric in proptest::bool::ANY,
+    ) {
+        let length = axis.iter().map(|a| a * a).sum::<f64>().sqrt();
+        proptest::prop_assume!(length > 1e-3);
+        let [x, y, z] = axis.map(|a| a / length);
+        let (s, c) = angle.sin_cos();
+        let t = 1.0 - c;
+        // Rodrigues' rotation matrix.
+        let r = [
+            [c + x * x * t, x * y * t - z * s, x * z * t + y * s],
+            [y * x * t + z * s, c + y * y * t, y * z * t - x * s],
+            [z * x * t - y * s, z * y * t + x * s, c + z * z * t],
+        ];
+        let scale = 10f64.powf(log_scale);
+        let mesh = shapes::jittered_torus(1.0, 0.35, 30, 14, 0.2, 11);
+        let moved = Mesh {
+            positions: mesh
+                .positions
+                .iter()
+                .map(|p| std::array::from_fn(|i| {
+                    scale * (r[i][0] * p[0] + r[i][1] * p[1] + r[i][2] * p[2]) + shift[i]
+                }))
+                .collect(),
+            faces: mesh.faces.clone(),
+        };
+        let params = CurvatureParams {
+            method: if quadric {
+                CurvatureMethod::QuadricFit { rings: 2 }
+            } else {
+                CurvatureMethod::Rusinkiewicz
+            },
+        };
+        let map = CurvatureMap::ALL[map_index];
+        let weights = |m: &Mesh| {
+            let field = compute_curvature(m, &params).unwrap();
+            dual_graph(m, &field, &GraphParams { map }).unwrap().graph.weights
+        };
+        for (a, b) in weights(&mesh).iter().zip(&weights(&moved)) {
+            proptest::prop_assert!((a - b).abs() < 1e-6 * (1.0 + a.abs()), "{map:?}: {a} vs {b}");
+        }
+    }
 }

@@ -1,4 +1,6 @@
 //! One module per subcommand: its arguments and its `run`.
 
 pub mod convert;
+pub mod curvature;
+pub mod graph;
 pub mod info;

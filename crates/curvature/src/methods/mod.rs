@@ -1,3 +1,4 @@
-//! One module per curvature estimator; each exposes `curvature(&Mesh) -> CurvatureField`.
+//! One module per curvature estimator; each exposes `curvature(&Mesh, …) -> CurvatureField`.
 
+pub mod quadric;
 pub mod rusinkiewicz;

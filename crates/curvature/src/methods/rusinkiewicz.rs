@@ -15,6 +15,8 @@ use morphoseg_core::artifact::CurvatureField;
 use morphoseg_core::mesh::{add, cross, dot, norm, normalize, scale, sub};
 use rayon::prelude::*;
 
+use crate::neighbourhood::{VertexCorners, vertex_normals};
+
 type Vec3 = [f64; 3];
 
 /// A symmetric 2×2 tensor `[[ku, kuv], [kuv, kv]]` in some tangent frame.
@@ -91,69 +93,6 @@ pub fn curvature(mesh: &Mesh) -> CurvatureField {
         field.dir_min.push(dmin);
     }
     field
-}
-
-/// The corners (`3f + j`) of every vertex, in face order: a counting sort, so that per-vertex
-/// sums can run in parallel and still add in a fixed order.
-struct VertexCorners {
-    offsets: Vec<u32>,
-    corners: Vec<u32>,
-}
-
-impl VertexCorners {
-    fn new(mesh: &Mesh) -> Self {
-        let mut offsets = vec![0u32; mesh.positions.len() + 1];
-        for face in &mesh.faces {
-            for &v in face {
-                offsets[v as usize + 1] += 1;
-            }
-        }
-        for i in 0..mesh.positions.len() {
-            offsets[i + 1] += offsets[i];
-        }
-        let mut cursor = offsets.clone();
-        let mut corners = vec![0u32; mesh.faces.len() * 3];
-        for (f, face) in mesh.faces.iter().enumerate() {
-            for (j, &v) in face.iter().enumerate() {
-                corners[cursor[v as usize] as usize] = (3 * f + j) as u32;
-                cursor[v as usize] += 1;
-            }
-        }
-        Self { offsets, corners }
-    }
-
-    fn of(&self, v: usize) -> &[u32] {
-        &self.corners[self.offsets[v] as usize..self.offsets[v + 1] as usize]
-    }
-}
-
-/// Unit vertex normals from Max's weights: each face adds its (area-scaled) normal divided by
-/// the squared lengths of the two edges at the corner. Faces with a zero-length edge add nothing.
-fn vertex_normals(mesh: &Mesh, corners: &VertexCorners) -> Vec<Vec3> {
-    let corner_weighted_normal = |c: u32| -> Vec3 {
-        let (f, j) = (c as usize / 3, c as usize % 3);
-        let p = mesh.triangle(f);
-        // The two edges at corner j.
-        let a = sub(p[(j + 1) % 3], p[j]);
-        let b = sub(p[(j + 2) % 3], p[j]);
-        let c = sub(p[(j + 2) % 3], p[(j + 1) % 3]);
-        let (la, lb) = (dot(a, a), dot(b, b));
-        if la == 0.0 || lb == 0.0 || dot(c, c) == 0.0 {
-            return [0.0; 3];
-        }
-        scale(cross(sub(p[1], p[0]), sub(p[2], p[0])), 1.0 / (la * lb))
-    };
-    (0..mesh.positions.len())
-        .into_par_iter()
-        .map(|v| {
-            normalize(
-                corners
-                    .of(v)
-                    .iter()
-                    .fold([0.0; 3], |acc, &c| add(acc, corner_weighted_normal(c))),
-            )
-        })
-        .collect()
 }
 
 /// Voronoi areas of the three corners of a triangle, restricted to the triangle; they sum to

@@ -1,0 +1,171 @@
+//! How the CLI runs the curvature and graph stages and names their artifacts: the parameter
+//! strings and digests that make each artifact's cache key, and loading "a mesh or the
+//! previous stage's artifact" for every command.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use morphoseg_core::artifact::{self, ArtifactKind, CurvatureArtifact, Digest};
+use morphoseg_core::maps::CurvatureMap;
+use morphoseg_curvature::{CurvatureMethod, CurvatureParams, DEFAULT_QUADRIC_RINGS};
+
+use crate::input::{Input, parse_input};
+
+/// `--method` values.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodName {
+    /// Rusinkiewicz 2004 (trimesh2): one ring, fast, exact on spheres; noise-sensitive.
+    #[default]
+    Rusinkiewicz,
+    /// Quadric fit over --rings rings (libigl-style): robust on noisy scans, slower.
+    Quadric,
+}
+
+/// Curvature options shared by every command that may compute curvature.
+#[derive(Clone, Copy, Debug, clap::Args)]
+pub struct CurvatureOptions {
+    /// Curvature estimator.
+    #[arg(long, value_enum, default_value_t = MethodName::Rusinkiewicz)]
+    pub method: MethodName,
+    /// Neighbourhood of the quadric fit, in edge rings.
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_QUADRIC_RINGS,
+          value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub rings: u32,
+}
+
+impl CurvatureOptions {
+    pub fn params(self) -> CurvatureParams {
+        CurvatureParams {
+            method: match self.method {
+                MethodName::Rusinkiewicz => CurvatureMethod::Rusinkiewicz,
+                MethodName::Quadric => CurvatureMethod::QuadricFit { rings: self.rings },
+            },
+        }
+    }
+
+    /// The method and the parameters it uses, e.g. `quadric rings=5` (rings mean nothing to
+    /// Rusinkiewicz, so they do not enter its key).
+    pub fn describe(self) -> String {
+        match self.method {
+            MethodName::Rusinkiewicz => "rusinkiewicz".to_owned(),
+            MethodName::Quadric => format!("quadric rings={}", self.rings),
+        }
+    }
+}
+
+/// The two halves of an artifact's cache key.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StageKey {
+    pub input: Digest,
+    pub params: Digest,
+}
+
+impl StageKey {
+    /// The key of the stage that consumes this one's output: its input digest covers everything
+    /// upstream.
+    pub fn then(self, params: &str) -> Self {
+        Self {
+            input: Digest::combine(&[self.input, self.params]),
+            params: Digest::of_bytes(params.as_bytes()),
+        }
+    }
+}
+
+/// True when `--method` or `--rings` was typed (not defaulted).
+pub fn curvature_options_given(matches: &clap::ArgMatches) -> bool {
+    ["method", "rings"]
+        .iter()
+        .any(|id| matches.value_source(id) == Some(clap::parser::ValueSource::CommandLine))
+}
+
+/// Parameter string of the load stage (which has none).
+pub const LOAD_PARAMS: &str = "morphoseg load v1";
+
+pub fn curvature_params(options: CurvatureOptions) -> String {
+    format!("morphoseg curvature v1 {}", options.describe())
+}
+
+pub fn graph_params(map: CurvatureMap) -> String {
+    format!("morphoseg graph v1 map={}", map.name())
+}
+
+/// A curvature field and its mesh, computed now or read from an artifact.
+pub struct Curvature {
+    pub artifact: CurvatureArtifact,
+    pub key: StageKey,
+    /// Reading and parsing the input.
+    pub load_time: Duration,
+    /// Estimating curvature (zero when read from an artifact).
+    pub compute_time: Duration,
+}
+
+/// Reads `path`: a curvature artifact is used as it is (then `options` must not ask for
+/// another method); a mesh file or mesh artifact gets its curvature computed with `options`.
+pub fn load_curvature(
+    path: &Path,
+    options: CurvatureOptions,
+    options_given: bool,
+    warn: impl Fn(&str),
+) -> Result<Curvature> {
+    let started = Instant::now();
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    if artifact::is_artifact(&bytes) {
+        let header = artifact::decode_header(&bytes)
+            .with_context(|| format!("{}: not a usable artifact", path.display()))?;
+        if header.kind == ArtifactKind::Curvature {
+            let (header, art) = artifact::decode::<CurvatureArtifact>(&bytes)
+                .with_context(|| format!("{}: not a usable curvature artifact", path.display()))?;
+            if options_given {
+                bail!(
+                    "{}: already holds curvature ({}); --method/--rings apply to meshes only",
+                    path.display(),
+                    art.method
+                );
+            }
+            return Ok(Curvature {
+                artifact: art,
+                key: StageKey {
+                    input: header.input_digest,
+                    params: header.params_digest,
+                },
+                load_time: started.elapsed(),
+                compute_time: Duration::ZERO,
+            });
+        }
+    }
+    let read_time = started.elapsed();
+    let input = parse_input(path, &bytes, read_time, warn)?;
+    let load_key = mesh_key(&bytes, &input);
+    drop(bytes);
+    let load_time = started.elapsed();
+    let computed = Instant::now();
+    let field = morphoseg_curvature::compute_curvature(&input.mesh, &options.params())
+        .with_context(|| format!("{}: curvature", path.display()))?;
+    Ok(Curvature {
+        key: load_key.then(&curvature_params(options)),
+        artifact: CurvatureArtifact {
+            mesh: input.mesh,
+            field,
+            method: options.describe(),
+        },
+        load_time,
+        compute_time: computed.elapsed(),
+    })
+}
+
+/// Key of a loaded mesh: the digest of its file (a mesh artifact keeps its own key).
+fn mesh_key(bytes: &[u8], input: &Input) -> StageKey {
+    if input.source.is_none()
+        && let Ok(header) = artifact::decode_header(bytes)
+    {
+        return StageKey {
+            input: header.input_digest,
+            params: header.params_digest,
+        };
+    }
+    StageKey {
+        input: Digest::of_bytes(bytes),
+        params: Digest::of_bytes(LOAD_PARAMS.as_bytes()),
+    }
+}
