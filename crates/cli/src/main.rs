@@ -47,6 +47,13 @@ enum Command {
     /// The dual graph (one node per face, one edge per interior mesh edge) weighted by a
     /// curvature map, as an artifact and/or `u v w` TSV.
     Graph(commands::graph::Args),
+    /// Component tree of a graph artifact, minima ranked by area, depth or volume, filtered to
+    /// N regions or by a threshold.
+    Tree(commands::tree::Args),
+    /// Watershed cut of a graph or filtered tree artifact: per-face region labels.
+    Watershed(commands::watershed::Args),
+    /// Tree, filter and watershed of any graph given as a `u v w` edge list; labels per vertex.
+    GraphWatershed(commands::graph_watershed::Args),
 }
 
 /// Options every command sees.
@@ -88,6 +95,9 @@ fn main() -> ExitCode {
         Command::Convert(args) => commands::convert::run(&args, global),
         Command::Curvature(args) => commands::curvature::run(&args, global, &sub_matches),
         Command::Graph(args) => commands::graph::run(&args, global, &sub_matches),
+        Command::Tree(args) => commands::tree::run(&args, global),
+        Command::Watershed(args) => commands::watershed::run(&args, global),
+        Command::GraphWatershed(args) => commands::graph_watershed::run(&args, global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

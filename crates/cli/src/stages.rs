@@ -169,3 +169,92 @@ fn mesh_key(bytes: &[u8], input: &Input) -> StageKey {
         params: Digest::of_bytes(LOAD_PARAMS.as_bytes()),
     }
 }
+
+/// `--attribute` values.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum AttributeName {
+    /// Basin area (face areas for a mesh, 1 per vertex for a plain graph).
+    Area,
+    /// Basin depth (dynamics): the level where it meets a deeper basin minus its own minimum.
+    Depth,
+    /// Volume of the lake the basin holds (area × depth, summed over nested components).
+    #[default]
+    Volume,
+}
+
+impl AttributeName {
+    pub fn attribute(self) -> morphoseg_comptree::Attribute {
+        match self {
+            Self::Area => morphoseg_comptree::Attribute::Area,
+            Self::Depth => morphoseg_comptree::Attribute::Depth,
+            Self::Volume => morphoseg_comptree::Attribute::Volume,
+        }
+    }
+}
+
+/// Filtering options shared by `tree` and `graph-watershed`.
+#[derive(Clone, Copy, Debug, clap::Args)]
+pub struct FilterOptions {
+    /// What ranks the minima.
+    #[arg(long, value_enum, default_value_t = AttributeName::Volume)]
+    pub attribute: AttributeName,
+    /// Keep the N most significant minima: exactly N regions (at least one per connected
+    /// component; all minima when there are fewer).
+    #[arg(long, value_name = "N", conflicts_with = "threshold",
+          value_parser = clap::value_parser!(u32).range(1..))]
+    pub regions: Option<u32>,
+    /// Keep the minima whose extinction value (of the attribute) is at least T.
+    #[arg(long, value_name = "T")]
+    pub threshold: Option<f64>,
+}
+
+impl FilterOptions {
+    pub fn params(self) -> morphoseg_comptree::TreeParams {
+        use morphoseg_comptree::Selection;
+        morphoseg_comptree::TreeParams {
+            attribute: self.attribute.attribute(),
+            selection: match (self.regions, self.threshold) {
+                (Some(n), _) => Selection::Regions(n),
+                (None, Some(t)) => Selection::Threshold(t),
+                (None, None) => Selection::All,
+            },
+        }
+    }
+
+    pub fn describe(self) -> String {
+        let selection = match (self.regions, self.threshold) {
+            (Some(n), _) => format!("regions={n}"),
+            (None, Some(t)) => format!("threshold={t:e}"),
+            (None, None) => "all".to_owned(),
+        };
+        format!(
+            "attribute={} {selection}",
+            self.attribute.attribute().name()
+        )
+    }
+
+    /// Warnings a user should see when the request could not be met exactly.
+    pub fn warnings(self, tree: &morphoseg_comptree::FilteredTree) -> Vec<String> {
+        let mut warnings = Vec::new();
+        if let Some(n) = self.regions {
+            let minima = tree.minima.len() as u32;
+            if n > minima {
+                warnings.push(format!(
+                    "--regions {n}: the map has only {minima} minima, so {minima} regions"
+                ));
+            } else if n < tree.kept {
+                warnings.push(format!(
+                    "--regions {n}: the graph has {} connected components, each keeps a region",
+                    tree.components
+                ));
+            }
+        }
+        warnings
+    }
+}
+
+pub fn tree_params(options: FilterOptions) -> String {
+    format!("morphoseg tree v1 {}", options.describe())
+}
+
+pub const WATERSHED_PARAMS: &str = "morphoseg watershed v1 msf";

@@ -339,3 +339,207 @@ fn graph_of_a_nonmanifold_mesh_fails_naming_the_edge() {
         "{stderr}"
     );
 }
+
+#[test]
+fn tree_and_watershed_give_exactly_the_requested_regions() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    // A bumpy closed surface with many curvature minima: the sample torus, jittered.
+    let mesh = dir.path().join("torus.obj");
+    let torus = morphoseg_core_torus_obj();
+    std::fs::write(&mesh, torus).unwrap();
+    let graph = morphoseg(&[
+        "graph",
+        mesh.to_str().unwrap(),
+        "-o",
+        &path("g.art"),
+        "--map",
+        "d",
+    ]);
+    assert!(
+        graph.status.success(),
+        "{}",
+        String::from_utf8_lossy(&graph.stderr)
+    );
+    let all = morphoseg(&[
+        "watershed",
+        &path("g.art"),
+        "-o",
+        &path("all.art"),
+        "--json",
+    ]);
+    assert!(
+        all.status.success(),
+        "{}",
+        String::from_utf8_lossy(&all.stderr)
+    );
+    let all: serde_json::Value = serde_json::from_slice(&all.stdout).unwrap();
+    let minima = all["regions"].as_u64().unwrap();
+    assert!(minima > 4, "{all}");
+    for attribute in ["area", "depth", "volume"] {
+        let tree = morphoseg(&[
+            "tree",
+            &path("g.art"),
+            "--attribute",
+            attribute,
+            "--regions",
+            "4",
+            "-o",
+            &path("t.art"),
+        ]);
+        assert!(
+            tree.status.success(),
+            "{}",
+            String::from_utf8_lossy(&tree.stderr)
+        );
+        let cut = morphoseg(&[
+            "watershed",
+            &path("t.art"),
+            "--export-seg",
+            &path("s.seg"),
+            "--json",
+        ]);
+        assert!(cut.status.success());
+        let summary: serde_json::Value = serde_json::from_slice(&cut.stdout).unwrap();
+        assert_eq!(summary["regions"], 4, "{attribute}");
+        assert_eq!(summary["minima_before_filtering"], minima);
+        let labels: Vec<u32> = std::fs::read_to_string(path("s.seg"))
+            .unwrap()
+            .lines()
+            .map(|l| l.parse().unwrap())
+            .collect();
+        assert_eq!(labels.len() as u64, all["vertices"].as_u64().unwrap());
+        assert_eq!(labels[0], 0);
+        assert_eq!(*labels.iter().max().unwrap(), 3);
+    }
+    // More regions than minima: all of them, with a warning.
+    let many = morphoseg(&[
+        "tree",
+        &path("g.art"),
+        "--regions",
+        "100000",
+        "-o",
+        &path("t.art"),
+    ]);
+    assert!(many.status.success());
+    assert!(String::from_utf8_lossy(&many.stderr).contains("only"));
+    // A mesh is not a graph artifact.
+    let wrong = morphoseg(&["tree", mesh.to_str().unwrap(), "-o", &path("t.art")]);
+    assert_eq!(wrong.status.code(), Some(1));
+}
+
+/// A small torus as OBJ text (a closed surface whose curvature map has several minima).
+fn morphoseg_core_torus_obj() -> String {
+    use std::fmt::Write;
+    let (rings, sides) = (24u32, 12u32);
+    let mut text = String::new();
+    for i in 0..rings {
+        for j in 0..sides {
+            let u = std::f64::consts::TAU * f64::from(i) / f64::from(rings);
+            let v = std::f64::consts::TAU * f64::from(j) / f64::from(sides);
+            // A wavy tube radius gives minima of curvature along the ring.
+            let r = 0.4 + 0.08 * (3.0 * u).sin();
+            let rho = 1.0 + r * v.cos();
+            writeln!(
+                text,
+                "v {} {} {}",
+                rho * u.cos(),
+                rho * u.sin(),
+                r * v.sin()
+            )
+            .unwrap();
+        }
+    }
+    for i in 0..rings {
+        for j in 0..sides {
+            let a = i * sides + j + 1;
+            let b = i * sides + (j + 1) % sides + 1;
+            let c = ((i + 1) % rings) * sides + j + 1;
+            let d = ((i + 1) % rings) * sides + (j + 1) % sides + 1;
+            writeln!(text, "f {a} {b} {d}\nf {a} {d} {c}").unwrap();
+        }
+    }
+    text
+}
+
+#[test]
+fn graph_watershed_on_an_edge_list() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    // Two components: a path 0–1–2–3 with minima at both ends, and the edge 4–5.
+    std::fs::write(
+        path("e.tsv"),
+        "# u v w\n0 1 0\n1 2 5 # ridge\n2 3 1\n\n4\t5 2\n",
+    )
+    .unwrap();
+    let (edges, labels, report) = (path("e.tsv"), path("l.txt"), path("r.json"));
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "graph-watershed",
+            &edges,
+            "--labels",
+            &labels,
+            "--report",
+            &report,
+        ];
+        args.extend_from_slice(extra);
+        morphoseg(&args)
+    };
+    let out = run(&[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        std::fs::read_to_string(path("l.txt")).unwrap(),
+        "0\n0\n1\n1\n2\n2\n"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path("r.json")).unwrap()).unwrap();
+    assert_eq!(report["regions"], 3);
+    for stage in ["read", "tree", "watershed", "write", "total"] {
+        assert!(
+            report["timings_ms"][stage].as_f64().unwrap() >= 0.0,
+            "{stage}"
+        );
+    }
+    // One region asked, two components: one per component, with a warning.
+    let out = run(&["--regions", "1", "--attribute", "depth"]);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("connected components"));
+    assert_eq!(
+        std::fs::read_to_string(path("l.txt")).unwrap(),
+        "0\n0\n0\n0\n1\n1\n"
+    );
+    // An isolated vertex (--vertices 7) is a region of its own.
+    let out = run(&["--vertices", "7"]);
+    assert!(out.status.success());
+    assert!(
+        std::fs::read_to_string(path("l.txt"))
+            .unwrap()
+            .ends_with("2\n2\n3\n")
+    );
+
+    for (text, needle) in [
+        ("0 1 1\n0 1\n", "line 2"),
+        ("0 1 1\n1 9 1\n", "line 2: vertex 9"),
+        ("0 1 nan\n", "line 1: weight NaN"),
+        ("0 1 inf\n", "line 1: weight inf"),
+        ("2 2 1\n", "line 1: self-loop"),
+        ("", "no edges"),
+    ] {
+        std::fs::write(path("e.tsv"), text).unwrap();
+        let out = run(if text.contains('9') {
+            &["--vertices", "5"]
+        } else {
+            &[]
+        });
+        assert_eq!(out.status.code(), Some(1), "{text:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            stderr.contains("e.tsv") && stderr.contains(needle),
+            "{text:?}: {stderr}"
+        );
+    }
+}

@@ -346,6 +346,71 @@ impl Artifact for DualGraph {
     }
 }
 
+/// What the component-tree stage writes: the graph, its tree, and the filtered map F′ whose
+/// watershed has exactly the kept minima.
+#[derive(Clone, Debug, Default, PartialEq, wincode::SchemaWrite, wincode::SchemaRead)]
+pub struct TreeArtifact {
+    /// The graph the tree was built on (weights F).
+    pub graph: crate::graph::EdgeWeightedGraph,
+    /// #V weight of each graph vertex in area and volume attributes (face areas for a mesh).
+    pub vertex_areas: Vec<f64>,
+    /// The component tree (min-tree) of F.
+    pub tree: crate::tree::ComponentTree,
+    /// The attribute minima were ranked by (`area`, `depth`, `volume`).
+    pub attribute: String,
+    /// Minima of F.
+    pub minima: u32,
+    /// Minima kept by the filter (the regions of the watershed of F′).
+    pub kept_minima: u32,
+    /// #E filtered map F′: unchanged inside kept branches, raised to the parent's level in
+    /// removed branches, +∞ off the minimum spanning forest.
+    pub filtered_weights: Vec<f64>,
+}
+
+impl Artifact for TreeArtifact {
+    const KIND: ArtifactKind = ArtifactKind::ComponentTree;
+
+    fn validate(&self) -> Result<(), InvariantError> {
+        self.graph.validate()?;
+        self.tree.validate()?;
+        let (v, e) = (self.graph.vertex_count as usize, self.graph.edges.len());
+        for (what, expected, found) in [
+            ("vertex_areas", v, self.vertex_areas.len()),
+            ("filtered_weights", e, self.filtered_weights.len()),
+            ("tree leaves", v, self.tree.leaf_count as usize),
+        ] {
+            if expected != found {
+                return Err(InvariantError::LengthMismatch {
+                    what,
+                    expected,
+                    found,
+                });
+            }
+        }
+        if self.filtered_weights.iter().any(|w| w.is_nan()) {
+            return Err(InvariantError::Other("filtered map has a NaN".into()));
+        }
+        Ok(())
+    }
+}
+
+/// What the watershed stage writes: one region per vertex of the graph (face of the mesh).
+#[derive(Clone, Debug, Default, PartialEq, wincode::SchemaWrite, wincode::SchemaRead)]
+pub struct SegmentationArtifact {
+    /// The regions.
+    pub segmentation: crate::tree::Segmentation,
+    /// Minima of the map the watershed was computed on (before any filtering, when known).
+    pub minima_before_filtering: u32,
+}
+
+impl Artifact for SegmentationArtifact {
+    const KIND: ArtifactKind = ArtifactKind::Segmentation;
+
+    fn validate(&self) -> Result<(), InvariantError> {
+        self.segmentation.validate()
+    }
+}
+
 fn producer() -> [u8; 32] {
     let text = concat!("morphoseg-core ", env!("CARGO_PKG_VERSION"));
     let mut field = [0u8; 32];

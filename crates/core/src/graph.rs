@@ -172,9 +172,104 @@ impl EdgeWeightedGraph {
     }
 }
 
+/// A key whose unsigned order is the total order of `f64` (`-∞ < … < -0 < +0 < … < +∞`).
+#[must_use]
+pub fn sortable_bits(weight: f64) -> u64 {
+    let bits = weight.to_bits();
+    if bits >> 63 == 1 {
+        !bits
+    } else {
+        bits | 1 << 63
+    }
+}
+
+/// Edge ids by increasing weight, ties by increasing id: the order of every Kruskal-style pass
+/// (component tree, minimum spanning forest), and Higra's (`stable_sort`). The keys are unique
+/// (weight bits, id) pairs, so an unstable parallel sort gives this one order on any number of
+/// threads. Edges at +∞ (off the spanning forest of a filtered map) go last in id order
+/// without being sorted, which is where the sort would put them.
+///
+/// Measured on the 1,966,080-edge benchmark graph (2 cores): this parallel comparison sort
+/// 56 ms; a 16-bit LSD radix sort 40 % slower (its scatter misses the cache); a bucket sort by
+/// value range with parallel per-bucket sorts 66 ms (its histogram and scatter are serial).
+#[must_use]
+pub fn sorted_edge_order(weights: &[f64]) -> Vec<u32> {
+    let mut keyed: Vec<(u64, u32)> = weights
+        .par_iter()
+        .with_min_len(1 << 14)
+        .enumerate()
+        .filter(|&(_, &w)| w != f64::INFINITY)
+        .map(|(e, &w)| (sortable_bits(w), e as u32))
+        .collect();
+    keyed.par_sort_unstable();
+    let mut order: Vec<u32> = keyed
+        .into_par_iter()
+        .with_min_len(1 << 14)
+        .map(|(_, e)| e)
+        .collect();
+    if order.len() < weights.len() {
+        order.extend(
+            weights
+                .iter()
+                .enumerate()
+                .filter(|&(_, &w)| w == f64::INFINITY)
+                .map(|(e, _)| e as u32),
+        );
+    }
+    order
+}
+
 #[cfg(test)]
 mod tests {
-    use super::{EdgeWeightedGraph, GraphError};
+    use super::{EdgeWeightedGraph, GraphError, sorted_edge_order};
+
+    #[test]
+    fn order_equals_a_plain_stable_sort() {
+        // Clustered values, duplicates, a wide range and negative zero.
+        let mut state = 7u64;
+        let weights: Vec<f64> = (0..20_000)
+            .map(|i| {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1);
+                let r = (state >> 11) as f64 / (1u64 << 53) as f64;
+                match i % 4 {
+                    0 => (r * 8.0).floor(),
+                    1 => r * 1e-9,
+                    2 => -r * 1e6,
+                    _ => {
+                        if i % 8 == 3 {
+                            -0.0
+                        } else {
+                            r
+                        }
+                    }
+                }
+            })
+            .collect();
+        let mut expected: Vec<u32> = (0..weights.len() as u32).collect();
+        expected.sort_by(|&a, &b| {
+            weights[a as usize]
+                .total_cmp(&weights[b as usize])
+                .then(a.cmp(&b))
+        });
+        assert_eq!(sorted_edge_order(&weights), expected);
+    }
+
+    #[test]
+    fn edge_order_is_by_weight_then_id() {
+        let weights = [
+            2.0,
+            -1.0,
+            f64::INFINITY,
+            2.0,
+            f64::INFINITY,
+            -0.0,
+            0.0,
+            -3.5,
+        ];
+        assert_eq!(sorted_edge_order(&weights), vec![7, 1, 5, 6, 0, 3, 2, 4]);
+    }
 
     #[test]
     fn path_graph_adjacency() {

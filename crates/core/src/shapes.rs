@@ -159,6 +159,47 @@ pub fn jittered_cylinder(
     Mesh { positions, faces }
 }
 
+/// The benchmark graph of `guides/watershed-and-trees.md` §6: the dual graph of
+/// `icosphere(subdivisions)` (mesh edges sorted by `(min, max)`, source the smaller face) with
+/// weights `sin 3x + cos 4y + sin 5z + amplitude·noise(e)` at the mesh edge's midpoint, `noise`
+/// the SplitMix64 finaliser of `seed + e + 0x9E3779B97F4A7C15` scaled to [0, 1). Subdivision 8
+/// gives 1,310,720 vertices and 1,966,080 edges; Higra's timings in the guide are on this graph.
+#[must_use]
+pub fn benchmark_dual_graph(
+    subdivisions: u32,
+    amplitude: f64,
+    seed: u64,
+) -> crate::graph::EdgeWeightedGraph {
+    let mesh = icosphere(subdivisions);
+    let table = crate::topology::EdgeTable::new(&mesh);
+    let mut edges = Vec::with_capacity(table.len());
+    let mut weights = Vec::with_capacity(table.len());
+    for e in 0..table.len() {
+        let sides = table.sides(e);
+        if sides.len() != 2 {
+            continue;
+        }
+        let (f, g) = (sides[0] / 3, sides[1] / 3);
+        let [a, b] = table.edges[e];
+        let (p, q) = (mesh.positions[a as usize], mesh.positions[b as usize]);
+        let (x, y, z) = (
+            0.5 * (p[0] + q[0]),
+            0.5 * (p[1] + q[1]),
+            0.5 * (p[2] + q[2]),
+        );
+        let index = edges.len() as u64;
+        let mut h = seed.wrapping_add(index).wrapping_add(0x9E37_79B9_7F4A_7C15);
+        h = (h ^ (h >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        h = (h ^ (h >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        h ^= h >> 31;
+        let noise = (h >> 11) as f64 / (1u64 << 53) as f64;
+        edges.push([f.min(g), f.max(g)]);
+        weights.push((3.0 * x).sin() + (4.0 * y).cos() + (5.0 * z).sin() + amplitude * noise);
+    }
+    crate::graph::EdgeWeightedGraph::from_edges(mesh.faces.len() as u32, edges, weights)
+        .unwrap_or_default()
+}
+
 /// Uniform values in [−1, 1) from SplitMix64: small, deterministic, good enough for test
 /// geometry.
 fn splitmix_uniform(seed: u64) -> impl FnMut() -> f64 {

@@ -3,4 +3,7 @@
 pub mod convert;
 pub mod curvature;
 pub mod graph;
+pub mod graph_watershed;
 pub mod info;
+pub mod tree;
+pub mod watershed;

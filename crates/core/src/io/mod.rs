@@ -10,6 +10,7 @@
 //! This module is the only place (with [`crate::artifact`]) that touches the file system.
 
 mod builder;
+pub mod edge_list;
 mod error;
 mod obj;
 mod off;
@@ -26,6 +27,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use serde::Serialize;
 
+pub use edge_list::{EdgeListError, EdgeListErrorKind, parse_edge_list, read_edge_list};
 pub use error::{FormatError, FormatResult, Location, MeshIoError};
 pub use seg::{parse_seg, read_seg, write_seg};
 

@@ -219,7 +219,6 @@ fn fit_vertex(mesh: &Mesh, normals: &[Vec3], points: &[u32], offsets: &mut Vec<V
 
 /// Solves the symmetric positive definite 5×5 system given by its upper triangle; `None` when
 /// it is singular to working precision (a degenerate neighbourhood).
-#[allow(clippy::needless_range_loop)] // textbook index form of the factorisation
 fn solve_cholesky(upper: [[f64; 5]; 5], rhs: [f64; 5]) -> Option<[f64; 5]> {
     let mut l = [[0.0f64; 5]; 5];
     let trace: f64 = (0..5).map(|i| upper[i][i]).sum();

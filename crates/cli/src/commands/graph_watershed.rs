@@ -1,0 +1,140 @@
+//! `morphoseg graph-watershed`: the whole tree + filter + watershed pipeline on any graph given
+//! as an edge list.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use morphoseg_core::io::{read_edge_list, write_atomically};
+use morphoseg_watershed::{Algorithm, watershed_cut};
+use serde::Serialize;
+
+use crate::Global;
+use crate::commands::tree::ms;
+use crate::stages::FilterOptions;
+
+/// Arguments of `morphoseg graph-watershed`.
+#[derive(Debug, clap::Args)]
+#[command(after_long_help = "\
+EDGES has one edge per line: `u v w` (0-based vertex ids, a finite weight), separated by
+spaces or tabs; `#` starts a comment. Parallel edges are allowed, self-loops are not. Without
+--regions or --threshold every minimum of the map is a region (the plain watershed cut); with
+them, the component tree keeps the most significant minima by --attribute (vertex area 1) and
+the cut has exactly that many regions. Every connected component is at least one region.
+
+OUT gets one label per vertex per line (0..k-1, numbered by first vertex). The report
+(--report) is JSON with the counts and `timings_ms` per stage.")]
+pub struct Args {
+    /// Edge list (`u v w` per line).
+    edges: PathBuf,
+    /// Number of vertices (default: largest id + 1).
+    #[arg(long, value_name = "N")]
+    vertices: Option<u32>,
+    #[command(flatten)]
+    filter: FilterOptions,
+    /// Write one label per vertex here.
+    #[arg(long, value_name = "OUT")]
+    labels: PathBuf,
+    /// Write a JSON report here.
+    #[arg(long, value_name = "R")]
+    report: Option<PathBuf>,
+    /// Write the component tree here: one `parent altitude` line per node (leaves first, root
+    /// last and its own parent).
+    #[arg(long, value_name = "FILE")]
+    export_tree: Option<PathBuf>,
+}
+
+#[derive(Serialize)]
+struct Report {
+    vertices: u32,
+    edges: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    components: Option<u32>,
+    minima: usize,
+    regions: u32,
+    attribute: &'static str,
+    requested_regions: Option<u32>,
+    threshold: Option<f64>,
+    timings_ms: Timings,
+}
+
+#[derive(Serialize)]
+struct Timings {
+    read: f64,
+    tree: f64,
+    watershed: f64,
+    write: f64,
+    total: f64,
+}
+
+pub fn run(args: &Args, global: Global) -> Result<()> {
+    let started = Instant::now();
+    let graph = read_edge_list(&args.edges, args.vertices)?;
+    let read = started.elapsed();
+    let filtering = args.filter.regions.is_some() || args.filter.threshold.is_some();
+    let tree_started = Instant::now();
+    let tree = if filtering || args.export_tree.is_some() {
+        let params = args.filter.params();
+        let tree = morphoseg_comptree::component_tree(&graph, None, &params)
+            .with_context(|| format!("{}: component tree", args.edges.display()))?;
+        for warning in args.filter.warnings(&tree) {
+            global.warn(&warning);
+        }
+        Some(tree)
+    } else {
+        None
+    };
+    let tree_time = tree_started.elapsed();
+    let cut_started = Instant::now();
+    let weights = match (&tree, filtering) {
+        (Some(tree), true) => &tree.filtered_weights,
+        _ => &graph.weights,
+    };
+    let cut = watershed_cut(&graph, weights, Algorithm::SpanningForest)
+        .with_context(|| format!("{}: watershed", args.edges.display()))?;
+    let cut_time = cut_started.elapsed();
+    let write_started = Instant::now();
+    write_atomically(&args.labels, |w| {
+        for label in &cut.segmentation.labels {
+            writeln!(w, "{label}")?;
+        }
+        Ok(())
+    })
+    .with_context(|| format!("cannot write {}", args.labels.display()))?;
+    if let (Some(path), Some(tree)) = (&args.export_tree, &tree) {
+        write_atomically(path, |w| {
+            for (parent, altitude) in tree.tree.parents.iter().zip(&tree.tree.altitudes) {
+                writeln!(w, "{parent} {altitude}")?;
+            }
+            Ok(())
+        })
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    let minima = tree
+        .as_ref()
+        .map_or(cut.minima as usize, |t| t.minima.len());
+    let report = Report {
+        vertices: graph.vertex_count,
+        edges: graph.edges.len(),
+        components: tree.as_ref().map(|t| t.components),
+        minima,
+        regions: cut.segmentation.region_count,
+        attribute: args.filter.attribute.attribute().name(),
+        requested_regions: args.filter.regions,
+        threshold: args.filter.threshold,
+        timings_ms: Timings {
+            read: ms(read),
+            tree: ms(tree_time),
+            watershed: ms(cut_time),
+            write: ms(write_started.elapsed()),
+            total: ms(started.elapsed()),
+        },
+    };
+    if let Some(path) = &args.report {
+        let text = serde_json::to_string_pretty(&report)?;
+        write_atomically(path, |w| writeln!(w, "{text}"))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(())
+}

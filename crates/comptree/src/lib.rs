@@ -1,0 +1,137 @@
+//! Component trees of edge-weighted graphs: the min-tree of the edge map built by Kruskal and
+//! union-find, node attributes, extinction values of the minima, and filtering that keeps the
+//! N most significant minima (or those above a threshold).
+//!
+//! The tree is the canonical (quasi-flat-zone) hierarchy of Najman–Couprie / "Playing with
+//! Kruskal": [`binary_partition_tree`] merges components along the edges in increasing weight
+//! order (ties by edge id, as Higra's stable sort), recording one node per minimum-spanning-tree
+//! edge; [`canonical_tree`] then removes every node at the same level as its parent, so a node
+//! is a connected component of a level set of the edge map. Filtering returns the filtered map
+//! F′ whose watershed has exactly the kept minima.
+//!
+//! Works on any `core` [`EdgeWeightedGraph`], not only dual graphs of meshes. A pure function:
+//! no IO, no printing, no other stage crate.
+
+mod attributes;
+mod bpt;
+mod filter;
+
+pub use attributes::{area, extinction_values, height, volume};
+pub use bpt::{BinaryPartitionTree, binary_partition_tree, canonical_tree};
+pub use filter::{FilteredTree, filter_minima};
+
+use morphoseg_core::graph::EdgeWeightedGraph;
+
+/// What ranks the minima.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Attribute {
+    /// Area of the basin when it meets a more significant one (sum of vertex areas).
+    Area,
+    /// Depth (dynamics): the level where the basin meets a deeper one minus its minimum's level.
+    Depth,
+    /// Volume of the lake the basin holds when it meets a more significant one (Higra's
+    /// `attribute_volume`: area × height, summed over the nested components).
+    #[default]
+    Volume,
+}
+
+impl Attribute {
+    /// Every attribute, in a fixed order.
+    pub const ALL: [Self; 3] = [Self::Area, Self::Depth, Self::Volume];
+
+    /// The attribute's name on the command line.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Area => "area",
+            Self::Depth => "depth",
+            Self::Volume => "volume",
+        }
+    }
+}
+
+/// Which minima survive the filter.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Selection {
+    /// Every minimum.
+    #[default]
+    All,
+    /// The `n` most significant minima (at least one per connected component of the graph).
+    Regions(u32),
+    /// The minima whose extinction value is at least this (at least one per component).
+    Threshold(f64),
+}
+
+/// Parameters of [`component_tree`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TreeParams {
+    /// What ranks the minima.
+    pub attribute: Attribute,
+    /// Which minima survive.
+    pub selection: Selection,
+}
+
+/// Why a tree cannot be built.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TreeError {
+    /// The graph breaks an invariant.
+    #[error("invalid graph: {0}")]
+    InvalidGraph(#[from] morphoseg_core::InvariantError),
+    /// Vertex areas do not match the graph.
+    #[error("{found} vertex areas for {expected} vertices")]
+    AreaMismatch {
+        /// Graph vertices.
+        expected: usize,
+        /// Areas given.
+        found: usize,
+    },
+    /// A vertex area is negative, NaN or infinite.
+    #[error("vertex {vertex}: area {area} must be finite and non-negative")]
+    InvalidArea {
+        /// Offending vertex.
+        vertex: usize,
+        /// Its area.
+        area: f64,
+    },
+    /// A threshold is NaN.
+    #[error("the attribute threshold must be a number")]
+    InvalidThreshold,
+}
+
+/// Builds the component tree of `graph`, ranks its minima by `params.attribute` (vertex
+/// weights `vertex_areas`, or 1 per vertex) and applies `params.selection`.
+pub fn component_tree(
+    graph: &EdgeWeightedGraph,
+    vertex_areas: Option<&[f64]>,
+    params: &TreeParams,
+) -> Result<FilteredTree, TreeError> {
+    if let Some(areas) = vertex_areas {
+        if areas.len() != graph.vertex_count as usize {
+            return Err(TreeError::AreaMismatch {
+                expected: graph.vertex_count as usize,
+                found: areas.len(),
+            });
+        }
+        if let Some(vertex) = areas.iter().position(|a| !(a.is_finite() && *a >= 0.0)) {
+            return Err(TreeError::InvalidArea {
+                vertex,
+                area: areas[vertex],
+            });
+        }
+    }
+    if let Selection::Threshold(t) = params.selection
+        && t.is_nan()
+    {
+        return Err(TreeError::InvalidThreshold);
+    }
+    let bpt = binary_partition_tree(graph);
+    let (tree, node_of_bpt) = canonical_tree(&bpt);
+    Ok(filter_minima(
+        graph,
+        &bpt,
+        tree,
+        &node_of_bpt,
+        vertex_areas,
+        params,
+    ))
+}
