@@ -117,16 +117,14 @@ pub fn extinction_values(
     if n == 0 {
         return (minima, Vec::new());
     }
-    let areas = area(tree, vertex_areas);
-    let strength: Vec<f64> = match attribute {
-        Attribute::Area => areas,
-        Attribute::Volume => volume(tree, &areas),
+    let (strength, deepest) = match attribute {
+        Attribute::Area => (area(tree, vertex_areas), Vec::new()),
+        Attribute::Volume => (volume(tree, &area(tree, vertex_areas)), Vec::new()),
         // Deeper is stronger: compare the negated level of the deepest minimum.
-        Attribute::Depth => deepest_minimum_level(tree).iter().map(|d| -d).collect(),
-    };
-    let deepest = match attribute {
-        Attribute::Depth => deepest_minimum_level(tree),
-        _ => Vec::new(),
+        Attribute::Depth => {
+            let deepest = deepest_minimum_level(tree);
+            (deepest.iter().map(|d| -d).collect(), deepest)
+        }
     };
     // Which minimum each node's branch carries (index into `minima`), and the strongest child
     // branch seen so far at each node.

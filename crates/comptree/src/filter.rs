@@ -1,6 +1,6 @@
 //! Keeping the most significant minima and the filtered map F′.
 
-use morphoseg_core::graph::EdgeWeightedGraph;
+use morphoseg_core::graph::{EdgeWeightedGraph, sortable_bits};
 use morphoseg_core::tree::ComponentTree;
 
 use crate::attributes::extinction_values;
@@ -40,14 +40,19 @@ pub fn filter_minima(
     params: &TreeParams,
 ) -> FilteredTree {
     let (minima, extinction) = extinction_values(&tree, vertex_areas, params.attribute);
-    let mut ranked: Vec<usize> = (0..minima.len()).collect();
-    ranked.sort_by(|&a, &b| {
-        extinction[b]
-            .total_cmp(&extinction[a])
-            .then(minima[a].cmp(&minima[b]))
-    });
-    let minima: Vec<u32> = ranked.iter().map(|&i| minima[i]).collect();
-    let extinction: Vec<f64> = ranked.iter().map(|&i| extinction[i]).collect();
+    // Sort packed (descending extinction, node) keys: unique, so the order is total.
+    let mut ranked: Vec<(u64, u32, u32)> = minima
+        .iter()
+        .zip(&extinction)
+        .enumerate()
+        .map(|(i, (&m, &e))| (!sortable_bits(e), m, i as u32))
+        .collect();
+    ranked.sort_unstable();
+    let minima: Vec<u32> = ranked.iter().map(|&(_, m, _)| m).collect();
+    let extinction: Vec<f64> = ranked
+        .iter()
+        .map(|&(_, _, i)| extinction[i as usize])
+        .collect();
     let never_extinct = extinction.iter().filter(|e| **e == f64::INFINITY).count();
     let kept = match params.selection {
         Selection::All => minima.len(),

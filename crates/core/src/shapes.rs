@@ -159,10 +159,55 @@ pub fn jittered_cylinder(
     Mesh { positions, faces }
 }
 
+/// [`icosphere`] numbered as in `guides/watershed-and-trees.md` §6 (the mesh Higra was timed
+/// on): each subdivision numbers the new vertices by their sorted edge key `min·V + max`, and
+/// writes the new faces in four blocks over all old faces — corner 0's, corner 1's, corner 2's,
+/// then the middle triangles — so neighbouring faces end up far apart in memory.
+#[must_use]
+pub fn benchmark_icosphere(subdivisions: u32) -> Mesh {
+    let mut mesh = icosphere(0);
+    for _ in 0..subdivisions {
+        let n = mesh.positions.len() as u64;
+        let key = |a: u32, b: u32| u64::from(a.min(b)) * n + u64::from(a.max(b));
+        let mut keys: Vec<u64> = (0..3)
+            .flat_map(|j| mesh.faces.iter().map(move |f| (f[j], f[(j + 1) % 3])))
+            .map(|(a, b)| key(a, b))
+            .collect();
+        keys.sort_unstable();
+        keys.dedup();
+        let midpoint = |a: u32, b: u32| -> u32 {
+            let rank = keys.binary_search(&key(a, b)).unwrap_or_default();
+            (n as usize + rank) as u32
+        };
+        for &k in &keys {
+            let (a, b) = ((k / n) as usize, (k % n) as usize);
+            let (pa, pb) = (mesh.positions[a], mesh.positions[b]);
+            mesh.positions
+                .push(normalized([pa[0] + pb[0], pa[1] + pb[1], pa[2] + pb[2]]));
+        }
+        let old = std::mem::take(&mut mesh.faces);
+        let mids: Vec<[u32; 3]> = old
+            .iter()
+            .map(|&[a, b, c]| [midpoint(a, b), midpoint(b, c), midpoint(c, a)])
+            .collect();
+        let corner = |j: usize| {
+            old.iter().zip(&mids).map(move |(f, m)| match j {
+                0 => [f[0], m[0], m[2]],
+                1 => [f[1], m[1], m[0]],
+                2 => [f[2], m[2], m[1]],
+                _ => [m[0], m[1], m[2]],
+            })
+        };
+        mesh.faces = (0..4).flat_map(corner).collect();
+    }
+    mesh
+}
+
 /// The benchmark graph of `guides/watershed-and-trees.md` §6: the dual graph of
 /// `icosphere(subdivisions)` (mesh edges sorted by `(min, max)`, source the smaller face) with
 /// weights `sin 3x + cos 4y + sin 5z + amplitude·noise(e)` at the mesh edge's midpoint, `noise`
-/// the SplitMix64 finaliser of `seed + e + 0x9E3779B97F4A7C15` scaled to [0, 1). Subdivision 8
+/// the SplitMix64 finaliser of `seed + e + 0x9E3779B97F4A7C15` scaled to [0, 1), on
+/// [`benchmark_icosphere`]. Subdivision 8
 /// gives 1,310,720 vertices and 1,966,080 edges; Higra's timings in the guide are on this graph.
 #[must_use]
 pub fn benchmark_dual_graph(
@@ -170,7 +215,7 @@ pub fn benchmark_dual_graph(
     amplitude: f64,
     seed: u64,
 ) -> crate::graph::EdgeWeightedGraph {
-    let mesh = icosphere(subdivisions);
+    let mesh = benchmark_icosphere(subdivisions);
     let table = crate::topology::EdgeTable::new(&mesh);
     let mut edges = Vec::with_capacity(table.len());
     let mut weights = Vec::with_capacity(table.len());
@@ -216,4 +261,26 @@ fn splitmix_uniform(seed: u64) -> impl FnMut() -> f64 {
 fn normalized(p: [f64; 3]) -> [f64; 3] {
     let n = crate::mesh::norm(p);
     p.map(|c| c / n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::benchmark_dual_graph;
+
+    /// The first dual edges of the 2-subdivision benchmark graph as numpy builds them from the
+    /// guide's description (`tools/bench_watershed.py`): same numbering, same weights.
+    #[test]
+    fn benchmark_graph_matches_the_numpy_construction() {
+        let g = benchmark_dual_graph(2, 0.1, 12345);
+        assert_eq!((g.vertex_count, g.edges.len()), (320, 480));
+        assert_eq!(&g.edges[..4], &[[1, 2], [0, 1], [2, 3], [3, 4]]);
+        for (w, expected) in g.weights.iter().zip([
+            -1.803_518_679_492_867,
+            -1.266_571_786_219_518_7,
+            -2.524_094_076_435_119,
+            -2.302_916_645_804_804_5,
+        ]) {
+            assert!((w - expected).abs() < 1e-15, "{w} vs {expected}");
+        }
+    }
 }
