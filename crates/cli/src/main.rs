@@ -6,6 +6,8 @@
 
 mod commands;
 mod input;
+mod pipeline;
+mod progress;
 mod stages;
 
 use std::process::ExitCode;
@@ -54,6 +56,17 @@ enum Command {
     Watershed(commands::watershed::Args),
     /// Tree, filter and watershed of any graph given as a `u v w` edge list; labels per vertex.
     GraphWatershed(commands::graph_watershed::Args),
+    /// The whole pipeline: a mesh in, regions out (coloured mesh, .seg, JSON report), with an
+    /// optional stage cache.
+    Segment(commands::segment::Args),
+    /// Segment every model of a Princeton Segmentation Benchmark folder and score it against
+    /// the human segmentations (Rand Index, Hamming, Cut Discrepancy, GCE, LCE).
+    Psb(commands::psb::Args),
+    /// A segmentation against human ones: Cut Discrepancy, Hamming (Rm, Rf), Rand Index, GCE,
+    /// LCE as the Princeton benchmark computes them.
+    Eval(commands::eval::Args),
+    /// A PNG of a mesh and its regions from several sides, drawn in software.
+    Render(commands::render::Args),
 }
 
 /// Options every command sees.
@@ -98,6 +111,10 @@ fn main() -> ExitCode {
         Command::Tree(args) => commands::tree::run(&args, global),
         Command::Watershed(args) => commands::watershed::run(&args, global),
         Command::GraphWatershed(args) => commands::graph_watershed::run(&args, global),
+        Command::Segment(args) => commands::segment::run(&args, global),
+        Command::Psb(args) => commands::psb::run(&args, global),
+        Command::Eval(args) => commands::eval::run(&args, global),
+        Command::Render(args) => commands::render::run(&args, global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -148,6 +148,7 @@ pub fn load_curvature(
             mesh: input.mesh,
             field,
             method: options.describe(),
+            polygon_of_face: input.polygon_of_face,
         },
         load_time,
         compute_time: computed.elapsed(),

@@ -543,3 +543,307 @@ fn graph_watershed_on_an_edge_list() {
         );
     }
 }
+
+#[test]
+fn segment_writes_every_output_and_caches_its_stages() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    let mesh = dir.path().join("torus.obj");
+    std::fs::write(&mesh, morphoseg_core_torus_obj()).unwrap();
+    let mesh = mesh.to_str().unwrap().to_owned();
+    let segment = |extra: &[&str]| {
+        let mut args = vec!["segment", mesh.as_str(), "--regions", "3"];
+        args.extend_from_slice(extra);
+        morphoseg(&args)
+    };
+    let out = segment(&[
+        "-o",
+        &path("out.ply"),
+        "--seg",
+        &path("out.seg"),
+        "--report",
+        &path("r.json"),
+        "--png",
+        &path("out.png"),
+        "--size",
+        "400x120",
+        "--work",
+        &path("work"),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path("r.json")).unwrap()).unwrap();
+    assert_eq!(report["regions"], 3);
+    assert_eq!(report["region_stats"].as_array().unwrap().len(), 3);
+    assert_eq!(report["cached_stages"].as_array().unwrap().len(), 0);
+    for stage in [
+        "load",
+        "curvature",
+        "graph",
+        "tree",
+        "watershed",
+        "write",
+        "total",
+    ] {
+        assert!(report["timings_ms"][stage].is_number(), "{stage}");
+    }
+    let faces: u64 = report["faces"].as_u64().unwrap();
+    let total: u64 = report["region_stats"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["faces"].as_u64().unwrap())
+        .sum();
+    assert_eq!(total, faces);
+    let seg = std::fs::read_to_string(path("out.seg")).unwrap();
+    assert_eq!(seg.lines().count() as u64, faces);
+    // The PLY carries the labels, and reads back with the same face count.
+    let info = info_json(&dir.path().join("out.ply"));
+    assert_eq!(info["faces"].as_u64().unwrap(), faces);
+    assert!(
+        std::fs::read(path("out.png"))
+            .unwrap()
+            .starts_with(b"\x89PNG")
+    );
+
+    // Same parameters: everything from the cache, same labels.
+    let again = segment(&[
+        "--seg",
+        &path("again.seg"),
+        "--report",
+        &path("r2.json"),
+        "--work",
+        &path("work"),
+    ]);
+    assert!(again.status.success());
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path("r2.json")).unwrap()).unwrap();
+    assert_eq!(
+        report["cached_stages"],
+        serde_json::json!(["curvature", "graph", "tree", "watershed"])
+    );
+    assert_eq!(std::fs::read_to_string(path("again.seg")).unwrap(), seg);
+    // Another region count: only the tree and the watershed run again.
+    let fewer = morphoseg(&[
+        "segment",
+        &mesh,
+        "--regions",
+        "2",
+        "--report",
+        &path("r3.json"),
+        "--work",
+        &path("work"),
+    ]);
+    assert!(fewer.status.success());
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path("r3.json")).unwrap()).unwrap();
+    assert_eq!(
+        report["cached_stages"],
+        serde_json::json!(["curvature", "graph"])
+    );
+    assert_eq!(report["regions"], 2);
+}
+
+#[test]
+fn segment_output_is_byte_identical_on_one_and_two_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    let mesh = dir.path().join("torus.obj");
+    std::fs::write(&mesh, morphoseg_core_torus_obj()).unwrap();
+    for threads in ["1", "2"] {
+        let out = morphoseg(&[
+            "--threads",
+            threads,
+            "segment",
+            mesh.to_str().unwrap(),
+            "-o",
+            &path(&format!("t{threads}.ply")),
+            "--seg",
+            &path(&format!("t{threads}.seg")),
+        ]);
+        assert!(out.status.success());
+    }
+    for ext in ["ply", "seg"] {
+        assert_eq!(
+            std::fs::read(path(&format!("t1.{ext}"))).unwrap(),
+            std::fs::read(path(&format!("t2.{ext}"))).unwrap(),
+            "{ext}"
+        );
+    }
+}
+
+#[test]
+fn segment_refuses_nonmanifold_and_handles_components_and_boundaries() {
+    let dir = tempfile::tempdir().unwrap();
+    let fin = dir.path().join("fin.obj");
+    std::fs::write(
+        &fin,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 1 1 1\nf 1 2 3\nf 2 3 4\nf 2 3 5\n",
+    )
+    .unwrap();
+    let out = morphoseg(&[
+        "segment",
+        fin.to_str().unwrap(),
+        "--seg",
+        dir.path().join("x.seg").to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("non-manifold"));
+    // Two disjoint open strips and one region asked: one region per component, with a warning.
+    let two = dir.path().join("two.obj");
+    std::fs::write(
+        &two,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 5 0 0\nv 6 0 0\nv 5 1 0\nv 6 1 0\nf 1 2 3\nf 2 4 3\nf 5 6 7\nf 6 8 7\n",
+    )
+    .unwrap();
+    let seg = dir.path().join("two.seg");
+    let out = morphoseg(&[
+        "segment",
+        two.to_str().unwrap(),
+        "--regions",
+        "1",
+        "--seg",
+        seg.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("connected components"));
+    assert_eq!(std::fs::read_to_string(&seg).unwrap(), "0\n0\n1\n1\n");
+}
+
+#[test]
+fn eval_and_render_from_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    let mesh = dir.path().join("torus.obj");
+    std::fs::write(&mesh, morphoseg_core_torus_obj()).unwrap();
+    let mesh = mesh.to_str().unwrap().to_owned();
+    assert!(
+        morphoseg(&["segment", &mesh, "--regions", "3", "--seg", &path("a.seg")])
+            .status
+            .success()
+    );
+    assert!(
+        morphoseg(&["segment", &mesh, "--regions", "2", "--seg", &path("b.seg")])
+            .status
+            .success()
+    );
+    let out = morphoseg(&[
+        "eval",
+        "--mesh",
+        &mesh,
+        "--seg",
+        &path("a.seg"),
+        "--truth",
+        &path("a.seg"),
+        &path("b.seg"),
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["truths"][0]["metrics"]["rand_index"], 0.0);
+    assert!(
+        report["truths"][1]["metrics"]["rand_index"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
+    let out = morphoseg(&[
+        "render",
+        &mesh,
+        "--seg",
+        &path("a.seg"),
+        "-o",
+        &path("p.png"),
+        "--size",
+        "300x100",
+        "--views",
+        "3",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let png = std::fs::read(path("p.png")).unwrap();
+    // IHDR: width and height, big endian, at bytes 16..24.
+    assert_eq!(&png[16..24], &[0, 0, 1, 44, 0, 0, 0, 100]);
+    let bad = morphoseg(&["render", &mesh, "-o", &path("p.jpg")]);
+    assert_eq!(bad.status.code(), Some(1));
+    let short = std::fs::write(path("short.seg"), "0\n1\n")
+        .map(|()| {
+            morphoseg(&[
+                "eval",
+                "--mesh",
+                &mesh,
+                "--seg",
+                &path("short.seg"),
+                "--truth",
+                &path("a.seg"),
+            ])
+        })
+        .unwrap();
+    assert_eq!(short.status.code(), Some(1));
+}
+
+#[test]
+fn psb_scores_a_benchmark_folder() {
+    let Some(psb) = shared("psb/data") else {
+        eprintln!("skipped: no shared test data");
+        return;
+    };
+    // Two models of the subset in a folder of the benchmark's layout.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(dir.path().join("off")).unwrap();
+    std::fs::create_dir_all(dir.path().join("seg/Benchmark")).unwrap();
+    for model in ["125", "353"] {
+        std::fs::copy(
+            psb.join(format!("off/{model}.off")),
+            dir.path().join(format!("off/{model}.off")),
+        )
+        .unwrap();
+        let target = dir.path().join(format!("seg/Benchmark/{model}"));
+        std::fs::create_dir_all(&target).unwrap();
+        for entry in std::fs::read_dir(psb.join(format!("seg/Benchmark/{model}"))).unwrap() {
+            let entry = entry.unwrap();
+            std::fs::copy(entry.path(), target.join(entry.file_name())).unwrap();
+        }
+    }
+    let out = morphoseg(&["psb", "--data", dir.path().to_str().unwrap(), "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["models"], 2);
+    let ours = summary["overall"]["ours"]["rand_index"].as_f64().unwrap();
+    let none = summary["overall"]["none"]["rand_index"].as_f64().unwrap();
+    assert!(ours < none, "{ours} vs None {none}");
+    // ByModel k from the benchmark's nSeg-ByModel.txt: model 125 → 5? checked against the file.
+    let k_file = std::fs::read_to_string(psb.join("../parameters/nSeg-ByModel.txt")).unwrap();
+    let k_of = |model: usize| {
+        k_file
+            .split_whitespace()
+            .nth(model - 1)
+            .unwrap()
+            .parse::<u64>()
+            .unwrap()
+    };
+    for row in summary["per_model"].as_array().unwrap() {
+        let model = row["model"].as_u64().unwrap() as usize;
+        assert_eq!(row["k"].as_u64().unwrap(), k_of(model), "model {model}");
+        assert_eq!(row["regions"], row["k"]);
+    }
+}

@@ -62,6 +62,15 @@ pub fn filter_minima(
             .filter(|&&e| e >= t)
             .count()
             .max(never_extinct),
+        Selection::Relative(fraction) => {
+            let largest = extinction.get(never_extinct).copied().unwrap_or(0.0);
+            let threshold = fraction * largest;
+            extinction
+                .iter()
+                .filter(|&&e| largest > 0.0 && e >= threshold)
+                .count()
+                .max(never_extinct)
+        }
     };
 
     // A node survives when a kept minimum lies below it; a removed node takes the level of its

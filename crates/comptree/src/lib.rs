@@ -60,6 +60,9 @@ pub enum Selection {
     Regions(u32),
     /// The minima whose extinction value is at least this (at least one per component).
     Threshold(f64),
+    /// The minima whose extinction value is at least this fraction of the largest finite one
+    /// (the second most significant minimum's): a scale-free automatic choice.
+    Relative(f64),
 }
 
 /// Parameters of [`component_tree`].
@@ -119,7 +122,7 @@ pub fn component_tree(
             });
         }
     }
-    if let Selection::Threshold(t) = params.selection
+    if let Selection::Threshold(t) | Selection::Relative(t) = params.selection
         && t.is_nan()
     {
         return Err(TreeError::InvalidThreshold);

@@ -82,6 +82,13 @@ impl Digest {
     /// Digest of some bytes.
     #[must_use]
     pub fn of_bytes(bytes: &[u8]) -> Self {
+        // Large inputs (mesh files, payloads of 10⁸ bytes) hash on every core; the digest is
+        // the same either way.
+        if bytes.len() >= 1 << 20 {
+            let mut hasher = blake3::Hasher::new();
+            hasher.update_rayon(bytes);
+            return Self(*hasher.finalize().as_bytes());
+        }
         Self(*blake3::hash(bytes).as_bytes())
     }
 
@@ -155,6 +162,14 @@ pub enum ArtifactError {
     /// Shorter than its header says.
     #[error("truncated artifact: {expected} bytes expected, {found} present")]
     Truncated {
+        /// Bytes the header promises.
+        expected: u64,
+        /// Bytes present.
+        found: u64,
+    },
+    /// Longer than its header says: something was appended or two writes were mixed.
+    #[error("damaged artifact: {expected} bytes expected, {found} present")]
+    TrailingBytes {
         /// Bytes the header promises.
         expected: u64,
         /// Bytes present.
@@ -283,6 +298,8 @@ pub struct CurvatureArtifact {
     pub field: CurvatureField,
     /// The estimator and its parameters, for reports (`quadric rings=5`).
     pub method: String,
+    /// Triangle → polygon of the source file; empty when every polygon was a triangle.
+    pub polygon_of_face: Vec<u32>,
 }
 
 impl Artifact for CurvatureArtifact {
@@ -311,6 +328,9 @@ pub struct DualGraph {
     /// #V: the area of each face (the weight of each graph vertex for area and volume
     /// attributes).
     pub face_areas: Vec<f64>,
+    /// #V: the polygon of the source file each face (triangle) comes from; empty when every
+    /// polygon was a triangle. Carried along so labels can be written per input face.
+    pub polygon_of_face: Vec<u32>,
 }
 
 impl Artifact for DualGraph {
@@ -401,6 +421,8 @@ pub struct SegmentationArtifact {
     pub segmentation: crate::tree::Segmentation,
     /// Minima of the map the watershed was computed on (before any filtering, when known).
     pub minima_before_filtering: u32,
+    /// Triangle → polygon of the source file (empty when all were triangles).
+    pub polygon_of_face: Vec<u32>,
 }
 
 impl Artifact for SegmentationArtifact {
@@ -499,6 +521,12 @@ pub fn decode<A: Artifact>(bytes: &[u8]) -> Result<(ArtifactHeader, A), Artifact
             found: bytes.len() as u64,
         });
     }
+    if (bytes.len() as u64) > expected {
+        return Err(ArtifactError::TrailingBytes {
+            expected,
+            found: bytes.len() as u64,
+        });
+    }
     let payload = &bytes[HEADER_LEN..expected as usize];
     if Digest::of_bytes(payload) != header.payload_checksum {
         return Err(ArtifactError::ChecksumMismatch);
@@ -509,19 +537,53 @@ pub fn decode<A: Artifact>(bytes: &[u8]) -> Result<(ArtifactHeader, A), Artifact
     Ok((header, value))
 }
 
-/// Writes an artifact file atomically.
+/// Writes an artifact file atomically and durably (flushed to disk before the rename).
 pub fn write<A: Artifact>(
     path: &Path,
     value: &A,
     input_digest: Digest,
     params_digest: Digest,
 ) -> Result<(), ArtifactFileError> {
+    write_with(
+        path,
+        value,
+        input_digest,
+        params_digest,
+        crate::io::Durability::Synced,
+    )
+}
+
+/// Writes a cache artifact atomically but without waiting for the disk: a crash may lose it,
+/// and the next run then finds it missing or failing its checksum and recomputes it. Several
+/// times faster than [`write`] for the 10⁸-byte artifacts of a large mesh.
+pub fn write_cache<A: Artifact>(
+    path: &Path,
+    value: &A,
+    input_digest: Digest,
+    params_digest: Digest,
+) -> Result<(), ArtifactFileError> {
+    write_with(
+        path,
+        value,
+        input_digest,
+        params_digest,
+        crate::io::Durability::Unsynced,
+    )
+}
+
+fn write_with<A: Artifact>(
+    path: &Path,
+    value: &A,
+    input_digest: Digest,
+    params_digest: Digest,
+    durability: crate::io::Durability,
+) -> Result<(), ArtifactFileError> {
     let in_file = |kind| ArtifactFileError {
         path: path.to_path_buf(),
         kind,
     };
     let bytes = encode(value, input_digest, params_digest).map_err(in_file)?;
-    crate::io::write_atomically(path, |w| std::io::Write::write_all(w, &bytes))
+    crate::io::write_file_atomically(path, &bytes, durability)
         .map_err(|e| in_file(ArtifactError::Io(e.to_string())))
 }
 

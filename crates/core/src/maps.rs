@@ -26,11 +26,17 @@ pub enum CurvatureMap {
     ShapeIndex,
     /// Koenderink's curvedness sqrt((k1² + k2²) / 2).
     Curvedness,
+    /// π/2 − arctan(k2) on the minimal curvature: high on concave creases ("minima rule").
+    InverseMinimal,
+    /// −k2: high where the surface bends most concavely.
+    NegativeMinimal,
+    /// max(0, −k2): the concave part of −k2, a zero plateau over convex regions.
+    ConcaveMinimal,
 }
 
 impl CurvatureMap {
     /// Every map, in a fixed order.
-    pub const ALL: [Self; 7] = [
+    pub const ALL: [Self; 10] = [
         Self::Mean,
         Self::Gaussian,
         Self::Deviation,
@@ -38,6 +44,9 @@ impl CurvatureMap {
         Self::MaxSquared,
         Self::ShapeIndex,
         Self::Curvedness,
+        Self::InverseMinimal,
+        Self::NegativeMinimal,
+        Self::ConcaveMinimal,
     ];
 
     /// The map's short name, as used on the command line.
@@ -51,6 +60,9 @@ impl CurvatureMap {
             Self::MaxSquared => "m",
             Self::ShapeIndex => "si",
             Self::Curvedness => "c",
+            Self::InverseMinimal => "k2inv",
+            Self::NegativeMinimal => "negk2",
+            Self::ConcaveMinimal => "negk2c",
         }
     }
 
@@ -81,6 +93,9 @@ impl CurvatureMap {
                 }
             }
             Self::Curvedness => (0.5 * (k1 * k1 + k2 * k2)).sqrt(),
+            Self::InverseMinimal => std::f64::consts::FRAC_PI_2 - k2.atan(),
+            Self::NegativeMinimal => -k2,
+            Self::ConcaveMinimal => (-k2).max(0.0),
         }
     }
 }
@@ -115,6 +130,13 @@ mod tests {
             (ShapeIndex.apply(k1, k2) - std::f64::consts::FRAC_2_PI * 0.5f64.atan()).abs() < 1e-15
         );
         assert_eq!(Curvedness.apply(k1, k2), 5f64.sqrt());
+        assert_eq!(
+            InverseMinimal.apply(k1, k2),
+            std::f64::consts::FRAC_PI_2 + std::f64::consts::FRAC_PI_4
+        );
+        assert_eq!(NegativeMinimal.apply(k1, k2), 1.0);
+        assert_eq!(ConcaveMinimal.apply(k1, k2), 1.0);
+        assert_eq!(ConcaveMinimal.apply(2.0, 0.5), 0.0);
         assert_eq!(ShapeIndex.apply(1.0, 1.0), 1.0);
         assert_eq!(ShapeIndex.apply(-2.0, -2.0), -1.0);
         assert_eq!(ShapeIndex.apply(1.0, -1.0), 0.0);

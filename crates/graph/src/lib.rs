@@ -22,6 +22,12 @@ use rayon::prelude::*;
 pub struct GraphParams {
     /// The map F applied to the averaged principal curvatures of each mesh edge.
     pub map: CurvatureMap,
+    /// Passes of uniform averaging of `kmax` and `kmin` over each vertex and its one-ring
+    /// before the edge average (0: none). Smooths estimator noise at the scale of a few rings.
+    pub smoothing_passes: u32,
+    /// Weight of a concave dihedral term added to F: `weight · (1 − cos θ)` on edges whose two
+    /// faces fold inwards by θ (valleys), 0 on convex edges (0: no term).
+    pub concave_dihedral: f64,
 }
 
 /// Why a dual graph cannot be built.
@@ -52,6 +58,49 @@ pub enum DualGraphError {
         /// How many face sides use it.
         faces: usize,
     },
+}
+
+/// `passes` rounds of replacing each vertex's curvatures by the mean over it and its one-ring.
+fn smooth(table: &EdgeTable, kmax: &[f64], kmin: &[f64], passes: u32) -> (Vec<f64>, Vec<f64>) {
+    let (mut a, mut b) = (kmax.to_vec(), kmin.to_vec());
+    for _ in 0..passes {
+        let (mut sum_a, mut sum_b, mut count) = (a.clone(), b.clone(), vec![1.0f64; a.len()]);
+        for &[x, y] in &table.edges {
+            let (x, y) = (x as usize, y as usize);
+            sum_a[x] += a[y];
+            sum_a[y] += a[x];
+            sum_b[x] += b[y];
+            sum_b[y] += b[x];
+            count[x] += 1.0;
+            count[y] += 1.0;
+        }
+        for v in 0..a.len() {
+            a[v] = sum_a[v] / count[v];
+            b[v] = sum_b[v] / count[v];
+        }
+    }
+    // Averages of ordered pairs stay ordered: kmax ≥ kmin still holds.
+    (a, b)
+}
+
+/// `1 − cos θ` for the dihedral fold θ between faces `f` and `g` when they form a valley (each
+/// lies above the other's plane along its normal), 0 when convex or flat or degenerate.
+fn concavity(mesh: &Mesh, f: u32, g: u32) -> f64 {
+    use morphoseg_core::mesh::{cross, dot, normalize, sub};
+    let normal = |face: u32| {
+        let t = mesh.triangle(face as usize);
+        normalize(cross(sub(t[1], t[0]), sub(t[2], t[0])))
+    };
+    let centroid = |face: u32| {
+        let t = mesh.triangle(face as usize);
+        std::array::from_fn::<f64, 3, _>(|i| (t[0][i] + t[1][i] + t[2][i]) / 3.0)
+    };
+    let (nf, ng) = (normal(f), normal(g));
+    if dot(sub(centroid(g), centroid(f)), nf) > 0.0 {
+        (1.0 - dot(nf, ng)).max(0.0)
+    } else {
+        0.0
+    }
 }
 
 /// Builds the dual graph of `mesh` weighted by `params.map` of `field`.
@@ -92,15 +141,28 @@ pub fn dual_graph(
     }
     let length = characteristic_length(mesh);
     let map = params.map;
+    let smoothed;
+    let (kmax, kmin) = if params.smoothing_passes > 0 {
+        smoothed = smooth(&table, &field.kmax, &field.kmin, params.smoothing_passes);
+        (&smoothed.0, &smoothed.1)
+    } else {
+        (&field.kmax, &field.kmin)
+    };
+    let dihedral = params.concave_dihedral;
     let weights: Vec<f64> = interior
         .par_iter()
         .with_min_len(1 << 12)
         .map(|&e| {
             let [a, b] = table.edges[e];
             let (a, b) = (a as usize, b as usize);
-            let k1 = 0.5 * length * (field.kmax[a] + field.kmax[b]);
-            let k2 = 0.5 * length * (field.kmin[a] + field.kmin[b]);
-            map.apply(k1, k2)
+            let k1 = 0.5 * length * (kmax[a] + kmax[b]);
+            let k2 = 0.5 * length * (kmin[a] + kmin[b]);
+            let mut w = map.apply(k1, k2);
+            if dihedral != 0.0 {
+                let sides = table.sides(e);
+                w += dihedral * concavity(mesh, sides[0] / 3, sides[1] / 3);
+            }
+            if w.is_finite() { w } else { 0.0 }
         })
         .collect();
     let edges: Vec<[u32; 2]> = interior
@@ -127,6 +189,7 @@ pub fn dual_graph(
         graph,
         mesh_edges,
         face_areas,
+        polygon_of_face: Vec::new(),
     };
     debug_assert!(dual.validate().is_ok());
     Ok(dual)

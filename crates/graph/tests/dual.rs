@@ -55,6 +55,7 @@ fn boundary_edges_give_no_dual_edge() {
         &field(&mesh),
         &GraphParams {
             map: CurvatureMap::Mean,
+            ..GraphParams::default()
         },
     )
     .unwrap();
@@ -103,7 +104,10 @@ fn weights_ignore_scale_and_rigid_motion() {
         faces: mesh.faces.clone(),
     };
     for map in CurvatureMap::ALL {
-        let params = GraphParams { map };
+        let params = GraphParams {
+            map,
+            ..GraphParams::default()
+        };
         let a = dual_graph(&mesh, &field(&mesh), &params).unwrap();
         let b = dual_graph(&moved, &field(&moved), &params).unwrap();
         assert_eq!(a.graph.edges, b.graph.edges);
@@ -125,6 +129,7 @@ fn sphere_weights_are_the_map_of_unit_curvature() {
         &field(&mesh),
         &GraphParams {
             map: CurvatureMap::InverseMean,
+            ..GraphParams::default()
         },
     )
     .unwrap();
@@ -186,10 +191,81 @@ proptest::proptest! {
         let map = CurvatureMap::ALL[map_index];
         let weights = |m: &Mesh| {
             let field = compute_curvature(m, &params).unwrap();
-            dual_graph(m, &field, &GraphParams { map }).unwrap().graph.weights
+            dual_graph(m, &field, &GraphParams { map, ..GraphParams::default() }).unwrap().graph.weights
         };
         for (a, b) in weights(&mesh).iter().zip(&weights(&moved)) {
             proptest::prop_assert!((a - b).abs() < 1e-6 * (1.0 + a.abs()), "{map:?}: {a} vs {b}");
         }
+    }
+}
+
+#[test]
+fn concave_dihedral_term_marks_valleys_only() {
+    // Two triangles folded along the edge 1–2: a valley when the far corners are raised.
+    let fold = |height: f64| Mesh {
+        positions: vec![
+            [0.0, 0.0, height],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [1.0, 1.0, height],
+        ],
+        faces: vec![[0, 1, 2], [2, 1, 3]],
+    };
+    let zero = CurvatureField {
+        kmax: vec![0.0; 4],
+        kmin: vec![0.0; 4],
+        dir_max: vec![[0.0; 3]; 4],
+        dir_min: vec![[0.0; 3]; 4],
+        normals: vec![[0.0; 3]; 4],
+    };
+    let params = GraphParams {
+        map: CurvatureMap::Mean,
+        smoothing_passes: 0,
+        concave_dihedral: 2.0,
+    };
+    let valley = dual_graph(&fold(0.5), &zero, &params)
+        .unwrap()
+        .graph
+        .weights[0];
+    let ridge = dual_graph(&fold(-0.5), &zero, &params)
+        .unwrap()
+        .graph
+        .weights[0];
+    let flat = dual_graph(&fold(0.0), &zero, &params)
+        .unwrap()
+        .graph
+        .weights[0];
+    assert!(valley > 0.1, "{valley}");
+    assert_eq!((ridge, flat), (0.0, 0.0));
+}
+
+#[test]
+fn smoothing_keeps_constant_fields_and_shrinks_noise() {
+    let mesh = shapes::jittered_torus(1.0, 0.4, 60, 30, 0.2, 3);
+    let params = |passes| GraphParams {
+        map: CurvatureMap::Mean,
+        smoothing_passes: passes,
+        concave_dihedral: 0.0,
+    };
+    let field = field(&mesh);
+    let spread = |w: &[f64]| {
+        let mean = w.iter().sum::<f64>() / w.len() as f64;
+        w.iter().map(|x| (x - mean).powi(2)).sum::<f64>()
+    };
+    let raw = dual_graph(&mesh, &field, &params(0)).unwrap().graph.weights;
+    let smooth = dual_graph(&mesh, &field, &params(3)).unwrap().graph.weights;
+    assert!(spread(&smooth) < spread(&raw));
+    let sphere = shapes::icosphere(3);
+    let sphere_field = self::field(&sphere);
+    let a = dual_graph(&sphere, &sphere_field, &params(0))
+        .unwrap()
+        .graph
+        .weights;
+    let b = dual_graph(&sphere, &sphere_field, &params(2))
+        .unwrap()
+        .graph
+        .weights;
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() < 1e-9);
     }
 }

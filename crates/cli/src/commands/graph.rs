@@ -79,8 +79,16 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
     })?;
     let started = std::time::Instant::now();
     let art = &curvature.artifact;
-    let dual = dual_graph(&art.mesh, &art.field, &GraphParams { map: args.map })
-        .with_context(|| format!("{}: dual graph", args.input.display()))?;
+    let mut dual = dual_graph(
+        &art.mesh,
+        &art.field,
+        &GraphParams {
+            map: args.map,
+            ..GraphParams::default()
+        },
+    )
+    .with_context(|| format!("{}: dual graph", args.input.display()))?;
+    dual.polygon_of_face.clone_from(&art.polygon_of_face);
     let graph_time = started.elapsed();
     let key = curvature.key.then(&graph_params(args.map));
     if let Some(path) = &args.output {

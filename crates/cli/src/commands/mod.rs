@@ -2,8 +2,12 @@
 
 pub mod convert;
 pub mod curvature;
+pub mod eval;
 pub mod graph;
 pub mod graph_watershed;
 pub mod info;
+pub mod psb;
+pub mod render;
+pub mod segment;
 pub mod tree;
 pub mod watershed;

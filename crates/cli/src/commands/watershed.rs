@@ -84,6 +84,7 @@ pub fn run(args: &Args, _global: Global) -> Result<()> {
     let art = SegmentationArtifact {
         minima_before_filtering: minima_before.unwrap_or(cut.minima),
         segmentation: cut.segmentation,
+        polygon_of_face: Vec::new(),
     };
     if let Some(path) = &args.output {
         artifact::write(path, &art, key.input, key.params)?;

@@ -239,11 +239,35 @@ pub fn write_mesh(path: &Path, mesh: &Mesh, options: &WriteOptions<'_>) -> Resul
     result.map_err(|e| FormatError::from(e).at_path(path))
 }
 
-/// Writes a file through a temporary sibling and a rename, so readers see either the old file
-/// or the complete new one, never a partial write.
-pub fn write_atomically(
+/// Whether an atomic write waits for the data to reach the disk before the rename.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Durability {
+    /// `fsync` before the rename: the new file survives a power loss (user outputs).
+    Synced,
+    /// No `fsync`: still never a partial file under the final name while the system runs
+    /// (cache artifacts, whose checksum catches what a crash could damage).
+    Unsynced,
+}
+
+/// Writes `bytes` to `path` through a temporary sibling and a rename, in one `write` call.
+pub fn write_file_atomically(
     path: &Path,
-    write: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
+    bytes: &[u8],
+    durability: Durability,
+) -> std::io::Result<()> {
+    with_temporary(path, |temp| {
+        let mut file = File::create(temp)?;
+        file.write_all(bytes)?;
+        if durability == Durability::Synced {
+            file.sync_data()?;
+        }
+        Ok(())
+    })
+}
+
+fn with_temporary(
+    path: &Path,
+    write: impl FnOnce(&Path) -> std::io::Result<()>,
 ) -> std::io::Result<()> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let file_name = path
@@ -254,16 +278,23 @@ pub fn write_atomically(
         std::process::id(),
         COUNTER.fetch_add(1, Ordering::Relaxed)
     ));
-    let result = (|| {
-        let mut writer = BufWriter::with_capacity(1 << 20, File::create(&temp)?);
-        write(&mut writer)?;
-        writer.flush()?;
-        writer.get_ref().sync_data()?;
-        drop(writer);
-        fs::rename(&temp, path)
-    })();
+    let result = write(&temp).and_then(|()| fs::rename(&temp, path));
     if result.is_err() {
         let _ignored = fs::remove_file(&temp); // best effort: the original error matters more
     }
     result
+}
+
+/// Writes a file through a temporary sibling and a rename, so readers see either the old file
+/// or the complete new one, never a partial write.
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    with_temporary(path, |temp| {
+        let mut writer = BufWriter::with_capacity(1 << 20, File::create(temp)?);
+        write(&mut writer)?;
+        writer.flush()?;
+        writer.get_ref().sync_data()
+    })
 }

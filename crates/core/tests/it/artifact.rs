@@ -125,6 +125,12 @@ fn truncation_and_corruption_are_detected() {
         artifact::decode::<MeshArtifact>(&bytes[..100]),
         Err(ArtifactError::Truncated { .. })
     ));
+    let mut appended = bytes.clone();
+    appended.extend_from_slice(b"junk");
+    assert!(matches!(
+        artifact::decode::<MeshArtifact>(&appended),
+        Err(ArtifactError::TrailingBytes { .. })
+    ));
     let mut flipped = bytes.clone();
     let last = flipped.len() - 20;
     flipped[last] ^= 0x40;

@@ -1,0 +1,107 @@
+//! `morphoseg render`: a picture of a mesh and its regions, drawn in software.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use morphoseg_core::Mesh;
+use morphoseg_core::io::{self, write_atomically};
+use morphoseg_render::{Image, RenderOptions, render};
+
+use crate::Global;
+use crate::input::load_mesh;
+
+/// Arguments of `morphoseg render`.
+#[derive(Debug, clap::Args)]
+#[command(after_long_help = "\
+Draws --views orthographic views around the vertical axis side by side, flat shaded, each
+region in its own colour (adjacent regions always differ) with thin dark borders between
+regions. No GPU or display is needed.")]
+pub struct Args {
+    /// Mesh file or mesh artifact.
+    mesh: PathBuf,
+    /// Per-face labels (.seg) to colour by.
+    #[arg(long, value_name = "S")]
+    seg: Option<PathBuf>,
+    /// Output PNG.
+    #[arg(short, long, value_name = "OUT.png")]
+    output: PathBuf,
+    #[command(flatten)]
+    picture: PictureOptions,
+}
+
+/// Picture size and views, shared with `segment --png`.
+#[derive(Clone, Copy, Debug, clap::Args)]
+pub struct PictureOptions {
+    /// Number of views around the vertical axis.
+    #[arg(long, value_name = "N", default_value_t = 4,
+          value_parser = clap::value_parser!(u32).range(1..=16))]
+    pub views: u32,
+    /// Image size in pixels, WIDTHxHEIGHT.
+    #[arg(long, value_name = "WxH", default_value = "1600x600", value_parser = parse_size)]
+    pub size: (u32, u32),
+}
+
+fn parse_size(text: &str) -> Result<(u32, u32), String> {
+    let (w, h) = text
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("`{text}`: expected WIDTHxHEIGHT, e.g. 1600x600"))?;
+    let parse = |s: &str| {
+        s.parse::<u32>()
+            .map_err(|_| format!("`{text}`: expected WIDTHxHEIGHT, e.g. 1600x600"))
+    };
+    Ok((parse(w)?, parse(h)?))
+}
+
+/// Renders and writes a PNG atomically.
+pub fn write_picture(
+    path: &Path,
+    mesh: &Mesh,
+    labels: Option<&[u32]>,
+    options: PictureOptions,
+) -> Result<()> {
+    let image = render(
+        mesh,
+        labels,
+        &RenderOptions {
+            width: options.size.0,
+            height: options.size.1,
+            views: options.views,
+        },
+    )
+    .with_context(|| format!("cannot draw {}", path.display()))?;
+    write_png(path, &image)
+}
+
+fn write_png(path: &Path, image: &Image) -> Result<()> {
+    write_atomically(path, |w| {
+        let mut encoder = png::Encoder::new(w, image.width, image.height);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header().map_err(std::io::Error::other)?;
+        writer
+            .write_image_data(&image.rgb)
+            .map_err(std::io::Error::other)?;
+        writer.finish().map_err(std::io::Error::other)
+    })
+    .with_context(|| format!("cannot write {}", path.display()))
+}
+
+pub fn run(args: &Args, global: Global) -> Result<()> {
+    if !args
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        bail!(
+            "{}: the picture is written as PNG (use a .png name)",
+            args.output.display()
+        );
+    }
+    let input = load_mesh(&args.mesh, |w| global.warn(w))?;
+    let labels = args
+        .seg
+        .as_deref()
+        .map(|s| io::read_seg(s, Some(input.mesh.faces.len())))
+        .transpose()?;
+    write_picture(&args.output, &input.mesh, labels.as_deref(), args.picture)
+}
