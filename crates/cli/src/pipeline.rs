@@ -135,6 +135,7 @@ struct Run<'a> {
     warn: &'a dyn Fn(&str),
     bytes: Vec<u8>,
     keys: [StageKey; 4],
+    /// Cache files of curvature, graph and segmentation (the tree slot stays unused).
     slots: [CacheSlot; 4],
     notes: Vec<String>,
     cached: Vec<&'static str>,
@@ -144,7 +145,6 @@ struct Run<'a> {
 
 const CURVATURE: usize = 0;
 const GRAPH: usize = 1;
-const TREE: usize = 2;
 const WATERSHED: usize = 3;
 
 impl Run<'_> {
@@ -206,11 +206,10 @@ impl Run<'_> {
         Ok(g)
     }
 
+    /// The filtered tree. Not cached: its key includes the region count, so whenever it would
+    /// be reused the segmentation after it is reused too (and writing it costs as much as
+    /// computing it).
     fn tree(&mut self, graph: &DualGraph) -> Result<TreeArtifact> {
-        if let Some(t) = self.slots[TREE].load::<TreeArtifact>(self.keys[TREE], &mut self.notes) {
-            self.cached.push("tree");
-            return Ok(t);
-        }
         let computed = Instant::now();
         let selection = match self.params.regions {
             RegionCount::Exact(n) => Selection::Regions(n),
@@ -238,7 +237,7 @@ impl Run<'_> {
                 ));
             }
         }
-        let mut tree = TreeArtifact {
+        let tree = TreeArtifact {
             graph: morphoseg_core::graph::EdgeWeightedGraph::default(),
             vertex_areas: Vec::new(),
             tree: filtered.tree,
@@ -247,13 +246,6 @@ impl Run<'_> {
             kept_minima: filtered.kept,
             filtered_weights: filtered.filtered_weights,
         };
-        // A stored tree artifact carries its graph so that `morphoseg watershed` can read it
-        // alone; in memory the pipeline already has the graph.
-        if self.slots[TREE].path.is_some() {
-            tree.graph = graph.graph.clone();
-            tree.vertex_areas.clone_from(&graph.face_areas);
-            self.slots[TREE].store(&tree, self.keys[TREE])?;
-        }
         self.timings.tree = ms(computed.elapsed());
         Ok(tree)
     }

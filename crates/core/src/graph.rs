@@ -159,14 +159,62 @@ impl EdgeWeightedGraph {
         &self.adjacency[lo as usize..hi as usize]
     }
 
-    /// Checks every documented invariant (array lengths, ranges, finiteness, CSR consistency).
+    /// Checks every documented invariant (array lengths, ranges, finiteness, CSR consistency)
+    /// in one linear pass, without rebuilding anything.
     pub fn validate(&self) -> Result<(), InvariantError> {
-        let rebuilt = Self::from_edges(self.vertex_count, self.edges.clone(), self.weights.clone())
-            .map_err(|e| InvariantError::Other(e.to_string()))?;
-        if rebuilt.offsets != self.offsets || rebuilt.adjacency != self.adjacency {
-            return Err(InvariantError::Other(
-                "CSR adjacency does not match the edge list".into(),
+        let bad = |what: String| Err(InvariantError::Other(what));
+        let (v, e) = (self.vertex_count as usize, self.edges.len());
+        if self.weights.len() != e {
+            return bad(format!("{e} edges but {} weights", self.weights.len()));
+        }
+        if self.offsets.len() != v + 1 || self.adjacency.len() != 2 * e {
+            return bad("CSR arrays do not match the vertex and edge counts".into());
+        }
+        if let Some(edge) = self
+            .edges
+            .iter()
+            .zip(&self.weights)
+            .position(|(&[a, b], w)| {
+                a >= self.vertex_count || b >= self.vertex_count || a == b || !w.is_finite()
+            })
+        {
+            return bad(format!(
+                "edge {edge} has a bad endpoint or a non-finite weight"
             ));
+        }
+        if self.offsets[0] != 0
+            || self.offsets[v] as usize != 2 * e
+            || self.offsets.windows(2).any(|w| w[0] > w[1])
+        {
+            return bad("CSR offsets are not a monotone prefix sum".into());
+        }
+        // Every adjacency entry names an edge of its vertex, entries of a vertex ascend by edge
+        // id, and (by the counts) every edge appears once at each end.
+        for x in 0..v {
+            let entries = self.neighbours(x as u32);
+            let mut previous = None;
+            for &[y, edge] in entries {
+                let Some(&[a, b]) = self.edges.get(edge as usize) else {
+                    return bad(format!(
+                        "vertex {x}: adjacency names edge {edge}, which does not exist"
+                    ));
+                };
+                let ok = (a as usize == x && b == y) || (b as usize == x && a == y);
+                if !ok || previous.is_some_and(|p| p > edge) {
+                    return bad(format!(
+                        "vertex {x}: adjacency entry ({y}, {edge}) does not match the edge list"
+                    ));
+                }
+                previous = Some(edge);
+            }
+        }
+        let mut degree = vec![0u32; v];
+        for &[a, b] in &self.edges {
+            degree[a as usize] += 1;
+            degree[b as usize] += 1;
+        }
+        if (0..v).any(|x| self.offsets[x + 1] - self.offsets[x] != degree[x]) {
+            return bad("CSR degrees do not match the edge list".into());
         }
         Ok(())
     }
@@ -278,6 +326,16 @@ mod tests {
         assert_eq!(g.neighbours(1), &[[0, 0], [2, 1]]);
         assert_eq!(g.neighbours(2), &[[1, 1]]);
         g.validate().unwrap();
+        // A tampered adjacency or offset table is caught.
+        let mut bad = g.clone();
+        bad.adjacency[0] = [2, 0];
+        assert!(bad.validate().is_err());
+        let mut bad = g.clone();
+        bad.offsets[1] = 2;
+        assert!(bad.validate().is_err());
+        let mut bad = g;
+        bad.adjacency.swap(1, 2);
+        assert!(bad.validate().is_err());
     }
 
     #[test]
