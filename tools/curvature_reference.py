@@ -14,8 +14,9 @@ pymeshlab's `Quadric Fitting` principal-direction filter and its discrete (Meyer
     tools/.venv/bin/python tools/curvature_reference.py --morphoseg target/release/morphoseg
     ... --sizes small --check      # what CI runs: small meshes, fails on a regression
 
---check fails when morphoseg's quadric fit has a larger H RMS error than libigl's default
-(radius 5) on any mesh by more than 10 %, or misses the bounds of issue #3 on the torus.
+--check fails when morphoseg's quadric fit at 5 rings has a larger H RMS error than libigl's
+default (radius 5) on any mesh by more than 10 %. (`morphoseg_quadric` is the default,
+6 rings; `morphoseg_quadric5` the comparison at libigl's support.)
 """
 
 from __future__ import annotations
@@ -179,10 +180,10 @@ def write_ply(path: str, v: np.ndarray, f: np.ndarray) -> None:
 # ---------------------------------------------------------------- estimators
 
 
-def run_morphoseg(binary: str, mesh_path: str, method: str, tmp: str):
+def run_morphoseg(binary: str, mesh_path: str, method: str, tmp: str, extra=()):
     tsv = os.path.join(tmp, "curv.tsv")
     out = subprocess.run(
-        [binary, "--quiet", "curvature", mesh_path, "--method", method, "--export-tsv", tsv,
+        [binary, "--quiet", "curvature", mesh_path, "--method", method, *extra, "--export-tsv", tsv,
          "--json"], check=True, capture_output=True, text=True)
     seconds = json.loads(out.stdout)["timings_ms"]["curvature"] / 1e3
     data = np.loadtxt(tsv, skiprows=1, usecols=(0, 1))
@@ -300,6 +301,8 @@ def main() -> int:
                     estimators = {
                         "morphoseg_rusinkiewicz": lambda: run_morphoseg(args.morphoseg, path, "rusinkiewicz", tmp),
                         "morphoseg_quadric": lambda: run_morphoseg(args.morphoseg, path, "quadric", tmp),
+                        "morphoseg_quadric5": lambda: run_morphoseg(args.morphoseg, path, "quadric", tmp,
+                                                                    ("--rings", "5")),
                         "igl_k2": lambda: run_igl(v, surface.f, 2),
                         "igl_k5": lambda: run_igl(v, surface.f, 5),
                         "ml_quadric": lambda: run_pymeshlab_quadric(v, surface.f),
@@ -310,7 +313,8 @@ def main() -> int:
                         kmax, kmin, seconds = estimate()
                         result[name] = score(surface, kmax, kmin) | {"seconds": seconds}
                     rows.append(result)
-                    ours, igl5 = result["morphoseg_quadric"]["h_rms"], result["igl_k5"]["h_rms"]
+                    # Same support as libigl's default: 5 rings.
+                    ours, igl5 = result["morphoseg_quadric5"]["h_rms"], result["igl_k5"]["h_rms"]
                     if ours > 1.1 * igl5:
                         failures.append(f"{surface.name} noise {noise}: quadric H rms {ours:.4g} > 1.1 x libigl {igl5:.4g}")
                     print(f"{surface.name:>15} n{noise:<4} " + "  ".join(
