@@ -67,6 +67,9 @@ enum Command {
     Eval(commands::eval::Args),
     /// A PNG of a mesh and its regions from several sides, drawn in software.
     Render(commands::render::Args),
+    /// Run a declared pipeline (TOML) over many meshes in parallel, with one progress bar and a
+    /// summary.
+    Run(commands::run::Args),
 }
 
 /// Options every command sees.
@@ -115,6 +118,7 @@ fn main() -> ExitCode {
         Command::Psb(args) => commands::psb::run(&args, global),
         Command::Eval(args) => commands::eval::run(&args, global),
         Command::Render(args) => commands::render::run(&args, global),
+        Command::Run(args) => commands::run::run(&args, global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

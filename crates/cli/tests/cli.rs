@@ -847,3 +847,52 @@ fn psb_scores_a_benchmark_folder() {
         assert_eq!(row["regions"], row["k"]);
     }
 }
+
+#[test]
+fn run_executes_a_declared_pipeline_over_many_meshes() {
+    let dir = tempfile::tempdir().unwrap();
+    let meshes = dir.path().join("meshes");
+    std::fs::create_dir_all(&meshes).unwrap();
+    for name in ["a", "b", "c"] {
+        std::fs::write(
+            meshes.join(format!("{name}.obj")),
+            morphoseg_core_torus_obj(),
+        )
+        .unwrap();
+    }
+    // One broken mesh: the others still run, the summary lists it, the exit code is 1.
+    std::fs::write(meshes.join("broken.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
+    let pipeline = dir.path().join("pipeline.toml");
+    std::fs::write(
+        &pipeline,
+        "meshes = [\"meshes/*.obj\"]\nwork = \"work\"\nformats = [\"seg\", \"json\"]\n\n[segment]\nregions = 3\n",
+    )
+    .unwrap();
+    let out = morphoseg(&["run", pipeline.to_str().unwrap(), "--json"]);
+    assert_eq!(out.status.code(), Some(1));
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        (summary["meshes"].as_u64(), summary["succeeded"].as_u64()),
+        (Some(4), Some(3))
+    );
+    assert!(
+        summary["failed"][0][0]
+            .as_str()
+            .unwrap()
+            .ends_with("broken.obj")
+    );
+    for name in ["a", "b", "c"] {
+        let seg = std::fs::read_to_string(dir.path().join(format!("out/{name}.seg"))).unwrap();
+        assert_eq!(seg.lines().count(), 576);
+        assert!(dir.path().join(format!("out/{name}.json")).is_file());
+    }
+    // Unknown keys are errors that name the line.
+    std::fs::write(
+        &pipeline,
+        "meshes = [\"meshes/a.obj\"]\nformat = [\"seg\"]\n",
+    )
+    .unwrap();
+    let out = morphoseg(&["run", pipeline.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("line 2"));
+}

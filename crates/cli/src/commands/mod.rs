@@ -8,6 +8,7 @@ pub mod graph_watershed;
 pub mod info;
 pub mod psb;
 pub mod render;
+pub mod run;
 pub mod segment;
 pub mod tree;
 pub mod watershed;
