@@ -27,13 +27,22 @@ fn shared(relative: &str) -> Option<PathBuf> {
     root.is_dir().then(|| root.join(relative))
 }
 
-fn info_json(path: &Path) -> serde_json::Value {
-    let out = morphoseg(&["info", "--json", path.to_str().unwrap()]);
+/// Asserts that a run succeeded, showing its stderr otherwise.
+fn succeeded(out: &Output) {
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+fn read_json(path: impl AsRef<Path>) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn info_json(path: &Path) -> serde_json::Value {
+    let out = morphoseg(&["info", "--json", path.to_str().unwrap()]);
+    succeeded(&out);
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
@@ -165,11 +174,7 @@ fn convert_with_seg_colours_faces() {
         "--seg",
         seg.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let bytes = std::fs::read(&out_path).unwrap();
     assert!(String::from_utf8_lossy(&bytes[..300]).contains("property int label"));
     // A .seg of the wrong length is refused.
@@ -255,11 +260,7 @@ fn curvature_and_graph_chain_through_artifacts_and_tsv() {
         &path("c.tsv"),
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(summary["vertices"], 8);
     assert_eq!(summary["method"], "rusinkiewicz");
@@ -285,11 +286,7 @@ fn curvature_and_graph_chain_through_artifacts_and_tsv() {
         "--export-tsv",
         &path("a.tsv"),
     ]);
-    assert!(
-        from_artifact.status.success(),
-        "{}",
-        String::from_utf8_lossy(&from_artifact.stderr)
-    );
+    succeeded(&from_artifact);
     let from_mesh = morphoseg(&[
         "graph",
         mesh.to_str().unwrap(),
@@ -356,11 +353,7 @@ fn tree_and_watershed_give_exactly_the_requested_regions() {
         "--map",
         "d",
     ]);
-    assert!(
-        graph.status.success(),
-        "{}",
-        String::from_utf8_lossy(&graph.stderr)
-    );
+    succeeded(&graph);
     let all = morphoseg(&[
         "watershed",
         &path("g.art"),
@@ -368,11 +361,7 @@ fn tree_and_watershed_give_exactly_the_requested_regions() {
         &path("all.art"),
         "--json",
     ]);
-    assert!(
-        all.status.success(),
-        "{}",
-        String::from_utf8_lossy(&all.stderr)
-    );
+    succeeded(&all);
     let all: serde_json::Value = serde_json::from_slice(&all.stdout).unwrap();
     let minima = all["regions"].as_u64().unwrap();
     assert!(minima > 4, "{all}");
@@ -387,11 +376,7 @@ fn tree_and_watershed_give_exactly_the_requested_regions() {
             "-o",
             &path("t.art"),
         ]);
-        assert!(
-            tree.status.success(),
-            "{}",
-            String::from_utf8_lossy(&tree.stderr)
-        );
+        succeeded(&tree);
         let cut = morphoseg(&[
             "watershed",
             &path("t.art"),
@@ -486,17 +471,12 @@ fn graph_watershed_on_an_edge_list() {
         morphoseg(&args)
     };
     let out = run(&[]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     assert_eq!(
         std::fs::read_to_string(path("l.txt")).unwrap(),
         "0\n0\n1\n1\n2\n2\n"
     );
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(path("r.json")).unwrap()).unwrap();
+    let report: serde_json::Value = read_json(path("r.json"));
     assert_eq!(report["regions"], 3);
     for stage in ["read", "tree", "watershed", "write", "total"] {
         assert!(
@@ -570,13 +550,8 @@ fn segment_writes_every_output_and_caches_its_stages() {
         "--work",
         &path("work"),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(path("r.json")).unwrap()).unwrap();
+    succeeded(&out);
+    let report: serde_json::Value = read_json(path("r.json"));
     assert_eq!(report["regions"], 3);
     assert_eq!(report["region_stats"].as_array().unwrap().len(), 3);
     assert_eq!(report["cached_stages"].as_array().unwrap().len(), 0);
@@ -620,8 +595,7 @@ fn segment_writes_every_output_and_caches_its_stages() {
         &path("work"),
     ]);
     assert!(again.status.success());
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(path("r2.json")).unwrap()).unwrap();
+    let report: serde_json::Value = read_json(path("r2.json"));
     assert_eq!(
         report["cached_stages"],
         serde_json::json!(["curvature", "graph", "tree", "watershed"])
@@ -639,8 +613,7 @@ fn segment_writes_every_output_and_caches_its_stages() {
         &path("work"),
     ]);
     assert!(fewer.status.success());
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(path("r3.json")).unwrap()).unwrap();
+    let report: serde_json::Value = read_json(path("r3.json"));
     assert_eq!(
         report["cached_stages"],
         serde_json::json!(["curvature", "graph"])
@@ -709,11 +682,7 @@ fn segment_refuses_nonmanifold_and_handles_components_and_boundaries() {
         "--seg",
         seg.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     assert!(String::from_utf8_lossy(&out.stderr).contains("connected components"));
     assert_eq!(std::fs::read_to_string(&seg).unwrap(), "0\n0\n1\n1\n");
 }
@@ -746,11 +715,7 @@ fn eval_and_render_from_the_command_line() {
         &path("b.seg"),
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(report["truths"][0]["metrics"]["rand_index"], 0.0);
     assert!(
@@ -771,11 +736,7 @@ fn eval_and_render_from_the_command_line() {
         "--views",
         "3",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let png = std::fs::read(path("p.png")).unwrap();
     // IHDR: width and height, big endian, at bytes 16..24.
     assert_eq!(&png[16..24], &[0, 0, 1, 44, 0, 0, 0, 100]);
@@ -821,11 +782,7 @@ fn psb_scores_a_benchmark_folder() {
         }
     }
     let out = morphoseg(&["psb", "--data", dir.path().to_str().unwrap(), "--json"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(summary["models"], 2);
     let ours = summary["overall"]["ours"]["rand_index"].as_f64().unwrap();
