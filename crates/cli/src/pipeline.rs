@@ -7,18 +7,19 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result};
-use morphoseg_comptree::{Selection, TreeParams};
+use anyhow::{Context, Result, bail};
+use morphoseg_comptree::Selection;
 use morphoseg_core::artifact::{
-    self, Artifact, CurvatureArtifact, Digest, DualGraph, SegmentationArtifact, TreeArtifact,
+    self, Artifact, CurvatureArtifact, Digest, DualGraph, HierarchyArtifact, SegmentationArtifact,
 };
+use morphoseg_core::graph::EdgeWeightedGraph;
 use morphoseg_core::maps::CurvatureMap;
 use morphoseg_graph::GraphParams;
 use morphoseg_watershed::{Algorithm, watershed_cut};
 use serde::Serialize;
 
 use crate::input::parse_input;
-use crate::stages::{AttributeName, CurvatureOptions, LOAD_PARAMS, StageKey, WATERSHED_PARAMS};
+use crate::stages::{AttributeName, CurvatureOptions, LOAD_PARAMS, StageKey};
 
 /// How many regions to cut.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -51,15 +52,18 @@ impl SegmentParams {
         )
     }
 
-    fn tree_params(&self) -> String {
-        let regions = match self.regions {
-            RegionCount::Exact(n) => format!("regions={n}"),
-            RegionCount::Auto(f) => format!("auto={f:e}"),
-        };
+    fn hierarchy_params(&self) -> String {
         format!(
-            "morphoseg tree v1 attribute={} {regions}",
+            "morphoseg hierarchy v1 attribute={}",
             self.attribute.attribute().name()
         )
+    }
+
+    fn selection_params(&self) -> String {
+        match self.regions {
+            RegionCount::Exact(n) => format!("morphoseg select+watershed v1 regions={n}"),
+            RegionCount::Auto(f) => format!("morphoseg select+watershed v1 auto={f:e}"),
+        }
     }
 }
 
@@ -135,7 +139,7 @@ struct Run<'a> {
     warn: &'a dyn Fn(&str),
     bytes: Vec<u8>,
     keys: [StageKey; 4],
-    /// Cache files of curvature, graph and segmentation (the tree slot stays unused).
+    /// Cache files of curvature, graph, hierarchy and segmentation.
     slots: [CacheSlot; 4],
     notes: Vec<String>,
     cached: Vec<&'static str>,
@@ -145,6 +149,7 @@ struct Run<'a> {
 
 const CURVATURE: usize = 0;
 const GRAPH: usize = 1;
+const HIERARCHY: usize = 2;
 const WATERSHED: usize = 3;
 
 impl Run<'_> {
@@ -206,66 +211,85 @@ impl Run<'_> {
         Ok(g)
     }
 
-    /// The filtered tree. Not cached: its key includes the region count, so whenever it would
-    /// be reused the segmentation after it is reused too (and writing it costs as much as
-    /// computing it).
-    fn tree(&mut self, graph: &DualGraph) -> Result<TreeArtifact> {
+    /// The component tree and ranked minima for the attribute: cached, since it does not
+    /// depend on the region count.
+    fn hierarchy(&mut self, graph: &mut Option<DualGraph>) -> Result<HierarchyArtifact> {
+        if let Some(h) = self.slots[HIERARCHY].load::<HierarchyArtifact>(self.keys[HIERARCHY], &mut self.notes) {
+            self.cached.push("tree");
+            return Ok(h);
+        }
+        if graph.is_none() {
+            *graph = Some(self.graph()?);
+        }
+        let Some(graph) = graph.as_ref() else {
+            bail!("graph stage produced nothing");
+        };
         let computed = Instant::now();
+        let attribute = self.params.attribute.attribute();
+        let h = morphoseg_comptree::hierarchy(&graph.graph, Some(&graph.face_areas), attribute)
+            .with_context(|| format!("{}: component tree", self.path.display()))?;
+        let art = HierarchyArtifact {
+            attribute: attribute.name().to_owned(),
+            forest_edges: h
+                .forest_edges
+                .iter()
+                .map(|&e| graph.graph.edges[e as usize])
+                .collect(),
+            forest_nodes: h.forest_nodes,
+            tree: h.tree,
+            minima: h.minima,
+            extinction: h.extinction,
+            components: h.components,
+            polygon_of_face: graph.polygon_of_face.clone(),
+        };
+        self.slots[HIERARCHY].store(&art, self.keys[HIERARCHY])?;
+        self.timings.tree = ms(computed.elapsed());
+        Ok(art)
+    }
+
+    /// Keeps the requested minima and cuts the watershed of F′ on the spanning forest (the
+    /// edges off it are +∞ in F′ and never join two regions).
+    fn cut(&mut self, art: HierarchyArtifact) -> Result<SegmentationArtifact> {
+        let started = Instant::now();
         let selection = match self.params.regions {
             RegionCount::Exact(n) => Selection::Regions(n),
             RegionCount::Auto(f) => Selection::Relative(f),
         };
-        let tree_params = TreeParams {
-            attribute: self.params.attribute.attribute(),
-            selection,
+        let leaf_count = art.tree.leaf_count;
+        let minima = art.minima.len() as u32;
+        let hierarchy = morphoseg_comptree::Hierarchy {
+            tree: art.tree,
+            minima: art.minima,
+            extinction: art.extinction,
+            components: art.components,
+            forest_edges: Vec::new(),
+            forest_nodes: art.forest_nodes,
         };
-        let filtered =
-            morphoseg_comptree::component_tree(&graph.graph, Some(&graph.face_areas), &tree_params)
-                .with_context(|| format!("{}: component tree", self.path.display()))?;
+        let selected = hierarchy.select(selection);
         if let RegionCount::Exact(n) = self.params.regions {
-            let minima = filtered.minima.len() as u32;
             if n > minima {
                 (self.warn)(&format!(
                     "{}: --regions {n}, but the map has only {minima} minima: {minima} regions",
                     self.path.display()
                 ));
-            } else if n < filtered.kept {
+            } else if n < selected.kept {
                 (self.warn)(&format!(
                     "{}: --regions {n}, but the mesh has {} connected components, each keeps a region",
                     self.path.display(),
-                    filtered.components
+                    hierarchy.components
                 ));
             }
         }
-        let tree = TreeArtifact {
-            graph: morphoseg_core::graph::EdgeWeightedGraph::default(),
-            vertex_areas: Vec::new(),
-            tree: filtered.tree,
-            attribute: tree_params.attribute.name().to_owned(),
-            minima: filtered.minima.len() as u32,
-            kept_minima: filtered.kept,
-            filtered_weights: filtered.filtered_weights,
-        };
-        self.timings.tree = ms(computed.elapsed());
-        Ok(tree)
-    }
-
-    fn watershed(
-        &mut self,
-        graph: &DualGraph,
-        tree: &TreeArtifact,
-    ) -> Result<SegmentationArtifact> {
+        self.timings.tree += ms(started.elapsed());
         let computed = Instant::now();
-        let cut = watershed_cut(
-            &graph.graph,
-            &tree.filtered_weights,
-            Algorithm::SpanningForest,
-        )
-        .with_context(|| format!("{}: watershed", self.path.display()))?;
+        let forest = EdgeWeightedGraph::from_edges(leaf_count, art.forest_edges, selected.forest_weights)
+            .map_err(|e| anyhow::anyhow!("{}: spanning forest: {e}", self.path.display()))?;
+        let cut = watershed_cut(&forest, &forest.weights, Algorithm::SpanningForest)
+            .with_context(|| format!("{}: watershed", self.path.display()))?;
         let s = SegmentationArtifact {
             segmentation: cut.segmentation,
-            minima_before_filtering: tree.minima,
-            polygon_of_face: graph.polygon_of_face.clone(),
+            minima_before_filtering: minima,
+            polygon_of_face: art.polygon_of_face,
         };
         self.slots[WATERSHED].store(&s, self.keys[WATERSHED])?;
         self.timings.watershed = ms(computed.elapsed());
@@ -298,15 +322,15 @@ pub fn segment(
     };
     let curvature_key = load_key.then(&crate::stages::curvature_params(params.curvature));
     let graph_key = curvature_key.then(&params.graph_params());
-    let tree_key = graph_key.then(&params.tree_params());
-    let watershed_key = tree_key.then(WATERSHED_PARAMS);
+    let hierarchy_key = graph_key.then(&params.hierarchy_params());
+    let watershed_key = hierarchy_key.then(&params.selection_params());
     let mut run = Run {
         path,
         params,
         warn,
         bytes,
-        keys: [curvature_key, graph_key, tree_key, watershed_key],
-        slots: ["curv", "graph", "tree", "seg"].map(|stage| CacheSlot::new(work, &stem, stage)),
+        keys: [curvature_key, graph_key, hierarchy_key, watershed_key],
+        slots: ["curv", "graph", "hier", "seg"].map(|stage| CacheSlot::new(work, &stem, stage)),
         notes: Vec::new(),
         cached: Vec::new(),
         timings: StageTimings {
@@ -328,10 +352,13 @@ pub fn segment(
             (None, s)
         }
     } else {
-        let graph = run.graph()?;
-        let tree = run.tree(&graph)?;
-        let segmentation = run.watershed(&graph, &tree)?;
-        (Some(graph), segmentation)
+        let mut graph = None;
+        let hierarchy = run.hierarchy(&mut graph)?;
+        let segmentation = run.cut(hierarchy)?;
+        if need_geometry && graph.is_none() {
+            graph = Some(run.graph()?);
+        }
+        (graph, segmentation)
     };
     if need_geometry {
         run.curvature()?;

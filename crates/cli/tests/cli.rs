@@ -601,7 +601,7 @@ fn segment_writes_every_output_and_caches_its_stages() {
         serde_json::json!(["curvature", "graph", "tree", "watershed"])
     );
     assert_eq!(std::fs::read_to_string(path("again.seg")).unwrap(), seg);
-    // Another region count: only the tree and the watershed run again.
+    // Another region count.
     let fewer = morphoseg(&[
         "segment",
         &mesh,
@@ -614,9 +614,11 @@ fn segment_writes_every_output_and_caches_its_stages() {
     ]);
     assert!(fewer.status.success());
     let report: serde_json::Value = read_json(path("r3.json"));
+    // The tree and its ranked minima do not depend on the count: only the selection and the
+    // watershed run again.
     assert_eq!(
         report["cached_stages"],
-        serde_json::json!(["curvature", "graph"])
+        serde_json::json!(["curvature", "graph", "tree"])
     );
     assert_eq!(report["regions"], 2);
 }

@@ -18,7 +18,7 @@ mod filter;
 
 pub use attributes::{area, extinction_values, height, volume};
 pub use bpt::{BinaryPartitionTree, binary_partition_tree, canonical_tree};
-pub use filter::{FilteredTree, filter_minima};
+pub use filter::{FilteredTree, Hierarchy, Selected, filter_minima};
 
 use morphoseg_core::graph::EdgeWeightedGraph;
 
@@ -108,20 +108,7 @@ pub fn component_tree(
     vertex_areas: Option<&[f64]>,
     params: &TreeParams,
 ) -> Result<FilteredTree, TreeError> {
-    if let Some(areas) = vertex_areas {
-        if areas.len() != graph.vertex_count as usize {
-            return Err(TreeError::AreaMismatch {
-                expected: graph.vertex_count as usize,
-                found: areas.len(),
-            });
-        }
-        if let Some(vertex) = areas.iter().position(|a| !(a.is_finite() && *a >= 0.0)) {
-            return Err(TreeError::InvalidArea {
-                vertex,
-                area: areas[vertex],
-            });
-        }
-    }
+    check_areas(graph, vertex_areas)?;
     if let Selection::Threshold(t) | Selection::Relative(t) = params.selection
         && t.is_nan()
     {
@@ -137,4 +124,41 @@ pub fn component_tree(
         vertex_areas,
         params,
     ))
+}
+
+/// The selection-independent part of [`component_tree`]: the tree and its ranked minima by
+/// `attribute`, ready for [`Hierarchy::select`].
+pub fn hierarchy(
+    graph: &EdgeWeightedGraph,
+    vertex_areas: Option<&[f64]>,
+    attribute: Attribute,
+) -> Result<Hierarchy, TreeError> {
+    check_areas(graph, vertex_areas)?;
+    let bpt = binary_partition_tree(graph);
+    let (tree, node_of_bpt) = canonical_tree(&bpt);
+    Ok(Hierarchy::new(
+        &bpt,
+        tree,
+        &node_of_bpt,
+        vertex_areas,
+        attribute,
+    ))
+}
+
+fn check_areas(graph: &EdgeWeightedGraph, vertex_areas: Option<&[f64]>) -> Result<(), TreeError> {
+    if let Some(areas) = vertex_areas {
+        if areas.len() != graph.vertex_count as usize {
+            return Err(TreeError::AreaMismatch {
+                expected: graph.vertex_count as usize,
+                found: areas.len(),
+            });
+        }
+        if let Some(vertex) = areas.iter().position(|a| !(a.is_finite() && *a >= 0.0)) {
+            return Err(TreeError::InvalidArea {
+                vertex,
+                area: areas[vertex],
+            });
+        }
+    }
+    Ok(())
 }

@@ -58,6 +58,9 @@ pub enum ArtifactKind {
     Segmentation = 5,
     /// Per-region descriptors.
     Descriptors = 6,
+    /// A component tree with its ranked minima and spanning forest, before any selection
+    /// ([`HierarchyArtifact`]).
+    Hierarchy = 7,
 }
 
 impl ArtifactKind {
@@ -69,6 +72,7 @@ impl ArtifactKind {
             4 => Self::ComponentTree,
             5 => Self::Segmentation,
             6 => Self::Descriptors,
+            7 => Self::Hierarchy,
             _ => return None,
         })
     }
@@ -409,6 +413,59 @@ impl Artifact for TreeArtifact {
         }
         if self.filtered_weights.iter().any(|w| w.is_nan()) {
             return Err(InvariantError::Other("filtered map has a NaN".into()));
+        }
+        Ok(())
+    }
+}
+
+/// The selection-independent half of the tree stage, as the `segment` pipeline caches it: the
+/// component tree, its minima ranked by an attribute, and the minimum spanning forest with the
+/// tree node of each forest edge — all a new region count needs, without the graph.
+#[derive(Clone, Debug, Default, PartialEq, wincode::SchemaWrite, wincode::SchemaRead)]
+pub struct HierarchyArtifact {
+    /// The component tree (min-tree) of the edge map.
+    pub tree: crate::tree::ComponentTree,
+    /// The attribute the minima are ranked by.
+    pub attribute: String,
+    /// Every minimum (a tree node), most significant first.
+    pub minima: Vec<u32>,
+    /// Extinction value of each minimum, same order.
+    pub extinction: Vec<f64>,
+    /// Connected components of the graph.
+    pub components: u32,
+    /// Endpoints of the spanning-forest edges, in graph edge-id order.
+    pub forest_edges: Vec<[u32; 2]>,
+    /// For each forest edge, its tree node.
+    pub forest_nodes: Vec<u32>,
+    /// Triangle → polygon of the source file (empty when all were triangles).
+    pub polygon_of_face: Vec<u32>,
+}
+
+impl Artifact for HierarchyArtifact {
+    const KIND: ArtifactKind = ArtifactKind::Hierarchy;
+
+    fn validate(&self) -> Result<(), InvariantError> {
+        self.tree.validate()?;
+        let nodes = self.tree.len();
+        let leaves = self.tree.leaf_count;
+        for (what, expected, found) in [
+            ("extinction", self.minima.len(), self.extinction.len()),
+            ("forest_nodes", self.forest_edges.len(), self.forest_nodes.len()),
+        ] {
+            if expected != found {
+                return Err(InvariantError::LengthMismatch {
+                    what,
+                    expected,
+                    found,
+                });
+            }
+        }
+        if self.minima.iter().chain(&self.forest_nodes).any(|&n| n as usize >= nodes)
+            || self.forest_edges.iter().flatten().any(|&v| v >= leaves)
+        {
+            return Err(InvariantError::Other(
+                "hierarchy refers to a node or vertex that does not exist".into(),
+            ));
         }
         Ok(())
     }

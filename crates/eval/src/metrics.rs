@@ -261,8 +261,9 @@ fn compare_with(data: &MeshData, ours: &[u32], truth: &[u32]) -> Result<Comparis
         best_for_1[i as usize] = best_for_1[i as usize].max(a);
     }
     let total = data.total_area;
-    let hamming_rm = (total - best_for_2.iter().sum::<f64>()) / total;
-    let hamming_rf = (total - best_for_1.iter().sum::<f64>()) / total;
+    // Clamped: the difference of two equal sums can round to −1e-16.
+    let hamming_rm = ((total - best_for_2.iter().sum::<f64>()) / total).max(0.0);
+    let hamming_rf = ((total - best_for_1.iter().sum::<f64>()) / total).max(0.0);
 
     // Consistency errors (area ratios, face-count weights); 0 for 1 or N segments.
     let degenerate = |k: u32| k == 1 || k as usize == n;

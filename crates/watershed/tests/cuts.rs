@@ -153,6 +153,23 @@ proptest! {
     }
 
     #[test]
+    fn the_forest_alone_gives_the_same_cut_as_the_whole_filtered_graph(
+        (g, _) in grid_strategy(),
+        attribute in 0usize..3,
+        n in 1u32..6,
+    ) {
+        let attribute = Attribute::ALL[attribute];
+        let full = component_tree(&g, None, &TreeParams { attribute, selection: Selection::Regions(n) }).unwrap();
+        let whole = watershed_cut(&g, &full.filtered_weights, Algorithm::SpanningForest).unwrap();
+        let hierarchy = morphoseg_comptree::hierarchy(&g, None, attribute).unwrap();
+        let selected = hierarchy.select(Selection::Regions(n));
+        prop_assert_eq!(selected.kept, full.kept);
+        let forest = hierarchy.forest_graph(&g, selected.forest_weights).unwrap();
+        let cut = watershed_cut(&forest, &forest.weights, Algorithm::SpanningForest).unwrap();
+        prop_assert_eq!(cut.segmentation, whole.segmentation);
+    }
+
+    #[test]
     fn results_do_not_depend_on_the_thread_count((g, _) in grid_strategy()) {
         let run = |threads| {
             rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
