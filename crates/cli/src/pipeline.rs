@@ -214,7 +214,9 @@ impl Run<'_> {
     /// The component tree and ranked minima for the attribute: cached, since it does not
     /// depend on the region count.
     fn hierarchy(&mut self, graph: &mut Option<DualGraph>) -> Result<HierarchyArtifact> {
-        if let Some(h) = self.slots[HIERARCHY].load::<HierarchyArtifact>(self.keys[HIERARCHY], &mut self.notes) {
+        if let Some(h) =
+            self.slots[HIERARCHY].load::<HierarchyArtifact>(self.keys[HIERARCHY], &mut self.notes)
+        {
             self.cached.push("tree");
             return Ok(h);
         }
@@ -282,8 +284,9 @@ impl Run<'_> {
         }
         self.timings.tree += ms(started.elapsed());
         let computed = Instant::now();
-        let forest = EdgeWeightedGraph::from_edges(leaf_count, art.forest_edges, selected.forest_weights)
-            .map_err(|e| anyhow::anyhow!("{}: spanning forest: {e}", self.path.display()))?;
+        let forest =
+            EdgeWeightedGraph::from_edges(leaf_count, art.forest_edges, selected.forest_weights)
+                .map_err(|e| anyhow::anyhow!("{}: spanning forest: {e}", self.path.display()))?;
         let cut = watershed_cut(&forest, &forest.weights, Algorithm::SpanningForest)
             .with_context(|| format!("{}: watershed", self.path.display()))?;
         let s = SegmentationArtifact {

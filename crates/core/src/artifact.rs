@@ -450,7 +450,11 @@ impl Artifact for HierarchyArtifact {
         let leaves = self.tree.leaf_count;
         for (what, expected, found) in [
             ("extinction", self.minima.len(), self.extinction.len()),
-            ("forest_nodes", self.forest_edges.len(), self.forest_nodes.len()),
+            (
+                "forest_nodes",
+                self.forest_edges.len(),
+                self.forest_nodes.len(),
+            ),
         ] {
             if expected != found {
                 return Err(InvariantError::LengthMismatch {
@@ -460,7 +464,11 @@ impl Artifact for HierarchyArtifact {
                 });
             }
         }
-        if self.minima.iter().chain(&self.forest_nodes).any(|&n| n as usize >= nodes)
+        if self
+            .minima
+            .iter()
+            .chain(&self.forest_nodes)
+            .any(|&n| n as usize >= nodes)
             || self.forest_edges.iter().flatten().any(|&v| v >= leaves)
         {
             return Err(InvariantError::Other(
