@@ -358,8 +358,13 @@ pub fn segment(
         let mut graph = None;
         let hierarchy = run.hierarchy(&mut graph)?;
         let segmentation = run.cut(hierarchy)?;
-        if need_geometry && graph.is_none() {
-            graph = Some(run.graph()?);
+        if graph.is_none() {
+            if need_geometry {
+                graph = Some(run.graph()?);
+            } else {
+                // The cached hierarchy was enough: nothing upstream was read.
+                run.cached.extend(["curvature", "graph"]);
+            }
         }
         (graph, segmentation)
     };

@@ -790,7 +790,7 @@ fn psb_scores_a_benchmark_folder() {
     let ours = summary["overall"]["ours"]["rand_index"].as_f64().unwrap();
     let none = summary["overall"]["none"]["rand_index"].as_f64().unwrap();
     assert!(ours < none, "{ours} vs None {none}");
-    // ByModel k from the benchmark's nSeg-ByModel.txt: model 125 → 5? checked against the file.
+    // The ByModel k recomputed from the human files equals the benchmark's nSeg-ByModel.txt.
     let k_file = std::fs::read_to_string(psb.join("../parameters/nSeg-ByModel.txt")).unwrap();
     let k_of = |model: usize| {
         k_file
