@@ -34,64 +34,60 @@ pub fn curvature(mesh: &Mesh) -> CurvatureField {
         .into_par_iter()
         .map(|f| corner_areas(mesh.triangle(f)))
         .collect();
-    let frames = initial_frames(mesh, &normals, &corners);
     let face_tensors: Vec<Option<(Vec3, Vec3, Tensor)>> = (0..mesh.faces.len())
         .into_par_iter()
         .map(|f| face_tensor(mesh, &normals, f))
         .collect();
 
-    // Each vertex sums its corners in face order, so the result does not depend on threads.
-    let vertex_tensors: Vec<Tensor> = (0..mesh.positions.len())
+    // One pass per vertex: frame, corner-weighted tensor, principal values, written straight
+    // into the output arrays (no per-vertex intermediates: at 10⁶ vertices those cost more in
+    // first-touched memory than in arithmetic). Each vertex sums its corners in face order, so
+    // the result does not depend on threads.
+    let n = mesh.positions.len();
+    let mut field = CurvatureField {
+        kmax: vec![0.0; n],
+        kmin: vec![0.0; n],
+        dir_max: vec![[0.0; 3]; n],
+        dir_min: vec![[0.0; 3]; n],
+        normals: Vec::new(),
+    };
+    (
+        field.kmax.par_iter_mut(),
+        field.kmin.par_iter_mut(),
+        field.dir_max.par_iter_mut(),
+        field.dir_min.par_iter_mut(),
+    )
         .into_par_iter()
-        .map(|v| {
+        .enumerate()
+        .with_min_len(1 << 10)
+        .for_each(|(v, (kmax, kmin, dir_max, dir_min))| {
+            let normal = normals[v];
+            if norm(normal) == 0.0 {
+                return;
+            }
+            let (pu, pv) = initial_frame(mesh, normal, &corners, v);
             let point_area: f64 = corners
                 .of(v)
                 .iter()
                 .map(|&c| corner_areas[c as usize / 3][c as usize % 3])
                 .sum();
             let mut acc = Tensor::default();
-            if point_area <= 0.0 {
-                return acc;
+            if point_area > 0.0 {
+                for &c in corners.of(v) {
+                    let (f, j) = (c as usize / 3, c as usize % 3);
+                    let Some((t, b, tensor)) = face_tensors[f] else {
+                        continue;
+                    };
+                    let projected = project_tensor(t, b, tensor, pu, pv);
+                    let weight = corner_areas[f][j] / point_area;
+                    acc.ku += weight * projected.ku;
+                    acc.kuv += weight * projected.kuv;
+                    acc.kv += weight * projected.kv;
+                }
             }
-            let (pu, pv) = frames[v];
-            for &c in corners.of(v) {
-                let (f, j) = (c as usize / 3, c as usize % 3);
-                let Some((t, b, tensor)) = face_tensors[f] else {
-                    continue;
-                };
-                let projected = project_tensor(t, b, tensor, pu, pv);
-                let weight = corner_areas[f][j] / point_area;
-                acc.ku += weight * projected.ku;
-                acc.kuv += weight * projected.kuv;
-                acc.kv += weight * projected.kv;
-            }
-            acc
-        })
-        .collect();
-
-    let principal: Vec<(f64, f64, Vec3, Vec3)> = (0..mesh.positions.len())
-        .into_par_iter()
-        .map(|v| {
-            let (pu, pv) = frames[v];
-            if norm(normals[v]) == 0.0 {
-                return (0.0, 0.0, [0.0; 3], [0.0; 3]);
-            }
-            diagonalize(pu, pv, vertex_tensors[v], normals[v])
-        })
-        .collect();
-    let mut field = CurvatureField {
-        kmax: Vec::with_capacity(principal.len()),
-        kmin: Vec::with_capacity(principal.len()),
-        dir_max: Vec::with_capacity(principal.len()),
-        dir_min: Vec::with_capacity(principal.len()),
-        normals,
-    };
-    for (kmax, kmin, dmax, dmin) in principal {
-        field.kmax.push(kmax);
-        field.kmin.push(kmin);
-        field.dir_max.push(dmax);
-        field.dir_min.push(dmin);
-    }
+            (*kmax, *kmin, *dir_max, *dir_min) = diagonalize(pu, pv, acc, normal);
+        });
+    field.normals = normals;
     field
 }
 
@@ -123,25 +119,19 @@ pub fn corner_areas(p: [Vec3; 3]) -> [f64; 3] {
     corners
 }
 
-/// A tangent frame per vertex from an incident edge (the last in face order, as trimesh2).
-fn initial_frames(mesh: &Mesh, normals: &[Vec3], corners: &VertexCorners) -> Vec<(Vec3, Vec3)> {
-    (0..mesh.positions.len())
-        .into_par_iter()
-        .map(|v| {
-            let Some(&c) = corners.of(v).last() else {
-                return ([0.0; 3], [0.0; 3]);
-            };
-            let (f, j) = (c as usize / 3, c as usize % 3);
-            let face = mesh.faces[f];
-            let edge = sub(
-                mesh.positions[face[(j + 1) % 3] as usize],
-                mesh.positions[face[j] as usize],
-            );
-            let n = normals[v];
-            let u = normalize(cross(edge, n));
-            (u, cross(n, u))
-        })
-        .collect()
+/// A tangent frame at `v` from an incident edge (the last in face order, as trimesh2).
+fn initial_frame(mesh: &Mesh, normal: Vec3, corners: &VertexCorners, v: usize) -> (Vec3, Vec3) {
+    let Some(&c) = corners.of(v).last() else {
+        return ([0.0; 3], [0.0; 3]);
+    };
+    let (f, j) = (c as usize / 3, c as usize % 3);
+    let face = mesh.faces[f];
+    let edge = sub(
+        mesh.positions[face[(j + 1) % 3] as usize],
+        mesh.positions[face[j] as usize],
+    );
+    let u = normalize(cross(edge, normal));
+    (u, cross(normal, u))
 }
 
 /// The second fundamental form of face `f` in its own frame `(t, b)`, fitted to the vertex
