@@ -105,7 +105,14 @@ impl CurvatureMap {
 /// a mesh without area.
 #[must_use]
 pub fn characteristic_length(mesh: &Mesh) -> f64 {
-    let length = (mesh.area() / (4.0 * std::f64::consts::PI)).sqrt();
+    characteristic_length_of_area(mesh.area())
+}
+
+/// [`characteristic_length`] of a surface of total area `area` (for callers that already
+/// summed the face areas, in face order).
+#[must_use]
+pub fn characteristic_length_of_area(area: f64) -> f64 {
+    let length = (area / (4.0 * std::f64::consts::PI)).sqrt();
     if length > 0.0 && length.is_finite() {
         length
     } else {

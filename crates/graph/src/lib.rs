@@ -13,7 +13,7 @@
 use morphoseg_core::Mesh;
 use morphoseg_core::artifact::{Artifact, CurvatureField, DualGraph};
 use morphoseg_core::graph::EdgeWeightedGraph;
-use morphoseg_core::maps::{CurvatureMap, characteristic_length};
+use morphoseg_core::maps::{CurvatureMap, characteristic_length_of_area};
 use morphoseg_core::topology::EdgeTable;
 use rayon::prelude::*;
 
@@ -139,7 +139,13 @@ pub fn dual_graph(
             faces: table.sides(first).len(),
         });
     }
-    let length = characteristic_length(mesh);
+    let face_areas: Vec<f64> = (0..mesh.faces.len())
+        .into_par_iter()
+        .with_min_len(1 << 12)
+        .map(|f| mesh.face_area(f))
+        .collect();
+    // Summed in face order: the same value as `characteristic_length(mesh)`, one pass less.
+    let length = characteristic_length_of_area(face_areas.iter().sum());
     let map = params.map;
     let smoothed;
     let (kmax, kmin) = if params.smoothing_passes > 0 {
@@ -181,10 +187,6 @@ pub fn dual_graph(
     let face_count = u32::try_from(mesh.faces.len()).unwrap_or(u32::MAX);
     let graph = EdgeWeightedGraph::from_edges(face_count, edges, weights)
         .map_err(|e| morphoseg_core::InvariantError::Other(e.to_string()))?;
-    let face_areas = (0..mesh.faces.len())
-        .into_par_iter()
-        .map(|f| mesh.face_area(f))
-        .collect();
     let dual = DualGraph {
         graph,
         mesh_edges,
