@@ -19,5 +19,6 @@
 mod metrics;
 
 pub use metrics::{
-    Comparison, EvalError, Metrics, compare, evaluate, mean_metrics, split_into_components,
+    Comparison, EvalError, Evaluator, Metrics, compare, evaluate, mean_metrics,
+    split_into_components,
 };

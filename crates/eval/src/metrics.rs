@@ -91,8 +91,9 @@ pub fn split_into_components(table: &EdgeTable, labels: &[u32]) -> (Vec<u32>, u3
     (split, next)
 }
 
-/// What a comparison needs of the mesh, computed once per mesh.
-struct MeshData {
+/// What comparisons need of a mesh (edge table, face areas, vertex graph, average radius),
+/// computed once and shared by every comparison on that mesh.
+pub struct Evaluator {
     table: EdgeTable,
     areas: Vec<f64>,
     total_area: f64,
@@ -102,8 +103,9 @@ struct MeshData {
     average_radius: f64,
 }
 
-impl MeshData {
-    fn new(mesh: &Mesh) -> Result<Self, EvalError> {
+impl Evaluator {
+    /// Prepares comparisons on `mesh`.
+    pub fn new(mesh: &Mesh) -> Result<Self, EvalError> {
         let table = EdgeTable::new(mesh);
         let areas: Vec<f64> = (0..mesh.faces.len()).map(|f| mesh.face_area(f)).collect();
         let total_area: f64 = areas.iter().sum();
@@ -204,8 +206,7 @@ impl MeshData {
 
 /// Compares an evaluated segmentation `ours` with a reference `truth` (labels per face).
 pub fn compare(mesh: &Mesh, ours: &[u32], truth: &[u32]) -> Result<Comparison, EvalError> {
-    let data = MeshData::new(mesh)?;
-    compare_with(&data, ours, truth)
+    Evaluator::new(mesh)?.compare(ours, truth)
 }
 
 fn check_len(what: &str, labels: &[u32], faces: usize) -> Result<(), EvalError> {
@@ -220,7 +221,7 @@ fn check_len(what: &str, labels: &[u32], faces: usize) -> Result<(), EvalError> 
     }
 }
 
-fn compare_with(data: &MeshData, ours: &[u32], truth: &[u32]) -> Result<Comparison, EvalError> {
+fn compare_with(data: &Evaluator, ours: &[u32], truth: &[u32]) -> Result<Comparison, EvalError> {
     let n = data.areas.len();
     check_len("the evaluated segmentation", ours, n)?;
     check_len("the reference segmentation", truth, n)?;
@@ -326,15 +327,26 @@ fn compare_with(data: &MeshData, ours: &[u32], truth: &[u32]) -> Result<Comparis
 /// The benchmark's per-model score: `ours` against each truth, averaged (Cut Discrepancy over
 /// the comparisons where it is defined).
 pub fn evaluate(mesh: &Mesh, ours: &[u32], truths: &[Vec<u32>]) -> Result<Metrics, EvalError> {
-    if truths.is_empty() {
-        return Err(EvalError::NoTruth);
+    Evaluator::new(mesh)?.evaluate(ours, truths)
+}
+
+impl Evaluator {
+    /// [`compare`] on the prepared mesh.
+    pub fn compare(&self, ours: &[u32], truth: &[u32]) -> Result<Comparison, EvalError> {
+        compare_with(self, ours, truth)
     }
-    let data = MeshData::new(mesh)?;
-    let comparisons = truths
-        .iter()
-        .map(|truth| compare_with(&data, ours, truth).map(|c| c.metrics))
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok(mean_metrics(&comparisons))
+
+    /// [`evaluate`] on the prepared mesh.
+    pub fn evaluate(&self, ours: &[u32], truths: &[Vec<u32>]) -> Result<Metrics, EvalError> {
+        if truths.is_empty() {
+            return Err(EvalError::NoTruth);
+        }
+        let comparisons = truths
+            .iter()
+            .map(|truth| compare_with(self, ours, truth).map(|c| c.metrics))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(mean_metrics(&comparisons))
+    }
 }
 
 /// Plain mean of several metric sets; Cut Discrepancy over those that have one.

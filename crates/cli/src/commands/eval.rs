@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use morphoseg_core::io;
-use morphoseg_eval::{compare, mean_metrics};
+use morphoseg_eval::{Evaluator, mean_metrics};
 use serde::Serialize;
 
 use crate::Global;
@@ -55,11 +55,14 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     let mesh = load_mesh(&args.mesh, |w| global.warn(w))?.mesh;
     let faces = mesh.faces.len();
     let ours = io::read_seg(&args.seg, Some(faces))?;
+    let evaluator = Evaluator::new(&mesh).with_context(|| format!("{}", args.mesh.display()))?;
     let mut truths = Vec::new();
     let mut segments = 0;
     for path in &args.truth {
         let truth = io::read_seg(path, Some(faces))?;
-        let c = compare(&mesh, &ours, &truth).with_context(|| format!("{}", path.display()))?;
+        let c = evaluator
+            .compare(&ours, &truth)
+            .with_context(|| format!("{}", path.display()))?;
         segments = c.segments;
         truths.push(TruthReport {
             file: path.display().to_string(),
@@ -85,39 +88,22 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         report.segments,
         report.truths.len()
     );
-    let cd = |m: &morphoseg_eval::Metrics| {
-        m.cut_discrepancy
-            .map_or_else(|| "–".to_owned(), |c| format!("{c:.4}"))
+    let row = |name: &str, segments: String, m: &morphoseg_eval::Metrics| {
+        let cd = m
+            .cut_discrepancy
+            .map_or_else(|| "–".to_owned(), |c| format!("{c:.4}"));
+        println!(
+            "| {name} | {segments} | {:.4} | {:.4} ({:.4} / {:.4}) | {cd} | {:.4} | {:.4} |",
+            m.rand_index, m.hamming, m.hamming_rm, m.hamming_rf, m.gce, m.lce
+        );
     };
     println!(
         "| truth | segments | Rand Index error | Hamming (Rm / Rf) | Cut Discrepancy | GCE | LCE |"
     );
     println!("|---|---|---|---|---|---|---|");
     for t in &report.truths {
-        let m = &t.metrics;
-        println!(
-            "| {} | {} | {:.4} | {:.4} ({:.4} / {:.4}) | {} | {:.4} | {:.4} |",
-            t.file,
-            t.segments,
-            m.rand_index,
-            m.hamming,
-            m.hamming_rm,
-            m.hamming_rf,
-            cd(m),
-            m.gce,
-            m.lce
-        );
+        row(&t.file, t.segments.to_string(), &t.metrics);
     }
-    let m = &report.mean;
-    println!(
-        "| **mean** | | {:.4} | {:.4} ({:.4} / {:.4}) | {} | {:.4} | {:.4} |",
-        m.rand_index,
-        m.hamming,
-        m.hamming_rm,
-        m.hamming_rf,
-        cd(m),
-        m.gce,
-        m.lce
-    );
+    row("**mean**", String::new(), &report.mean);
     Ok(())
 }

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use morphoseg_core::io;
-use morphoseg_eval::{Metrics, evaluate, mean_metrics};
+use morphoseg_eval::{Evaluator, Metrics, mean_metrics};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -126,7 +126,8 @@ pub fn by_model_k(counts: &[u32]) -> Option<u32> {
     best.map(|(_, _, value)| value)
 }
 
-fn human_segmentations(dir: &Path, faces: usize) -> Result<Vec<Vec<u32>>> {
+/// The human segmentations of a model, in file-name order, with their files.
+fn human_segmentations(dir: &Path) -> Result<Vec<(PathBuf, Vec<u32>)>> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .with_context(|| format!("cannot list {}", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -134,19 +135,21 @@ fn human_segmentations(dir: &Path, faces: usize) -> Result<Vec<Vec<u32>>> {
         .collect();
     files.sort();
     files
-        .iter()
-        .map(|p| Ok(io::read_seg(p, Some(faces))?))
+        .into_iter()
+        .map(|p| {
+            let labels = io::read_seg(&p, None)?;
+            Ok((p, labels))
+        })
         .collect()
 }
 
 fn run_model(data: &Path, model: u32, args: &Args, global: Global) -> Result<ModelResult> {
     let started = Instant::now();
     let mesh_path = data.join("off").join(format!("{model}.off"));
-    let faces = io::read_mesh(&mesh_path)?.mesh.faces.len();
-    let truths = human_segmentations(&data.join(format!("seg/Benchmark/{model}")), faces)?;
+    let truths = human_segmentations(&data.join(format!("seg/Benchmark/{model}")))?;
     let counts: Vec<u32> = truths
         .iter()
-        .map(|t| {
+        .map(|(_, t)| {
             let mut labels = t.clone();
             labels.sort_unstable();
             labels.dedup();
@@ -160,10 +163,15 @@ fn run_model(data: &Path, model: u32, args: &Args, global: Global) -> Result<Mod
     let warn = |w: &str| global.warn(w);
     let result = segment(&mesh_path, &args.pipeline.params(k), None, true, &warn)?;
     let labels = labels_per_input_face(&result);
-    let mesh = &result.mesh;
-    let ours = evaluate(mesh, &labels, &truths)?;
-    let none = evaluate(mesh, &vec![0; faces], &truths)?;
-    let every = evaluate(mesh, &(0..faces as u32).collect::<Vec<_>>(), &truths)?;
+    let faces = labels.len();
+    if let Some((path, t)) = truths.iter().find(|(_, t)| t.len() != faces) {
+        bail!("{}: {} labels for {faces} faces", path.display(), t.len());
+    }
+    let truths: Vec<Vec<u32>> = truths.into_iter().map(|(_, t)| t).collect();
+    let evaluator = Evaluator::new(&result.mesh)?;
+    let ours = evaluator.evaluate(&labels, &truths)?;
+    let none = evaluator.evaluate(&vec![0; faces], &truths)?;
+    let every = evaluator.evaluate(&(0..faces as u32).collect::<Vec<_>>(), &truths)?;
     Ok(ModelResult {
         model,
         category: CATEGORIES[((model - 1) / 20) as usize % 20],
