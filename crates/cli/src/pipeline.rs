@@ -19,7 +19,7 @@ use morphoseg_watershed::{Algorithm, watershed_cut};
 use serde::Serialize;
 
 use crate::input::parse_input;
-use crate::stages::{AttributeName, CurvatureOptions, LOAD_PARAMS, StageKey};
+use crate::stages::{AttributeName, CurvatureOptions, LOAD_PARAMS, StageKey, region_count_warning};
 
 /// How many regions to cut.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -268,19 +268,11 @@ impl Run<'_> {
             forest_nodes: art.forest_nodes,
         };
         let selected = hierarchy.select(selection);
-        if let RegionCount::Exact(n) = self.params.regions {
-            if n > minima {
-                (self.warn)(&format!(
-                    "{}: --regions {n}, but the map has only {minima} minima: {minima} regions",
-                    self.path.display()
-                ));
-            } else if n < selected.kept {
-                (self.warn)(&format!(
-                    "{}: --regions {n}, but the mesh has {} connected components, each keeps a region",
-                    self.path.display(),
-                    hierarchy.components
-                ));
-            }
+        if let RegionCount::Exact(n) = self.params.regions
+            && let Some(warning) =
+                region_count_warning(n, minima, selected.kept, hierarchy.components)
+        {
+            (self.warn)(&format!("{}: {warning}", self.path.display()));
         }
         self.timings.tree += ms(started.elapsed());
         let computed = Instant::now();

@@ -236,21 +236,28 @@ impl FilterOptions {
 
     /// Warnings a user should see when the request could not be met exactly.
     pub fn warnings(self, tree: &morphoseg_comptree::FilteredTree) -> Vec<String> {
-        let mut warnings = Vec::new();
-        if let Some(n) = self.regions {
-            let minima = tree.minima.len() as u32;
-            if n > minima {
-                warnings.push(format!(
-                    "--regions {n}: the map has only {minima} minima, so {minima} regions"
-                ));
-            } else if n < tree.kept {
-                warnings.push(format!(
-                    "--regions {n}: the graph has {} connected components, each keeps a region",
-                    tree.components
-                ));
-            }
-        }
-        warnings
+        self.regions
+            .and_then(|n| {
+                region_count_warning(n, tree.minima.len() as u32, tree.kept, tree.components)
+            })
+            .into_iter()
+            .collect()
+    }
+}
+
+/// Why `--regions n` did not give n regions: fewer minima than asked, or more connected
+/// components than asked (each keeps a region). `None` when it did.
+pub fn region_count_warning(n: u32, minima: u32, kept: u32, components: u32) -> Option<String> {
+    if n > minima {
+        Some(format!(
+            "--regions {n}: the map has only {minima} minima, so {minima} regions"
+        ))
+    } else if n < kept {
+        Some(format!(
+            "--regions {n}: the graph has {components} connected components, each keeps a region"
+        ))
+    } else {
+        None
     }
 }
 

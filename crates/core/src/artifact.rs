@@ -233,12 +233,8 @@ impl Artifact for MeshArtifact {
     fn validate(&self) -> Result<(), InvariantError> {
         self.mesh.validate()?;
         let faces = self.mesh.faces.len();
-        if !self.polygon_of_face.is_empty() && self.polygon_of_face.len() != faces {
-            return Err(InvariantError::LengthMismatch {
-                what: "polygon_of_face",
-                expected: faces,
-                found: self.polygon_of_face.len(),
-            });
+        if !self.polygon_of_face.is_empty() {
+            check_len("polygon_of_face", faces, self.polygon_of_face.len())?;
         }
         Ok(())
     }
@@ -272,13 +268,7 @@ impl CurvatureField {
             ("dir_min", self.dir_min.len()),
             ("normals", self.normals.len()),
         ] {
-            if len != n {
-                return Err(InvariantError::LengthMismatch {
-                    what,
-                    expected: n,
-                    found: len,
-                });
-            }
+            check_len(what, n, len)?;
         }
         for v in 0..n {
             let (hi, lo) = (self.kmax[v], self.kmin[v]);
@@ -311,13 +301,11 @@ impl Artifact for CurvatureArtifact {
 
     fn validate(&self) -> Result<(), InvariantError> {
         self.mesh.validate()?;
-        if self.field.kmax.len() != self.mesh.positions.len() {
-            return Err(InvariantError::LengthMismatch {
-                what: "curvature field",
-                expected: self.mesh.positions.len(),
-                found: self.field.kmax.len(),
-            });
-        }
+        check_len(
+            "curvature field",
+            self.mesh.positions.len(),
+            self.field.kmax.len(),
+        )?;
         self.field.validate()
     }
 }
@@ -342,19 +330,11 @@ impl Artifact for DualGraph {
 
     fn validate(&self) -> Result<(), InvariantError> {
         self.graph.validate()?;
-        if self.mesh_edges.len() != self.graph.edges.len() {
-            return Err(InvariantError::LengthMismatch {
-                what: "mesh_edges",
-                expected: self.graph.edges.len(),
-                found: self.mesh_edges.len(),
-            });
-        }
-        if self.face_areas.len() != self.graph.vertex_count as usize {
-            return Err(InvariantError::LengthMismatch {
-                what: "face_areas",
-                expected: self.graph.vertex_count as usize,
-                found: self.face_areas.len(),
-            });
+        let faces = self.graph.vertex_count as usize;
+        check_len("mesh_edges", self.graph.edges.len(), self.mesh_edges.len())?;
+        check_len("face_areas", faces, self.face_areas.len())?;
+        if !self.polygon_of_face.is_empty() {
+            check_len("polygon_of_face", faces, self.polygon_of_face.len())?;
         }
         if let Some(f) = self
             .face_areas
@@ -403,13 +383,7 @@ impl Artifact for TreeArtifact {
             ("filtered_weights", e, self.filtered_weights.len()),
             ("tree leaves", v, self.tree.leaf_count as usize),
         ] {
-            if expected != found {
-                return Err(InvariantError::LengthMismatch {
-                    what,
-                    expected,
-                    found,
-                });
-            }
+            check_len(what, expected, found)?;
         }
         if self.filtered_weights.iter().any(|w| w.is_nan()) {
             return Err(InvariantError::Other("filtered map has a NaN".into()));
@@ -456,13 +430,7 @@ impl Artifact for HierarchyArtifact {
                 self.forest_nodes.len(),
             ),
         ] {
-            if expected != found {
-                return Err(InvariantError::LengthMismatch {
-                    what,
-                    expected,
-                    found,
-                });
-            }
+            check_len(what, expected, found)?;
         }
         if self
             .minima
@@ -495,6 +463,19 @@ impl Artifact for SegmentationArtifact {
 
     fn validate(&self) -> Result<(), InvariantError> {
         self.segmentation.validate()
+    }
+}
+
+/// `Ok` when `found == expected`, else the length mismatch of `what`.
+fn check_len(what: &'static str, expected: usize, found: usize) -> Result<(), InvariantError> {
+    if expected == found {
+        Ok(())
+    } else {
+        Err(InvariantError::LengthMismatch {
+            what,
+            expected,
+            found,
+        })
     }
 }
 

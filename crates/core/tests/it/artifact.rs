@@ -176,3 +176,37 @@ fn file_errors_name_the_file() {
     assert!(error.to_string().contains("junk.art"), "{error}");
     assert!(matches!(error.kind, ArtifactError::Truncated { .. }));
 }
+
+#[test]
+fn dual_graph_lengths_are_validated() {
+    use morphoseg_core::artifact::{Artifact, DualGraph};
+    use morphoseg_core::graph::EdgeWeightedGraph;
+    let graph = EdgeWeightedGraph::from_edges(2, vec![[0, 1]], vec![0.5]).unwrap();
+    let good = DualGraph {
+        graph,
+        mesh_edges: vec![[3, 4]],
+        face_areas: vec![1.0, 2.0],
+        polygon_of_face: vec![0, 0],
+    };
+    good.validate().unwrap();
+    for bad in [
+        DualGraph {
+            polygon_of_face: vec![0],
+            ..good.clone()
+        },
+        DualGraph {
+            face_areas: vec![1.0],
+            ..good.clone()
+        },
+        DualGraph {
+            mesh_edges: Vec::new(),
+            ..good.clone()
+        },
+        DualGraph {
+            face_areas: vec![1.0, f64::NAN],
+            ..good.clone()
+        },
+    ] {
+        assert!(bad.validate().is_err(), "{bad:?}");
+    }
+}
