@@ -6,6 +6,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod psb_outputs;
+
 fn morphoseg(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_morphoseg"))
         .args(args)
