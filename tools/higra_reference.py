@@ -174,7 +174,8 @@ def main() -> int:
         meshes = sorted(glob.glob(os.path.join(args.psb, "**", "*.off"), recursive=True))[: args.psb_meshes]
         for mesh in meshes:
             tsv = os.path.join(tmp, "dual.tsv")
-            subprocess.run([args.morphoseg, "--quiet", "graph", mesh, "--export-tsv", tsv], check=True,
+            subprocess.run([args.morphoseg, "--quiet", "graph", mesh, "--map", "hinv", "--smooth", "0",
+                            "--dihedral", "0", "--export-tsv", tsv], check=True,
                            capture_output=True)
             data = np.loadtxt(tsv, comments="#")
             s, t, w = data[:, 0].astype(np.int64), data[:, 1].astype(np.int64), data[:, 2]

@@ -5,7 +5,11 @@
 //! - member manifests take versions and lints from the workspace;
 //! - stage crates depend on `morphoseg-core` only among internal crates, nothing on the CLI;
 //! - stage crates do no IO and print nothing; `anyhow` only in the CLI;
-//! - bench and test frameworks are dev-dependencies only.
+//! - `core` prints nothing and touches the file system only in `core::io` and the artifact
+//!   container (`artifact/mod.rs`);
+//! - argument parsing and progress bars (`clap`, `indicatif`) only in the CLI;
+//! - bench and test frameworks are dev-dependencies only;
+//! - xtask's own manifest follows the same rules.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -23,6 +27,12 @@ const STAGE_FORBIDDEN: &[&str] = &[
     "std::process",
 ];
 const DEV_ONLY: &[&str] = &["criterion", "divan", "proptest", "bincode", "tempfile"];
+/// Terminal crates: the CLI's alone.
+const CLI_ONLY: &[&str] = &["anyhow", "clap", "indicatif"];
+/// What `core` must not print.
+const PRINTING: &[&str] = &["println!", "eprintln!", "print!(", "eprint!(", "dbg!("];
+/// File-system calls `core` makes only in its IO module and the artifact container.
+const FILE_SYSTEM: &[&str] = &["std::fs", "fs::", "File::"];
 
 /// Every rule violation found, as one line each.
 pub fn check(root: &Path) -> Vec<String> {
@@ -44,12 +54,49 @@ pub fn check(root: &Path) -> Vec<String> {
         check_manifest(dir, &name, &mut problems);
         for file in rust_files(&dir.join("src")) {
             check_source(&file, NON_STAGE.contains(&name.as_str()), &mut problems);
+            if name == "core" {
+                check_core_source(&dir.join("src"), &file, &mut problems);
+            }
         }
     }
+    check_manifest(&root.join("xtask"), "xtask", &mut problems);
     for file in rust_files(&root.join("xtask/src")) {
         check_source(&file, true, &mut problems);
     }
     problems
+}
+
+/// `core` prints nothing; only `io/` and the artifact container touch the file system.
+fn check_core_source(src: &Path, file: &Path, problems: &mut Vec<String>) {
+    let relative = file.strip_prefix(src).unwrap_or(file);
+    let may_touch_files = relative.starts_with("io") || relative == Path::new("artifact/mod.rs");
+    let text = fs::read_to_string(file).unwrap_or_default();
+    for (number, code) in code_lines(&text) {
+        if let Some(call) = PRINTING.iter().find(|f| code.contains(*f)) {
+            problems.push(format!(
+                "{}:{number}: core prints nothing (`{call}`): return the message",
+                file.display()
+            ));
+        }
+        if !may_touch_files && let Some(call) = FILE_SYSTEM.iter().find(|f| code.contains(*f)) {
+            problems.push(format!(
+                "{}:{number}: core touches files only in core::io and the artifact container (`{call}`)",
+                file.display()
+            ));
+        }
+    }
+}
+
+/// `(line number, code before any // comment)` for every line outside `#[cfg(test)]` modules.
+fn code_lines(text: &str) -> Vec<(usize, &str)> {
+    let mut lines = Vec::new();
+    for (number, line) in text.lines().enumerate() {
+        if line.trim_start().starts_with("#[cfg(test)]") {
+            break; // unit tests sit at the end of a file and may print or use temp files
+        }
+        lines.push((number + 1, line.split("//").next().unwrap_or_default()));
+    }
+    lines
 }
 
 fn crate_dirs(root: &Path) -> Vec<PathBuf> {
@@ -95,13 +142,11 @@ fn check_source(file: &Path, may_do_io: bool, problems: &mut Vec<String>) {
         ));
     }
     if !may_do_io {
-        for (number, line) in text.lines().enumerate() {
-            let code = line.split("//").next().unwrap_or_default();
+        for (number, code) in code_lines(&text) {
             if let Some(call) = STAGE_FORBIDDEN.iter().find(|f| code.contains(*f)) {
                 problems.push(format!(
-                    "{}:{}: stage crates do no IO and print nothing (`{call}`)",
-                    file.display(),
-                    number + 1
+                    "{}:{number}: stage crates do no IO and print nothing (`{call}`)",
+                    file.display()
                 ));
             }
         }
@@ -136,7 +181,11 @@ fn check_manifest(dir: &Path, name: &str, problems: &mut Vec<String>) {
     if !manifest.contains("[lints]\nworkspace = true") {
         problems.push(format!("{shown}: needs `[lints]` with `workspace = true`"));
     }
-    let package = format!("name = \"morphoseg-{name}\"");
+    let package = if name == "xtask" {
+        "name = \"xtask\"".to_owned()
+    } else {
+        format!("name = \"morphoseg-{name}\"")
+    };
     if !manifest.contains(&package) {
         problems.push(format!("{shown}: package must be named `morphoseg-{name}`"));
     }
@@ -159,8 +208,8 @@ fn check_manifest(dir: &Path, name: &str, problems: &mut Vec<String>) {
                 "{shown}: stage crates depend on morphoseg-core only, not {dependency}"
             ));
         }
-        if dependency == "anyhow" && name != "cli" {
-            problems.push(format!("{shown}: anyhow belongs to the CLI only"));
+        if CLI_ONLY.contains(&dependency.as_str()) && name != "cli" {
+            problems.push(format!("{shown}: {dependency} belongs to the CLI only"));
         }
         if DEV_ONLY.contains(&dependency.as_str()) && section == "dependencies" {
             problems.push(format!("{shown}: {dependency} must be a dev-dependency"));

@@ -6,9 +6,10 @@
 
 mod commands;
 mod input;
+mod outputs;
+mod params;
 mod pipeline;
 mod progress;
-mod stages;
 
 use std::process::ExitCode;
 
@@ -49,10 +50,10 @@ enum Command {
     /// The dual graph (one node per face, one edge per interior mesh edge) weighted by a
     /// curvature map, as an artifact and/or `u v w` TSV.
     Graph(commands::graph::Args),
-    /// Component tree of a graph artifact, minima ranked by area, depth or volume, filtered to
-    /// N regions or by a threshold.
+    /// Component tree of a mesh's dual graph, its minima ranked by area, depth or volume.
     Tree(commands::tree::Args),
-    /// Watershed cut of a graph or filtered tree artifact: per-face region labels.
+    /// Watershed cut of a mesh's component tree into N regions (or automatically): labels per
+    /// face.
     Watershed(commands::watershed::Args),
     /// Tree, filter and watershed of any graph given as a `u v w` edge list; labels per vertex.
     GraphWatershed(commands::graph_watershed::Args),
@@ -111,8 +112,8 @@ fn main() -> ExitCode {
         Command::Convert(args) => commands::convert::run(&args, global),
         Command::Curvature(args) => commands::curvature::run(&args, global, &sub_matches),
         Command::Graph(args) => commands::graph::run(&args, global, &sub_matches),
-        Command::Tree(args) => commands::tree::run(&args, global),
-        Command::Watershed(args) => commands::watershed::run(&args, global),
+        Command::Tree(args) => commands::tree::run(&args, global, &sub_matches),
+        Command::Watershed(args) => commands::watershed::run(&args, global, &sub_matches),
         Command::GraphWatershed(args) => commands::graph_watershed::run(&args, global),
         Command::Segment(args) => commands::segment::run(&args, global),
         Command::Psb(args) => commands::psb::run(&args, global),

@@ -18,8 +18,9 @@ mod filter;
 
 pub use attributes::{area, extinction_values, height, volume};
 pub use bpt::{BinaryPartitionTree, binary_partition_tree, canonical_tree};
-pub use filter::{FilteredTree, Hierarchy, Selected, filter_minima};
+pub use filter::{FilteredTree, Selected, filter_minima, kept, select};
 
+use morphoseg_core::artifact::HierarchyArtifact;
 use morphoseg_core::graph::EdgeWeightedGraph;
 
 /// What ranks the minima.
@@ -126,23 +127,20 @@ pub fn component_tree(
     ))
 }
 
-/// The selection-independent part of [`component_tree`]: the tree and its ranked minima by
-/// `attribute`, ready for [`Hierarchy::select`].
+/// The selection-independent part of [`component_tree`]: the tree, its minima ranked by
+/// `attribute` and the spanning forest, as the `core` artifact type, ready for [`select`].
 pub fn hierarchy(
     graph: &EdgeWeightedGraph,
     vertex_areas: Option<&[f64]>,
     attribute: Attribute,
-) -> Result<Hierarchy, TreeError> {
+) -> Result<HierarchyArtifact, TreeError> {
     check_areas(graph, vertex_areas)?;
     let bpt = binary_partition_tree(graph);
     let (tree, node_of_bpt) = canonical_tree(&bpt);
-    Ok(Hierarchy::new(
-        &bpt,
-        tree,
-        &node_of_bpt,
-        vertex_areas,
-        attribute,
-    ))
+    let (hierarchy, _) =
+        filter::rank_minima(graph, &bpt, tree, &node_of_bpt, vertex_areas, attribute);
+    debug_assert!(morphoseg_core::artifact::Artifact::validate(&hierarchy).is_ok());
+    Ok(hierarchy)
 }
 
 fn check_areas(graph: &EdgeWeightedGraph, vertex_areas: Option<&[f64]>) -> Result<(), TreeError> {

@@ -10,7 +10,8 @@
 use std::sync::OnceLock;
 
 use divan::counter::BytesCount;
-use morphoseg_core::artifact::{self, Codec, Digest, MeshArtifact};
+use morphoseg_core::artifact::{self, CacheKey, Codec, MeshArtifact};
+use morphoseg_core::provenance::FaceProvenance;
 use morphoseg_core::{Mesh, shapes};
 
 fn main() {
@@ -79,25 +80,22 @@ fn bincode_2_decode(bencher: divan::Bencher<'_, '_>) {
 fn container_encode_with_checksum(bencher: divan::Bencher<'_, '_>) {
     let value = MeshArtifact {
         mesh: mesh().clone(),
-        ..MeshArtifact::default()
+        provenance: FaceProvenance::identity(mesh().faces.len()),
+        welded_vertices: 0,
     };
-    bencher.counter(BytesCount::new(payload_bytes())).bench(|| {
-        artifact::encode(
-            divan::black_box(&value),
-            Digest::default(),
-            Digest::default(),
-        )
-        .unwrap()
-    });
+    bencher
+        .counter(BytesCount::new(payload_bytes()))
+        .bench(|| artifact::encode(divan::black_box(&value), CacheKey::default()).unwrap());
 }
 
 #[divan::bench(sample_count = 20)]
 fn container_decode_with_checksum_and_validate(bencher: divan::Bencher<'_, '_>) {
     let value = MeshArtifact {
         mesh: mesh().clone(),
-        ..MeshArtifact::default()
+        provenance: FaceProvenance::identity(mesh().faces.len()),
+        welded_vertices: 0,
     };
-    let bytes = artifact::encode(&value, Digest::default(), Digest::default()).unwrap();
+    let bytes = artifact::encode(&value, CacheKey::default()).unwrap();
     bencher
         .counter(BytesCount::new(bytes.len()))
         .bench(|| artifact::decode::<MeshArtifact>(divan::black_box(&bytes)).unwrap());

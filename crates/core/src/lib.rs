@@ -13,6 +13,7 @@ pub mod graph;
 pub mod io;
 pub mod maps;
 pub mod mesh;
+pub mod provenance;
 pub mod shapes;
 pub mod topology;
 pub mod tree;

@@ -72,6 +72,13 @@ impl CurvatureMap {
         Self::ALL.into_iter().find(|m| m.name() == name)
     }
 
+    /// Every map's name, for messages: `h, k, d, …`.
+    #[must_use]
+    pub fn names() -> String {
+        let names: Vec<&str> = Self::ALL.iter().map(|m| m.name()).collect();
+        names.join(", ")
+    }
+
     /// Value of the map for dimensionless principal curvatures `k1 ≥ k2`.
     #[must_use]
     pub fn apply(self, k1: f64, k2: f64) -> f64 {
@@ -117,6 +124,34 @@ pub fn characteristic_length_of_area(area: f64) -> f64 {
         length
     } else {
         1.0
+    }
+}
+
+impl std::fmt::Display for CurvatureMap {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for CurvatureMap {
+    type Err = String;
+
+    fn from_str(name: &str) -> Result<Self, String> {
+        Self::from_name(name)
+            .ok_or_else(|| format!("unknown map `{name}` (one of {})", Self::names()))
+    }
+}
+
+impl serde::Serialize for CurvatureMap {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.name())
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for CurvatureMap {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let name = <std::borrow::Cow<'de, str>>::deserialize(deserializer)?;
+        name.parse().map_err(serde::de::Error::custom)
     }
 }
 

@@ -4,6 +4,22 @@ use rustc_hash::FxHashMap;
 
 use crate::Mesh;
 
+/// The unit tetrahedron with corners at the origin and the unit points, faces outward
+/// (counter-clockwise seen from outside): the smallest closed manifold, the fixture of many
+/// hand-checked tests.
+#[must_use]
+pub fn tetrahedron() -> Mesh {
+    Mesh {
+        positions: vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ],
+        faces: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+    }
+}
+
 /// A unit icosphere: the icosahedron with every triangle split into four `subdivisions` times,
 /// vertices pushed onto the unit sphere. `20 · 4^subdivisions` faces (8 subdivisions:
 /// 1,310,720 faces, 655,362 vertices), outward-oriented, closed, genus 0.

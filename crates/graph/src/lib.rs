@@ -191,7 +191,6 @@ pub fn dual_graph(
         graph,
         mesh_edges,
         face_areas,
-        polygon_of_face: Vec::new(),
     };
     debug_assert!(dual.validate().is_ok());
     Ok(dual)

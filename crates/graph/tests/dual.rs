@@ -16,15 +16,7 @@ fn field(mesh: &Mesh) -> CurvatureField {
 
 #[test]
 fn tetrahedron_dual_is_complete_graph_k4() {
-    let mesh = Mesh {
-        positions: vec![
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.0, 0.0, 1.0],
-        ],
-        faces: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
-    };
+    let mesh = shapes::tetrahedron();
     let dual = dual_graph(&mesh, &field(&mesh), &GraphParams::default()).unwrap();
     // Mesh edges in sorted order, each with the two faces on its sides.
     assert_eq!(

@@ -162,9 +162,9 @@ proptest! {
         let full = component_tree(&g, None, &TreeParams { attribute, selection: Selection::Regions(n) }).unwrap();
         let whole = watershed_cut(&g, &full.filtered_weights, Algorithm::SpanningForest).unwrap();
         let hierarchy = morphoseg_comptree::hierarchy(&g, None, attribute).unwrap();
-        let selected = hierarchy.select(Selection::Regions(n));
+        let selected = morphoseg_comptree::select(&hierarchy, Selection::Regions(n));
         prop_assert_eq!(selected.kept, full.kept);
-        let forest = hierarchy.forest_graph(&g, selected.forest_weights).unwrap();
+        let forest = hierarchy.forest_graph(selected.forest_weights).unwrap();
         let cut = watershed_cut(&forest, &forest.weights, Algorithm::SpanningForest).unwrap();
         prop_assert_eq!(cut.segmentation, whole.segmentation);
     }

@@ -3,11 +3,12 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
-use morphoseg_core::artifact::{self, Digest, MeshArtifact};
-use morphoseg_core::io::{self, MeshFormat, WriteOptions};
+use morphoseg_core::artifact::Bundle;
+use morphoseg_core::io::{self, Durability, MeshFormat, WriteOptions};
 
 use crate::Global;
-use crate::input::load_mesh_with_bytes;
+use crate::params::SegmentParams;
+use crate::pipeline::{Run, stage};
 
 /// Arguments of `morphoseg convert`.
 #[derive(Debug, clap::Args)]
@@ -17,7 +18,8 @@ Vertex and face order are kept. PLY is written binary little endian (float coord
 exact, else double), OBJ and OFF with shortest round-trip decimals; STL stores float and no
 shared vertices (they are welded again on load).
 
-With --seg, faces are coloured by region: PLY gets `uchar red green blue`, `float quality`
+With --seg (one label per face of the input file; a polygon's triangles share its label),
+faces are coloured by region: PLY gets `uchar red green blue`, `float quality`
 and `int label` per face (MeshLab shows colours and quality), OBJ a `g`/`usemtl` per region
 run plus a .mtl beside it, OFF an RGB colour per face line.")]
 pub struct Args {
@@ -33,37 +35,31 @@ pub struct Args {
     ascii: bool,
 }
 
-/// Parameters digest of the load stage: it has none, so the digest names the stage alone.
-fn load_params_digest() -> Digest {
-    Digest::of_bytes(b"morphoseg load v1")
-}
-
 pub fn run(args: &Args, global: Global) -> Result<()> {
     let is_artifact = args
         .output
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("art"));
-    let (input, source_bytes) = load_mesh_with_bytes(&args.input, |w| global.warn(w))?;
-    // Only an artifact records the source digest; the bytes are not kept beyond it.
-    let input_digest = is_artifact.then(|| Digest::of_bytes(&source_bytes));
-    drop(source_bytes);
+    let params = SegmentParams::default();
+    let warn = |w: &str| global.warn(w);
+    let mut run = Run::new(&args.input, &params, None, &warn)?;
+    if is_artifact {
+        if args.seg.is_some() {
+            bail!("--seg cannot be stored in a mesh artifact");
+        }
+        let mut bundle = Bundle::new();
+        run.add_to::<stage::Load>(&mut bundle)?;
+        bundle.write(&args.output, Durability::Synced)?;
+        return Ok(());
+    }
+    let input = run.output::<stage::Load>()?;
+    // Labels are per face of the input file; each triangle takes its face's.
     let labels = args
         .seg
         .as_deref()
-        .map(|seg| io::read_seg(seg, Some(input.mesh.faces.len())))
-        .transpose()?;
-    if let Some(input_digest) = input_digest {
-        if labels.is_some() {
-            bail!("--seg cannot be stored in a mesh artifact");
-        }
-        let art = MeshArtifact {
-            mesh: input.mesh,
-            polygon_of_face: input.polygon_of_face,
-            welded_vertices: input.welded_vertices as u64,
-        };
-        artifact::write(&args.output, &art, input_digest, load_params_digest())?;
-        return Ok(());
-    }
+        .map(|seg| io::read_seg(seg, Some(input.provenance.input_faces as usize)))
+        .transpose()?
+        .map(|per_face| input.provenance.per_working_face(&per_face, u32::MAX));
     let format = MeshFormat::from_extension(&args.output).with_context(|| {
         format!(
             "{}: unknown output extension (use .obj, .ply, .off, .stl or .art)",

@@ -4,12 +4,14 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use morphoseg_core::artifact::{self, CurvatureArtifact};
+use morphoseg_core::artifact::CurvatureField;
 use morphoseg_core::io::write_atomically;
 use serde::Serialize;
 
 use crate::Global;
-use crate::stages::{CurvatureOptions, load_curvature};
+use crate::commands::{refuse_options_of_given_stages, write_stage_artifact};
+use crate::params::{CurvatureParams, SegmentParams};
+use crate::pipeline::{Run, StageId, ms, stage};
 
 /// Arguments of `morphoseg curvature`.
 #[derive(Debug, clap::Args)]
@@ -22,11 +24,11 @@ The TSV (--export-tsv) has a header line and one row per input vertex, in input 
 kmax, kmin, the kmax direction (x y z), the kmin direction (x y z) and the unit normal
 (x y z). Vertices without a usable face have zeros.")]
 pub struct Args {
-    /// Mesh file (.obj, .ply, .off, .stl) or mesh artifact (.art).
+    /// Mesh file (.obj, .ply, .off, .stl) or artifact.
     mesh: PathBuf,
     #[command(flatten)]
-    curvature: CurvatureOptions,
-    /// Write the curvature artifact here.
+    curvature: CurvatureParams,
+    /// Write the curvature artifact (with its mesh) here.
     #[arg(short, long, value_name = "FILE")]
     output: Option<PathBuf>,
     /// Write one tab-separated row per vertex here.
@@ -77,37 +79,32 @@ fn range(values: &[f64]) -> Range {
 }
 
 pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()> {
-    // A curvature artifact as input is re-exported as it is.
-    let curvature = load_curvature(
-        &args.mesh,
-        args.curvature,
-        crate::stages::curvature_options_given(matches),
-        |w| global.warn(w),
-    )?;
+    let params = SegmentParams {
+        curvature: args.curvature.clone(),
+        ..SegmentParams::default()
+    };
+    let warn = |w: &str| global.warn(w);
+    let mut run = Run::new(&args.mesh, &params, None, &warn)?;
+    refuse_options_of_given_stages(&run, matches)?;
+    let curvature = run.output::<stage::Curvature>()?;
     let started = std::time::Instant::now();
     if let Some(path) = &args.output {
-        artifact::write(
-            path,
-            &curvature.artifact,
-            curvature.key.input,
-            curvature.key.params,
-        )?;
+        write_stage_artifact::<stage::Curvature>(&mut run, path)?;
     }
     if let Some(path) = &args.export_tsv {
-        write_tsv(path, &curvature.artifact)
+        write_tsv(path, &curvature.field)
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
-    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
-    let field = &curvature.artifact.field;
+    let field = &curvature.field;
     let summary = Summary {
         file: args.mesh.display().to_string(),
-        method: curvature.artifact.method.clone(),
-        vertices: field.kmax.len(),
+        method: curvature.method.clone(),
+        vertices: field.len(),
         kmax: range(&field.kmax),
         kmin: range(&field.kmin),
         timings_ms: Timings {
-            load: ms(curvature.load_time),
-            curvature: ms(curvature.compute_time),
+            load: run.records[StageId::Load.index()].ms,
+            curvature: run.records[StageId::Curvature.index()].ms,
             write: ms(started.elapsed()),
         },
     };
@@ -128,14 +125,13 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
     Ok(())
 }
 
-fn write_tsv(path: &std::path::Path, art: &CurvatureArtifact) -> std::io::Result<()> {
-    let field = &art.field;
+fn write_tsv(path: &std::path::Path, field: &CurvatureField) -> std::io::Result<()> {
     write_atomically(path, |w| {
         writeln!(
             w,
             "kmax\tkmin\tdir_max_x\tdir_max_y\tdir_max_z\tdir_min_x\tdir_min_y\tdir_min_z\tnormal_x\tnormal_y\tnormal_z"
         )?;
-        for v in 0..field.kmax.len() {
+        for v in 0..field.len() {
             let [a, b, c] = field.dir_max[v];
             let [d, e, f] = field.dir_min[v];
             let [g, h, i] = field.normals[v];

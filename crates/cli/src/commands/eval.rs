@@ -9,7 +9,7 @@ use morphoseg_eval::{Evaluator, mean_metrics};
 use serde::Serialize;
 
 use crate::Global;
-use crate::input::load_mesh;
+use crate::commands::input_mesh;
 
 /// Arguments of `morphoseg eval`.
 #[derive(Debug, clap::Args)]
@@ -52,14 +52,17 @@ struct TruthReport {
 }
 
 pub fn run(args: &Args, global: Global) -> Result<()> {
-    let mesh = load_mesh(&args.mesh, |w| global.warn(w))?.mesh;
-    let faces = mesh.faces.len();
-    let ours = io::read_seg(&args.seg, Some(faces))?;
-    let evaluator = Evaluator::new(&mesh).with_context(|| format!("{}", args.mesh.display()))?;
+    let input = input_mesh(&args.mesh, &|w| global.warn(w))?;
+    // Both sides label the input file's faces; a polygon's triangles share its label.
+    let faces = input.provenance.input_faces as usize;
+    let per_triangle = |labels: Vec<u32>| input.provenance.per_working_face(&labels, u32::MAX);
+    let ours = per_triangle(io::read_seg(&args.seg, Some(faces))?);
+    let evaluator =
+        Evaluator::new(&input.mesh).with_context(|| format!("{}", args.mesh.display()))?;
     let mut truths = Vec::new();
     let mut segments = 0;
     for path in &args.truth {
-        let truth = io::read_seg(path, Some(faces))?;
+        let truth = per_triangle(io::read_seg(path, Some(faces))?);
         let c = evaluator
             .compare(&ours, &truth)
             .with_context(|| format!("{}", path.display()))?;

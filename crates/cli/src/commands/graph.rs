@@ -4,38 +4,39 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use morphoseg_core::artifact::{self, DualGraph};
+use morphoseg_core::artifact::DualGraph;
 use morphoseg_core::io::write_atomically;
-use morphoseg_core::maps::CurvatureMap;
-use morphoseg_graph::{GraphParams, dual_graph};
 use serde::Serialize;
 
 use crate::Global;
-use crate::stages::{CurvatureOptions, graph_params, load_curvature};
+use crate::commands::{refuse_options_of_given_stages, write_stage_artifact};
+use crate::params::{CurvatureParams, GraphParams, SegmentParams, StageParams};
+use crate::pipeline::{Run, StageId, stage};
 
 /// Arguments of `morphoseg graph`.
 #[derive(Debug, clap::Args)]
 #[command(after_long_help = "\
 Node i of the graph is face i of the mesh; each mesh edge shared by exactly two faces is one
-edge, weighted by the map of the curvatures averaged over the mesh edge's two endpoints.
-Curvatures are first multiplied by the mesh's characteristic length sqrt(area / 4π), so the
-weights do not change when the mesh is scaled. Boundary edges have no dual edge; a
-non-manifold edge (three or more faces) is an error.
+edge, weighted by the map of the curvatures averaged over the mesh edge's two endpoints
+(after --smooth passes of one-ring averaging), plus --dihedral × (1 − cos θ) on concave
+edges. Curvatures are first multiplied by the mesh's characteristic length sqrt(area / 4π),
+so the weights do not change when the mesh is scaled. Boundary edges have no dual edge; a
+non-manifold edge (three or more faces) is an error. The defaults are those of `segment`.
 
-Maps: h = (k1+k2)/2, k = k1·k2, d = sqrt(k1²+k2²), hinv = π/2 − arctan(H) (the method's
-map: high on concave creases), m = max(k1², k2²), si = shape index, c = curvedness.
+Maps: h = (k1+k2)/2, k = k1·k2, d = sqrt(k1²+k2²), hinv = π/2 − arctan(H) (high on concave
+creases), m = max(k1², k2²), si = shape index, c = curvedness, and on the minimal curvature
+k2 (the minima rule): k2inv = π/2 − arctan(k2), negk2 = −k2, negk2c = max(0, −k2).
 
-The TSV (--export-tsv) starts with a `#` comment line, then one `u v w` row per edge (tab
-separated): the input format of `morphoseg graph-watershed`.")]
+The TSV (--export-tsv) starts with a `#` comment line giving the vertex count, then one
+`u v w` row per edge (tab separated): the input format of `morphoseg graph-watershed`.")]
 pub struct Args {
-    /// Mesh file or mesh artifact (curvature is computed), or a curvature artifact.
+    /// Mesh file or artifact (a curvature artifact's field is used as it is).
     input: PathBuf,
-    /// Curvature map of each edge.
-    #[arg(long, value_parser = parse_map, default_value = "hinv")]
-    map: CurvatureMap,
     #[command(flatten)]
-    curvature: CurvatureOptions,
-    /// Write the graph artifact here.
+    curvature: CurvatureParams,
+    #[command(flatten)]
+    graph: GraphParams,
+    /// Write the graph artifact (with its mesh) here.
     #[arg(short, long, value_name = "FILE")]
     output: Option<PathBuf>,
     /// Write one `u v w` row per edge here.
@@ -46,86 +47,73 @@ pub struct Args {
     json: bool,
 }
 
-pub fn parse_map(name: &str) -> Result<CurvatureMap, String> {
-    CurvatureMap::from_name(name).ok_or_else(|| {
-        let names: Vec<&str> = CurvatureMap::ALL.iter().map(|m| m.name()).collect();
-        format!("unknown map `{name}` (one of {})", names.join(", "))
-    })
-}
-
 #[derive(Serialize)]
 struct Summary {
     file: String,
-    map: &'static str,
-    curvature: String,
+    map: String,
     vertices: u32,
     edges: usize,
-    weight_min: f64,
-    weight_max: f64,
-    timings_ms: Timings,
-}
-
-#[derive(Serialize)]
-struct Timings {
-    load: f64,
-    curvature: f64,
-    graph: f64,
+    /// Smallest and largest weight (null without edges).
+    weight_range: Option<[f64; 2]>,
+    timings_ms: serde_json::Map<String, serde_json::Value>,
 }
 
 pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()> {
-    let options_given = crate::stages::curvature_options_given(matches);
-    let curvature = load_curvature(&args.input, args.curvature, options_given, |w| {
-        global.warn(w);
-    })?;
-    let started = std::time::Instant::now();
-    let art = &curvature.artifact;
-    let mut dual = dual_graph(
-        &art.mesh,
-        &art.field,
-        &GraphParams {
-            map: args.map,
-            ..GraphParams::default()
-        },
-    )
-    .with_context(|| format!("{}: dual graph", args.input.display()))?;
-    dual.polygon_of_face.clone_from(&art.polygon_of_face);
-    let graph_time = started.elapsed();
-    let key = curvature.key.then(&graph_params(args.map));
+    let params = SegmentParams {
+        curvature: args.curvature.clone(),
+        graph: args.graph.clone(),
+        ..SegmentParams::default()
+    };
+    let warn = |w: &str| global.warn(w);
+    let mut run = Run::new(&args.input, &params, None, &warn)?;
+    refuse_options_of_given_stages(&run, matches)?;
+    let dual = run.output::<stage::Graph>()?;
     if let Some(path) = &args.output {
-        artifact::write(path, &dual, key.input, key.params)?;
+        write_stage_artifact::<stage::Graph>(&mut run, path)?;
     }
     if let Some(path) = &args.export_tsv {
         write_tsv(path, &dual).with_context(|| format!("cannot write {}", path.display()))?;
     }
-    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
     let weights = &dual.graph.weights;
+    let weight_range = (!weights.is_empty()).then(|| {
+        [
+            weights.iter().copied().fold(f64::INFINITY, f64::min),
+            weights.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        ]
+    });
+    let mut timings_ms = run.timings();
+    timings_ms.retain(|stage, _| {
+        [StageId::Load, StageId::Curvature, StageId::Graph]
+            .iter()
+            .any(|id| id.name() == stage)
+    });
     let summary = Summary {
         file: args.input.display().to_string(),
-        map: args.map.name(),
-        curvature: art.method.clone(),
+        map: format!(
+            "{} on {} curvature",
+            args.graph.describe(),
+            run.peek::<stage::Curvature>()
+                .map_or_else(|| "given".to_owned(), |c| c.method.clone())
+        ),
         vertices: dual.graph.vertex_count,
         edges: weights.len(),
-        weight_min: weights.iter().copied().fold(f64::INFINITY, f64::min),
-        weight_max: weights.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-        timings_ms: Timings {
-            load: ms(curvature.load_time),
-            curvature: ms(curvature.compute_time),
-            graph: ms(graph_time),
-        },
+        weight_range,
+        timings_ms,
     };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
+        let weights = summary.weight_range.map_or_else(
+            || "no edges".to_owned(),
+            |[lo, hi]| format!("weights in [{lo:.6e}, {hi:.6e}]"),
+        );
         println!(
-            "{}: {} nodes, {} edges, map {} on {} curvature, weights in [{:.6e}, {:.6e}], {:.0} ms",
+            "{}: {} nodes, {} edges, {}, {weights}, {:.0} ms",
             summary.file,
             summary.vertices,
             summary.edges,
             summary.map,
-            summary.curvature,
-            summary.weight_min,
-            summary.weight_max,
-            summary.timings_ms.graph
+            run.records[StageId::Graph.index()].ms
         );
     }
     Ok(())

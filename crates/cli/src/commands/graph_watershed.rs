@@ -11,8 +11,9 @@ use morphoseg_watershed::{Algorithm, watershed_cut};
 use serde::Serialize;
 
 use crate::Global;
-use crate::commands::tree::ms;
-use crate::stages::FilterOptions;
+use crate::params::{CutParams, HierarchyParams, Regions, StageParams};
+use crate::pipeline::ms;
+use crate::pipeline::table::region_count_warning;
 
 /// Arguments of `morphoseg graph-watershed`.
 #[derive(Debug, clap::Args)]
@@ -32,7 +33,9 @@ pub struct Args {
     #[arg(long, value_name = "N")]
     vertices: Option<u32>,
     #[command(flatten)]
-    filter: FilterOptions,
+    hierarchy: HierarchyParams,
+    #[command(flatten)]
+    cut: CutParams,
     /// Write one label per vertex here.
     #[arg(long, value_name = "OUT")]
     labels: PathBuf,
@@ -54,7 +57,7 @@ struct Report {
     minima: usize,
     regions: u32,
     attribute: &'static str,
-    requested_regions: Option<u32>,
+    requested_regions: Option<String>,
     threshold: Option<f64>,
     timings_ms: Timings,
 }
@@ -72,13 +75,25 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     let started = Instant::now();
     let graph = read_edge_list(&args.edges, args.vertices)?;
     let read = started.elapsed();
-    let filtering = args.filter.regions.is_some() || args.filter.threshold.is_some();
+    args.cut.check().map_err(anyhow::Error::msg)?;
+    // Without a selection every minimum is a region: the plain watershed cut.
+    let filtering = args.cut.regions.is_some() || args.cut.threshold.is_some() || args.cut.auto;
     let tree_started = Instant::now();
     let tree = if filtering || args.export_tree.is_some() {
-        let params = args.filter.params();
+        let params = morphoseg_comptree::TreeParams {
+            attribute: args.hierarchy.attribute.attribute(),
+            selection: if filtering {
+                args.cut.selection()
+            } else {
+                morphoseg_comptree::Selection::All
+            },
+        };
         let tree = morphoseg_comptree::component_tree(&graph, None, &params)
             .with_context(|| format!("{}: component tree", args.edges.display()))?;
-        for warning in args.filter.warnings(&tree) {
+        if let Some(Regions::Exact(n)) = args.cut.regions
+            && let Some(warning) =
+                region_count_warning(n, tree.minima.len() as u32, tree.kept, tree.components)
+        {
             global.warn(&warning);
         }
         Some(tree)
@@ -120,9 +135,9 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         components: tree.as_ref().map(|t| t.components),
         minima,
         regions: cut.segmentation.region_count,
-        attribute: args.filter.attribute.attribute().name(),
-        requested_regions: args.filter.regions,
-        threshold: args.filter.threshold,
+        attribute: args.hierarchy.attribute.attribute().name(),
+        requested_regions: args.cut.regions.map(|r| r.to_string()),
+        threshold: args.cut.threshold.map(crate::params::Threshold::get),
         timings_ms: Timings {
             read: ms(read),
             tree: ms(tree_time),

@@ -46,15 +46,15 @@ struct Report {
 pub fn run(args: &Args, global: Global) -> Result<()> {
     let input = load_mesh(&args.mesh, |w| global.warn(w))?;
     let started = Instant::now();
-    let topology = topology::analyze(&input.mesh);
+    let topology = topology::analyze(&input.mesh.mesh);
     let analyze = started.elapsed();
     let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
     let report = Report {
         file: args.mesh.display().to_string(),
         format: input.source.map(|(f, _)| f.name()),
         encoding: input.source.map(|(_, e)| e),
-        polygons: input.polygon_count,
-        welded_vertices: input.welded_vertices,
+        polygons: input.mesh.provenance.input_faces as usize,
+        welded_vertices: input.mesh.welded_vertices as usize,
         topology,
         timings_ms: args.timings.then(|| Timings {
             read: ms(input.read_time),

@@ -12,8 +12,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::Global;
-use crate::commands::segment::{PipelineOptions, labels_per_input_face};
-use crate::pipeline::segment;
+use crate::outputs::Segmented;
+use crate::params::{CutParams, SegmentParams, describe_value, field_names};
+use crate::pipeline::Run;
 
 /// The benchmark's categories, 20 model ids each (Spring, 261–280, is not part of it).
 const CATEGORIES: [&str; 20] = [
@@ -65,7 +66,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = KRule::Bymodel)]
     k: KRule,
     #[command(flatten)]
-    pipeline: PipelineOptions,
+    params: SegmentParams,
     /// Print one JSON object instead of tables.
     #[arg(long)]
     json: bool,
@@ -160,25 +161,38 @@ fn run_model(data: &Path, model: u32, args: &Args, global: Global) -> Result<Mod
         KRule::Bymodel => by_model_k(&counts),
         KRule::Auto => None,
     };
+    let params = match k {
+        Some(k) => SegmentParams {
+            cut: CutParams::exact(k),
+            ..args.params.clone()
+        },
+        None => args.params.clone(),
+    };
     let warn = |w: &str| global.warn(w);
-    let result = segment(&mesh_path, &args.pipeline.params(k), None, true, &warn)?;
-    let labels = labels_per_input_face(&result);
+    let mut run = Run::new(&mesh_path, &params, None, &warn)?;
+    let result = Segmented::of(&mut run)?;
+    let labels = result.per_input_face();
     let faces = labels.len();
     if let Some((path, t)) = truths.iter().find(|(_, t)| t.len() != faces) {
         bail!("{}: {} labels for {faces} faces", path.display(), t.len());
     }
-    let truths: Vec<Vec<u32>> = truths.into_iter().map(|(_, t)| t).collect();
-    let evaluator = Evaluator::new(&result.mesh)?;
+    let truths: Vec<Vec<u32>> = truths
+        .into_iter()
+        .map(|(_, t)| result.input.provenance.per_working_face(&t, u32::MAX))
+        .collect();
+    let labels = result.input.provenance.per_working_face(&labels, u32::MAX);
+    let evaluator = Evaluator::new(&result.input.mesh)?;
+    let triangles = result.input.mesh.faces.len();
     let ours = evaluator.evaluate(&labels, &truths)?;
-    let none = evaluator.evaluate(&vec![0; faces], &truths)?;
-    let every = evaluator.evaluate(&(0..faces as u32).collect::<Vec<_>>(), &truths)?;
+    let none = evaluator.evaluate(&vec![0; triangles], &truths)?;
+    let every = evaluator.evaluate(&(0..triangles as u32).collect::<Vec<_>>(), &truths)?;
     Ok(ModelResult {
         model,
         category: CATEGORIES[((model - 1) / 20) as usize % 20],
         faces,
         humans: truths.len(),
         k,
-        regions: result.regions,
+        regions: result.regions(),
         seconds: started.elapsed().as_secs_f64(),
         ours,
         none,
@@ -209,6 +223,14 @@ fn format_row(name: &str, m: &Metrics) -> String {
 
 pub fn run(args: &Args, global: Global) -> Result<()> {
     let started = Instant::now();
+    if args.k == KRule::Bymodel
+        && (args.params.cut.regions.is_some() || args.params.cut.threshold.is_some())
+    {
+        bail!(
+            "--k bymodel sets the region count of every model: leave out --regions and --threshold, or use --k auto"
+        );
+    }
+    args.params.check().map_err(anyhow::Error::msg)?;
     let off = args.data.join("off");
     let mut models: Vec<u32> = std::fs::read_dir(&off)
         .with_context(|| {
@@ -254,17 +276,18 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
             categories.push((name.to_owned(), rows(&members)));
         }
     }
-    let p = &args.pipeline;
+    let mut parameters = args.params.to_json();
+    if let (KRule::Bymodel, Some(map)) = (args.k, parameters.as_object_mut()) {
+        for key in field_names::<CutParams>() {
+            map.remove(*key);
+        }
+    }
     let parameters = format!(
-        "{} map={} smooth={} dihedral={} attribute={} k={}",
-        p.curvature.describe(),
-        p.map.name(),
-        p.smooth,
-        p.dihedral,
-        p.attribute.attribute().name(),
+        "{} k={}",
+        describe_value(&parameters),
         match args.k {
-            KRule::Bymodel => "bymodel".to_owned(),
-            KRule::Auto => format!("auto({})", p.auto_fraction),
+            KRule::Bymodel => "bymodel",
+            KRule::Auto => "auto",
         }
     );
     let summary = Summary {

@@ -8,7 +8,7 @@ use morphoseg_core::io::{self, write_atomically};
 use morphoseg_render::{Image, RenderOptions, render};
 
 use crate::Global;
-use crate::input::load_mesh;
+use crate::commands::input_mesh;
 
 /// Arguments of `morphoseg render`.
 #[derive(Debug, clap::Args)]
@@ -19,7 +19,7 @@ regions. No GPU or display is needed.")]
 pub struct Args {
     /// Mesh file or mesh artifact.
     mesh: PathBuf,
-    /// Per-face labels (.seg) to colour by.
+    /// Labels to colour by (.seg: one per face of the input file).
     #[arg(long, value_name = "S")]
     seg: Option<PathBuf>,
     /// Output PNG.
@@ -97,11 +97,13 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
             args.output.display()
         );
     }
-    let input = load_mesh(&args.mesh, |w| global.warn(w))?;
+    let input = input_mesh(&args.mesh, &|w| global.warn(w))?;
+    // Labels are per face of the input file; each triangle takes its face's.
     let labels = args
         .seg
         .as_deref()
-        .map(|s| io::read_seg(s, Some(input.mesh.faces.len())))
-        .transpose()?;
+        .map(|s| io::read_seg(s, Some(input.provenance.input_faces as usize)))
+        .transpose()?
+        .map(|per_face| input.provenance.per_working_face(&per_face, u32::MAX));
     write_picture(&args.output, &input.mesh, labels.as_deref(), args.picture)
 }

@@ -3,19 +3,16 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
-use morphoseg_core::io::{self, WriteOptions};
-use morphoseg_core::maps::CurvatureMap;
+use anyhow::{Context, Result, anyhow, bail};
+use morphoseg_core::io;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::Global;
 use crate::commands::render::PictureOptions;
-use crate::commands::segment::{
-    DEFAULT_AUTO, DEFAULT_DIHEDRAL, DEFAULT_MAP, DEFAULT_SMOOTH, labels_per_input_face,
-};
-use crate::pipeline::{RegionCount, SegmentParams, segment};
-use crate::stages::{AttributeName, CurvatureOptions, MethodName};
+use crate::outputs::{Segmented, write_coloured};
+use crate::params::SegmentParams;
+use crate::pipeline::Run;
 
 /// Arguments of `morphoseg run`.
 #[derive(Debug, clap::Args)]
@@ -28,13 +25,13 @@ paths are relative to the file. Every key but `meshes` is optional:
   work = \"work\"                 # stage cache shared by all meshes (default: none)
   formats = [\"seg\", \"ply\", \"json\", \"png\"]   # default [\"seg\", \"json\"]
 
-  [segment]                     # the options of `morphoseg segment`, same defaults
-  map = \"negk2c\"
+  [segment]                     # the options of `morphoseg segment`: same keys, same
+  map = \"negk2c\"                #   rules, same defaults (`parameters` in a report)
   method = \"rusinkiewicz\"       # or \"quadric\", with rings = 6
   smooth = 2
   dihedral = 0.5
   attribute = \"volume\"
-  regions = 8                   # or \"auto\" (the default), with auto_fraction = 0.05
+  regions = 8                   # or \"auto\" (the default, with auto_fraction = 0.05), \"all\"
 
 Meshes run in parallel (--threads), each in bounded memory; one failing mesh does not stop
 the others: the summary lists failures and the exit code is 1 if there were any.")]
@@ -55,8 +52,6 @@ struct Pipeline {
     work: Option<PathBuf>,
     #[serde(default = "default_formats")]
     formats: Vec<String>,
-    #[serde(default)]
-    segment: SegmentSection,
 }
 
 fn default_output() -> PathBuf {
@@ -67,59 +62,63 @@ fn default_formats() -> Vec<String> {
     vec!["seg".into(), "json".into()]
 }
 
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SegmentSection {
-    map: Option<String>,
-    method: Option<String>,
-    rings: Option<u32>,
-    smooth: Option<u32>,
-    dihedral: Option<f64>,
-    attribute: Option<String>,
-    regions: Option<toml::Value>,
-    auto_fraction: Option<f64>,
-}
-
-impl SegmentSection {
-    fn params(&self) -> Result<SegmentParams> {
-        let map_name = self.map.as_deref().unwrap_or(DEFAULT_MAP);
-        let map = CurvatureMap::from_name(map_name)
-            .with_context(|| format!("[segment] map = \"{map_name}\": unknown map"))?;
-        let method = match self.method.as_deref().unwrap_or("rusinkiewicz") {
-            "rusinkiewicz" => MethodName::Rusinkiewicz,
-            "quadric" => MethodName::Quadric,
-            other => bail!("[segment] method = \"{other}\": use \"rusinkiewicz\" or \"quadric\""),
-        };
-        let attribute = match self.attribute.as_deref().unwrap_or("volume") {
-            "area" => AttributeName::Area,
-            "depth" => AttributeName::Depth,
-            "volume" => AttributeName::Volume,
-            other => bail!("[segment] attribute = \"{other}\": use area, depth or volume"),
-        };
-        let auto = RegionCount::Auto(self.auto_fraction.unwrap_or(DEFAULT_AUTO));
-        let regions = match &self.regions {
-            None => auto,
-            Some(toml::Value::String(s)) if s == "auto" => auto,
-            Some(toml::Value::Integer(n)) if (1..=i64::from(u32::MAX)).contains(n) => {
-                RegionCount::Exact(*n as u32)
-            }
-            Some(other) => bail!("[segment] regions = {other}: a positive integer or \"auto\""),
-        };
-        Ok(SegmentParams {
-            curvature: CurvatureOptions {
-                method,
-                rings: self
-                    .rings
-                    .unwrap_or(morphoseg_curvature::DEFAULT_QUADRIC_RINGS)
-                    .max(1),
-            },
-            map,
-            smooth: self.smooth.unwrap_or(DEFAULT_SMOOTH),
-            dihedral: self.dihedral.unwrap_or(DEFAULT_DIHEDRAL),
-            attribute,
-            regions,
+/// Reads a pipeline file: its keys, and the `[segment]` table through the parameter structs
+/// (so every option has the same rule as on the command line). Errors name the line.
+fn parse_pipeline(path: &Path, text: &str) -> Result<(Pipeline, SegmentParams)> {
+    let line_of = |span: Option<std::ops::Range<usize>>| {
+        span.map_or(1, |s| {
+            text[..s.start.min(text.len())].matches('\n').count() + 1
         })
+    };
+    let at = |span, message: &str| {
+        anyhow!(
+            "{}: line {}: {}",
+            path.display(),
+            line_of(span),
+            message.trim()
+        )
+    };
+    let document = toml::de::DeTable::parse(text).map_err(|e| at(e.span(), e.message()))?;
+    let document_span = document.span();
+    let mut table = document.into_inner();
+    let segment = table.remove("segment");
+    let pipeline = Pipeline::deserialize(toml::de::Deserializer::from(toml::Spanned::new(
+        document_span,
+        table,
+    )))
+    .map_err(|e| at(e.span(), e.message()))?;
+    let params = match segment {
+        None => SegmentParams::default(),
+        Some(value) => {
+            let span = value.span();
+            let toml::de::DeValue::Table(table) = value.into_inner() else {
+                return Err(at(Some(span), "`segment` must be a table ([segment])"));
+            };
+            SegmentParams::from_table(table, span)
+                .map_err(|e| at(e.span.clone(), &format!("[segment] {}", e.describe(text))))?
+        }
+    };
+    if pipeline.meshes.is_empty() {
+        bail!(
+            "{}: `meshes` is empty: list the files or patterns to segment",
+            path.display()
+        );
     }
+    if pipeline.formats.is_empty() {
+        bail!(
+            "{}: `formats` is empty: nothing would be written (seg, ply, json, png)",
+            path.display()
+        );
+    }
+    for format in &pipeline.formats {
+        if !["seg", "ply", "json", "png"].contains(&format.as_str()) {
+            bail!(
+                "{}: formats: unknown `{format}` (seg, ply, json, png)",
+                path.display()
+            );
+        }
+    }
+    Ok((pipeline, params))
 }
 
 #[derive(Serialize)]
@@ -190,38 +189,43 @@ fn run_one(
 ) -> Result<MeshOutcome> {
     let started = Instant::now();
     let wants = |format: &str| pipeline.formats.iter().any(|f| f == format);
-    let need_geometry = wants("ply") || wants("png") || wants("json");
-    let result = segment(mesh, params, work, need_geometry, &|w: &str| global.warn(w))?;
+    let warn = |w: &str| global.warn(w);
+    let mut run = Run::new(mesh, params, work, &warn)?;
+    let result = Segmented::of(&mut run)?;
+    for note in &run.notes {
+        global.warn(note);
+    }
     let stem = stem_of(mesh);
+    let per_input_face = result.per_input_face();
     if wants("seg") {
-        io::write_seg(
-            &output.join(format!("{stem}.seg")),
-            &labels_per_input_face(&result),
-        )?;
+        io::write_seg(&output.join(format!("{stem}.seg")), &per_input_face)?;
     }
-    if wants("ply") {
-        let options = WriteOptions {
-            face_labels: Some(&result.labels),
-            ascii: false,
-        };
-        io::write_mesh(&output.join(format!("{stem}.ply")), &result.mesh, &options)?;
-    }
-    if wants("png") {
-        crate::commands::render::write_picture(
-            &output.join(format!("{stem}.png")),
-            &result.mesh,
-            Some(&result.labels),
-            PictureOptions {
-                views: 4,
-                size: (1600, 600),
-            },
-        )?;
+    if wants("ply") || wants("png") {
+        let labels = result.per_input_triangle();
+        if wants("ply") {
+            write_coloured(
+                &output.join(format!("{stem}.ply")),
+                &result.input.mesh,
+                &labels,
+            )?;
+        }
+        if wants("png") {
+            crate::commands::render::write_picture(
+                &output.join(format!("{stem}.png")),
+                &result.input.mesh,
+                Some(&labels),
+                PictureOptions {
+                    views: 4,
+                    size: (1600, 600),
+                },
+            )?;
+        }
     }
     let outcome = MeshOutcome {
         mesh: mesh.display().to_string(),
-        faces: result.labels.len(),
-        regions: result.regions,
-        cached_stages: result.cached,
+        faces: per_input_face.len(),
+        regions: result.regions(),
+        cached_stages: run.reused_stages(),
         milliseconds: started.elapsed().as_secs_f64() * 1e3,
     };
     if wants("json") {
@@ -238,28 +242,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     let started = Instant::now();
     let text = std::fs::read_to_string(&args.pipeline)
         .with_context(|| format!("cannot read {}", args.pipeline.display()))?;
-    let pipeline: Pipeline = toml::from_str(&text).map_err(|e| {
-        let line = e.span().map_or(0, |span| {
-            text[..span.start.min(text.len())].matches('\n').count() + 1
-        });
-        anyhow::anyhow!(
-            "{}: line {line}: {}",
-            args.pipeline.display(),
-            e.message().trim()
-        )
-    })?;
-    for format in &pipeline.formats {
-        if !["seg", "ply", "json", "png"].contains(&format.as_str()) {
-            bail!(
-                "{}: formats: unknown `{format}` (seg, ply, json, png)",
-                args.pipeline.display()
-            );
-        }
-    }
-    let params = pipeline
-        .segment
-        .params()
-        .with_context(|| format!("{}", args.pipeline.display()))?;
+    let (pipeline, params) = parse_pipeline(&args.pipeline, &text)?;
     let base = args
         .pipeline
         .parent()

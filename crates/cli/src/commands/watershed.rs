@@ -1,33 +1,41 @@
-//! `morphoseg watershed`: the watershed cut of a graph or of a filtered tree.
+//! `morphoseg watershed`: the watershed cut of a mesh's component tree into regions.
 
 use std::path::PathBuf;
-use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
-use morphoseg_core::artifact::{self, ArtifactKind, DualGraph, SegmentationArtifact, TreeArtifact};
+use anyhow::{Result, bail};
 use morphoseg_core::io;
-use morphoseg_watershed::{Algorithm, watershed_cut};
 use serde::Serialize;
 
 use crate::Global;
-use crate::commands::tree::ms;
-use crate::stages::{StageKey, WATERSHED_PARAMS};
+use crate::commands::{refuse_options_of_given_stages, write_stage_artifact};
+use crate::outputs::Segmented;
+use crate::params::{CurvatureParams, CutParams, GraphParams, HierarchyParams, SegmentParams};
+use crate::pipeline::{Run, StageId, stage};
 
 /// Arguments of `morphoseg watershed`.
 #[derive(Debug, clap::Args)]
 #[command(after_long_help = "\
-From a graph artifact: one region per minimum of the edge map. From a tree artifact: one
-region per kept minimum (the watershed of the filtered map). The cut is a minimum spanning
+Keeps the minima --regions asks for (the most significant by the tree's attribute) and cuts
+the watershed of the filtered map: one region per kept minimum. The cut is a minimum spanning
 forest rooted in the minima (Kruskal, edges by increasing weight, ties by edge id), which is a
-watershed cut (Cousty et al. 2009). Labels are 0..k-1 numbered by first face; --export-seg
-writes the Princeton benchmark's .seg (one label per face per line).")]
+watershed cut (Cousty et al. 2009); only the tree's spanning forest is needed. Labels are
+0..k-1 numbered by first face; --export-seg writes the Princeton benchmark's .seg, one label
+per face of the input file.")]
 pub struct Args {
-    /// Graph artifact (`morphoseg graph`) or tree artifact (`morphoseg tree`).
+    /// Mesh file or artifact (a tree, graph or curvature artifact is used as it is).
     input: PathBuf,
-    /// Write the segmentation artifact here.
+    #[command(flatten)]
+    curvature: CurvatureParams,
+    #[command(flatten)]
+    graph: GraphParams,
+    #[command(flatten)]
+    hierarchy: HierarchyParams,
+    #[command(flatten)]
+    cut: CutParams,
+    /// Write the segmentation artifact (with its mesh) here.
     #[arg(short, long, value_name = "FILE")]
     output: Option<PathBuf>,
-    /// Write the labels as a .seg file here.
+    /// Write the labels as a .seg file here (one per face of the input file).
     #[arg(long, value_name = "FILE")]
     export_seg: Option<PathBuf>,
     /// Print the summary as one JSON object.
@@ -38,69 +46,42 @@ pub struct Args {
 #[derive(Serialize)]
 struct Summary {
     file: String,
-    vertices: usize,
+    /// Faces of the input file.
+    faces: usize,
     minima_before_filtering: u32,
     regions: u32,
-    timings_ms: Timings,
+    timings_ms: serde_json::Map<String, serde_json::Value>,
 }
 
-#[derive(Serialize)]
-struct Timings {
-    load: f64,
-    watershed: f64,
-}
-
-pub fn run(args: &Args, _global: Global) -> Result<()> {
+pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()> {
     if args.output.is_none() && args.export_seg.is_none() {
         bail!("nothing to write: give -o seg.art and/or --export-seg FILE");
     }
-    let started = Instant::now();
-    let header = artifact::read_header(&args.input)?;
-    let key = StageKey {
-        input: header.input_digest,
-        params: header.params_digest,
-    }
-    .then(WATERSHED_PARAMS);
-    let (graph, weights, minima_before) = match header.kind {
-        ArtifactKind::Graph => {
-            let (_, dual) = artifact::read::<DualGraph>(&args.input)?;
-            let weights = dual.graph.weights.clone();
-            (dual.graph, weights, None)
-        }
-        ArtifactKind::ComponentTree => {
-            let (_, tree) = artifact::read::<TreeArtifact>(&args.input)?;
-            (tree.graph, tree.filtered_weights, Some(tree.minima))
-        }
-        other => bail!(
-            "{}: a {other:?} artifact; `morphoseg watershed` reads a graph or tree artifact",
-            args.input.display()
-        ),
+    let params = SegmentParams {
+        curvature: args.curvature.clone(),
+        graph: args.graph.clone(),
+        hierarchy: args.hierarchy.clone(),
+        cut: args.cut.clone(),
+        ..SegmentParams::default()
     };
-    let load = started.elapsed();
-    let computed = Instant::now();
-    let cut = watershed_cut(&graph, &weights, Algorithm::SpanningForest)
-        .with_context(|| format!("{}: watershed", args.input.display()))?;
-    let watershed_time = computed.elapsed();
-    let art = SegmentationArtifact {
-        minima_before_filtering: minima_before.unwrap_or(cut.minima),
-        segmentation: cut.segmentation,
-        polygon_of_face: Vec::new(),
-    };
+    params.check().map_err(anyhow::Error::msg)?;
+    let warn = |w: &str| global.warn(w);
+    let mut run = Run::new(&args.input, &params, None, &warn)?;
+    refuse_options_of_given_stages(&run, matches)?;
+    let result = Segmented::of(&mut run)?;
     if let Some(path) = &args.output {
-        artifact::write(path, &art, key.input, key.params)?;
+        write_stage_artifact::<stage::Cut>(&mut run, path)?;
     }
+    let per_input_face = result.per_input_face();
     if let Some(path) = &args.export_seg {
-        io::write_seg(path, &art.segmentation.labels)?;
+        io::write_seg(path, &per_input_face)?;
     }
     let summary = Summary {
         file: args.input.display().to_string(),
-        vertices: art.segmentation.labels.len(),
-        minima_before_filtering: art.minima_before_filtering,
-        regions: art.segmentation.region_count,
-        timings_ms: Timings {
-            load: ms(load),
-            watershed: ms(watershed_time),
-        },
+        faces: per_input_face.len(),
+        minima_before_filtering: result.segmentation.minima_before_filtering,
+        regions: result.regions(),
+        timings_ms: run.timings(),
     };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
@@ -110,7 +91,7 @@ pub fn run(args: &Args, _global: Global) -> Result<()> {
             summary.file,
             summary.regions,
             summary.minima_before_filtering,
-            summary.timings_ms.watershed
+            run.records[StageId::Cut.index()].ms
         );
     }
     Ok(())

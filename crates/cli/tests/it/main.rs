@@ -167,29 +167,44 @@ fn convert_chain_keeps_the_mesh_and_artifacts_are_inputs() {
 fn convert_with_seg_colours_faces() {
     let dir = tempfile::tempdir().unwrap();
     let seg = dir.path().join("labels.seg");
-    std::fs::write(&seg, "0\n0\n1\n1\n2\n2\n").unwrap();
-    let out_path = dir.path().join("coloured.ply");
-    let out = morphoseg(&[
-        "convert",
-        testdata("meshes/mixed_polygons.off").to_str().unwrap(),
-        out_path.to_str().unwrap(),
-        "--seg",
-        seg.to_str().unwrap(),
-    ]);
-    succeeded(&out);
-    let bytes = std::fs::read(&out_path).unwrap();
+    // One label per face of the file: the quad base and four triangles.
+    std::fs::write(&seg, "0\n1\n1\n2\n2\n").unwrap();
+    let mesh = testdata("meshes/mixed_polygons.off");
+    let convert = |out: &Path| {
+        morphoseg(&[
+            "convert",
+            mesh.to_str().unwrap(),
+            out.to_str().unwrap(),
+            "--seg",
+            seg.to_str().unwrap(),
+        ])
+    };
+    let ply = dir.path().join("coloured.ply");
+    succeeded(&convert(&ply));
+    let bytes = std::fs::read(&ply).unwrap();
     assert!(String::from_utf8_lossy(&bytes[..300]).contains("property int label"));
+    // Issue 9: the quad's two triangles share its label (and so its colour).
+    let off = dir.path().join("coloured.off");
+    succeeded(&convert(&off));
+    let text = std::fs::read_to_string(&off).unwrap();
+    let colours: Vec<&str> = text
+        .lines()
+        .filter(|l| l.starts_with("3 "))
+        .map(|l| l.splitn(5, ' ').nth(4).unwrap())
+        .collect();
+    assert_eq!(colours.len(), 6, "{text}");
+    assert_eq!(colours[0], colours[1]);
+    assert_ne!(colours[1], colours[2]);
+    assert_eq!(colours[2], colours[3]);
     // A .seg of the wrong length is refused.
     std::fs::write(&seg, "0\n1\n").unwrap();
-    let out = morphoseg(&[
-        "convert",
-        testdata("meshes/mixed_polygons.off").to_str().unwrap(),
-        out_path.to_str().unwrap(),
-        "--seg",
-        seg.to_str().unwrap(),
-    ]);
+    let out = convert(&ply);
     assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("2 labels for a mesh of 6 faces"));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("2 labels for a mesh of 5 faces"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 #[test]
@@ -315,9 +330,10 @@ fn curvature_and_graph_chain_through_artifacts_and_tsv() {
     let usage = morphoseg(&["graph", mesh.to_str().unwrap(), "--map", "x"]);
     assert_eq!(usage.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&usage.stderr).contains("hinv"));
-    // A graph artifact is not a mesh.
-    let wrong = morphoseg(&["curvature", &path("g.art")]);
-    assert_eq!(wrong.status.code(), Some(1));
+    // The mesh travels with the graph artifact: its curvature is the mesh's.
+    let again = morphoseg(&["curvature", &path("g.art"), "--export-tsv", &path("g.tsv")]);
+    succeeded(&again);
+    assert_eq!(std::fs::read_to_string(path("g.tsv")).unwrap(), tsv);
 }
 
 #[test]
@@ -359,6 +375,8 @@ fn tree_and_watershed_give_exactly_the_requested_regions() {
     let all = morphoseg(&[
         "watershed",
         &path("g.art"),
+        "--regions",
+        "all",
         "-o",
         &path("all.art"),
         "--json",
@@ -367,21 +385,25 @@ fn tree_and_watershed_give_exactly_the_requested_regions() {
     let all: serde_json::Value = serde_json::from_slice(&all.stdout).unwrap();
     let minima = all["regions"].as_u64().unwrap();
     assert!(minima > 4, "{all}");
+    assert_eq!(all["minima_before_filtering"], minima);
     for attribute in ["area", "depth", "volume"] {
         let tree = morphoseg(&[
             "tree",
             &path("g.art"),
             "--attribute",
             attribute,
-            "--regions",
-            "4",
             "-o",
             &path("t.art"),
+            "--json",
         ]);
         succeeded(&tree);
+        let summary: serde_json::Value = serde_json::from_slice(&tree.stdout).unwrap();
+        assert_eq!(summary["minima"], minima);
         let cut = morphoseg(&[
             "watershed",
             &path("t.art"),
+            "--regions",
+            "4",
             "--export-seg",
             &path("s.seg"),
             "--json",
@@ -395,24 +417,66 @@ fn tree_and_watershed_give_exactly_the_requested_regions() {
             .lines()
             .map(|l| l.parse().unwrap())
             .collect();
-        assert_eq!(labels.len() as u64, all["vertices"].as_u64().unwrap());
+        assert_eq!(labels.len() as u64, all["faces"].as_u64().unwrap());
         assert_eq!(labels[0], 0);
         assert_eq!(*labels.iter().max().unwrap(), 3);
     }
     // More regions than minima: all of them, with a warning.
     let many = morphoseg(&[
-        "tree",
-        &path("g.art"),
+        "watershed",
+        &path("t.art"),
         "--regions",
         "100000",
-        "-o",
-        &path("t.art"),
+        "--export-seg",
+        &path("s.seg"),
     ]);
     assert!(many.status.success());
     assert!(String::from_utf8_lossy(&many.stderr).contains("only"));
-    // A mesh is not a graph artifact.
-    let wrong = morphoseg(&["tree", mesh.to_str().unwrap(), "-o", &path("t.art")]);
-    assert_eq!(wrong.status.code(), Some(1));
+    // The tree's attribute is fixed in the artifact.
+    let refused = morphoseg(&[
+        "watershed",
+        &path("t.art"),
+        "--attribute",
+        "area",
+        "--export-seg",
+        &path("s.seg"),
+    ]);
+    assert_eq!(refused.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("already holds tree"));
+}
+
+#[test]
+fn stage_by_stage_equals_the_whole_pipeline() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    let mesh = dir.path().join("torus.obj");
+    std::fs::write(&mesh, morphoseg_core_torus_obj()).unwrap();
+    let whole = morphoseg(&[
+        "segment",
+        mesh.to_str().unwrap(),
+        "--regions",
+        "4",
+        "--seg",
+        &path("whole.seg"),
+    ]);
+    succeeded(&whole);
+    let graph = morphoseg(&["graph", mesh.to_str().unwrap(), "-o", &path("d.art")]);
+    succeeded(&graph);
+    let tree = morphoseg(&["tree", &path("d.art"), "-o", &path("t.art")]);
+    succeeded(&tree);
+    let cut = morphoseg(&[
+        "watershed",
+        &path("t.art"),
+        "--regions",
+        "4",
+        "--export-seg",
+        &path("parts.seg"),
+    ]);
+    succeeded(&cut);
+    assert_eq!(
+        std::fs::read(path("parts.seg")).unwrap(),
+        std::fs::read(path("whole.seg")).unwrap()
+    );
 }
 
 /// A small torus as OBJ text (a closed surface whose curvature map has several minima).
@@ -600,8 +664,9 @@ fn segment_writes_every_output_and_caches_its_stages() {
     let report: serde_json::Value = read_json(path("r2.json"));
     assert_eq!(
         report["cached_stages"],
-        serde_json::json!(["curvature", "graph", "tree", "watershed"])
+        serde_json::json!(["load", "curvature", "graph", "tree", "watershed"])
     );
+    assert_eq!(report["stages"]["watershed"]["status"], "cached");
     assert_eq!(std::fs::read_to_string(path("again.seg")).unwrap(), seg);
     // Another region count.
     let fewer = morphoseg(&[
@@ -620,7 +685,11 @@ fn segment_writes_every_output_and_caches_its_stages() {
     // watershed run again.
     assert_eq!(
         report["cached_stages"],
-        serde_json::json!(["curvature", "graph", "tree"])
+        serde_json::json!(["load", "curvature", "graph", "tree"])
+    );
+    assert_eq!(
+        report["stages"]["watershed"],
+        serde_json::json!({"status": "computed", "reason": "changed", "ms": report["stages"]["watershed"]["ms"]})
     );
     assert_eq!(report["regions"], 2);
 }
@@ -856,4 +925,132 @@ fn run_executes_a_declared_pipeline_over_many_meshes() {
     let out = morphoseg(&["run", pipeline.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("line 2"));
+}
+
+/// Issue 9: a polygon file gives one label per polygon on every path, stage by stage too.
+#[test]
+fn per_face_outputs_are_per_input_polygon_on_every_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    let cube = testdata("meshes/cube_quads.obj");
+    let cube = cube.to_str().unwrap();
+    succeeded(&morphoseg(&["graph", cube, "-o", &path("g.art")]));
+    succeeded(&morphoseg(&["tree", &path("g.art"), "-o", &path("t.art")]));
+    succeeded(&morphoseg(&[
+        "watershed",
+        &path("t.art"),
+        "--regions",
+        "2",
+        "--export-seg",
+        &path("q.seg"),
+        "-o",
+        &path("s.art"),
+    ]));
+    let staged = std::fs::read_to_string(path("q.seg")).unwrap();
+    assert_eq!(staged.lines().count(), 6, "{staged}");
+    succeeded(&morphoseg(&[
+        "segment",
+        cube,
+        "--regions",
+        "2",
+        "--seg",
+        &path("whole.seg"),
+        "--report",
+        &path("r.json"),
+    ]));
+    assert_eq!(std::fs::read_to_string(path("whole.seg")).unwrap(), staged);
+    let report = read_json(path("r.json"));
+    assert_eq!(report["faces"], 6);
+    let faces: u64 = report["region_stats"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["faces"].as_u64().unwrap())
+        .sum();
+    assert_eq!(faces, 6);
+    // The segmentation artifact carries its mesh: eval and render read the same labels.
+    let evaluated = morphoseg(&[
+        "eval",
+        "--mesh",
+        cube,
+        "--seg",
+        &path("q.seg"),
+        "--truth",
+        &path("whole.seg"),
+        "--json",
+    ]);
+    succeeded(&evaluated);
+    let evaluated: serde_json::Value = serde_json::from_slice(&evaluated.stdout).unwrap();
+    assert_eq!(evaluated["mean"]["rand_index"], 0.0);
+    succeeded(&morphoseg(&[
+        "render",
+        cube,
+        "--seg",
+        &path("q.seg"),
+        "-o",
+        &path("q.png"),
+        "--size",
+        "80x40",
+    ]));
+    // Per-triangle labels (12) are not labels of this file.
+    let twelve = "0\n".repeat(12);
+    std::fs::write(path("twelve.seg"), twelve).unwrap();
+    let refused = morphoseg(&[
+        "render",
+        cube,
+        "--seg",
+        &path("twelve.seg"),
+        "-o",
+        &path("x.png"),
+    ]);
+    assert_eq!(refused.status.code(), Some(1));
+}
+
+#[test]
+fn a_damaged_cache_artifact_is_recomputed_with_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    let mesh = dir.path().join("torus.obj");
+    std::fs::write(&mesh, morphoseg_core_torus_obj()).unwrap();
+    let mesh = mesh.to_str().unwrap().to_owned();
+    let segment = |seg: &str, report: &str| {
+        morphoseg(&[
+            "segment",
+            &mesh,
+            "--regions",
+            "3",
+            "--seg",
+            &path(seg),
+            "--report",
+            &path(report),
+            "--work",
+            &path("work"),
+        ])
+    };
+    succeeded(&segment("a.seg", "a.json"));
+    let graph = std::fs::read_dir(path("work"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.to_string_lossy().ends_with(".graph.art"))
+        .unwrap();
+    let mut bytes = std::fs::read(&graph).unwrap();
+    let last = bytes.len() - 3;
+    bytes[last] ^= 0x55;
+    std::fs::write(&graph, bytes).unwrap();
+    // The labels come from the cached segmentation; the report needs the graph, which is
+    // damaged: recomputed, with a warning naming the file.
+    let out = segment("b.seg", "b.json");
+    succeeded(&out);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("checksum") && stderr.contains("recomputed"),
+        "{stderr}"
+    );
+    let report = read_json(path("b.json"));
+    assert_eq!(report["stages"]["graph"]["status"], "computed");
+    assert_eq!(report["stages"]["graph"]["reason"], "damaged");
+    assert_eq!(
+        std::fs::read(path("a.seg")).unwrap(),
+        std::fs::read(path("b.seg")).unwrap()
+    );
 }

@@ -135,6 +135,23 @@ pub struct LoadedMesh {
     pub warnings: Vec<String>,
 }
 
+impl LoadedMesh {
+    /// The mesh artifact of this file: its triangles, with the fan split as face provenance.
+    #[must_use]
+    pub fn into_artifact(self) -> crate::artifact::MeshArtifact {
+        let triangles = self.mesh.faces.len();
+        crate::artifact::MeshArtifact {
+            provenance: crate::provenance::FaceProvenance::fan_split(
+                self.polygon_of_face,
+                self.polygon_count,
+                triangles,
+            ),
+            mesh: self.mesh,
+            welded_vertices: self.welded_vertices as u64,
+        }
+    }
+}
+
 /// Reads a mesh, choosing the format by extension, else by content.
 pub fn read_mesh(path: &Path) -> Result<LoadedMesh, MeshIoError> {
     let bytes = fs::read(path).map_err(|e| FormatError::from(e).at_path(path))?;

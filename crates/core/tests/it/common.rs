@@ -42,15 +42,4 @@ pub fn plain_edge_uses(mesh: &Mesh) -> BTreeMap<(u32, u32), usize> {
     uses
 }
 
-/// A unit tetrahedron, outward-oriented.
-pub fn tetrahedron() -> Mesh {
-    Mesh {
-        positions: vec![
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.0, 0.0, 1.0],
-        ],
-        faces: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
-    }
-}
+pub use morphoseg_core::shapes::tetrahedron;

@@ -1,0 +1,210 @@
+//! The per-mesh pipeline, declared once as a table of stages.
+//!
+//! A row names the stage (its id, name and cache file stem), the version of its key text, its
+//! parent stages, its parameter struct (a field of [`SegmentParams`]), its artifact type and the
+//! function that computes it from its parents' outputs. [`super::Run`] runs any row the same
+//! way: key = combine(every parent's key, this stage's parameter digest); reuse the artifact
+//! when its section carries that key and decodes and validates, else compute, store and record
+//! why. Adding a stage is one crate, one row, one parameter struct and its compute function here.
+
+use std::path::Path;
+use std::rc::Rc;
+
+use anyhow::{Context, Result};
+use morphoseg_core::artifact::{
+    Artifact, ArtifactKind, CurvatureArtifact, DualGraph, HierarchyArtifact, MeshArtifact,
+    SegmentationArtifact,
+};
+use morphoseg_watershed::{Algorithm, watershed_cut};
+
+use super::{Parents, Source, Stage};
+use crate::params::{
+    CurvatureParams, CutParams, GraphParams, HierarchyParams, LoadParams, Regions, SegmentParams,
+    StageParams, field_names,
+};
+
+macro_rules! stage_table {
+    ($(
+        $id:ident: $name:literal, $stem:literal, $version:literal,
+        [$($parent:ident),*], $field:ident: $params:ty, $output:ty, $compute:path;
+    )*) => {
+        /// Every stage of the per-mesh pipeline, in pipeline order.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+        pub enum StageId {
+            $(
+                #[doc = concat!("The `", $name, "` stage.")]
+                $id,
+            )*
+        }
+
+        impl StageId {
+            /// Every stage, in pipeline order.
+            pub const ALL: &'static [StageId] = &[$(StageId::$id),*];
+
+            /// The stage's name in reports (`timings_ms`, `cached_stages`).
+            pub fn name(self) -> &'static str {
+                match self { $(StageId::$id => $name),* }
+            }
+
+            /// The stem of its cache file in a work directory (`<mesh>.<stem>.art`).
+            pub fn file_stem(self) -> &'static str {
+                match self { $(StageId::$id => $stem),* }
+            }
+
+            /// The version of its key text: bump it when the stage's output changes for the
+            /// same parameters, so stale cache entries are recomputed.
+            pub fn version(self) -> u32 {
+                match self { $(StageId::$id => $version),* }
+            }
+
+            /// The stages whose outputs it reads.
+            #[cfg(test)]
+            pub fn parents(self) -> &'static [StageId] {
+                match self { $(StageId::$id => &[$(StageId::$parent),*]),* }
+            }
+
+            /// The kind of its artifact section.
+            pub fn kind(self) -> ArtifactKind {
+                match self { $(StageId::$id => <$output as Artifact>::KIND),* }
+            }
+
+            /// The keys of its parameters (`--key` on the command line, `key =` in a file).
+            pub fn param_keys(self) -> &'static [&'static str] {
+                match self { $(StageId::$id => field_names::<$params>()),* }
+            }
+
+            /// Position in [`StageId::ALL`].
+            pub fn index(self) -> usize {
+                self as usize
+            }
+        }
+
+        /// One type per row, implementing [`Stage`].
+        pub mod stage {
+            $(
+                #[doc = concat!("The `", $name, "` stage.")]
+                pub struct $id;
+            )*
+        }
+
+        $(
+            impl Stage for stage::$id {
+                const ID: StageId = StageId::$id;
+                type Params = $params;
+                type Output = $output;
+                type Parents = ($(stage::$parent,)*);
+
+                fn params(all: &SegmentParams) -> &$params {
+                    &all.$field
+                }
+
+                fn compute(
+                    source: &Source<'_>,
+                    parents: &<Self::Parents as Parents>::Outputs,
+                    params: &$params,
+                ) -> Result<$output> {
+                    $compute(source, parents, params)
+                }
+            }
+        )*
+    };
+}
+
+stage_table! {
+    // id        name         stem   key  parents            params                       artifact              compute
+    Load:      "load",      "mesh",  1, [],                 load: LoadParams,           MeshArtifact,         load;
+    Curvature: "curvature", "curv",  1, [Load],             curvature: CurvatureParams, CurvatureArtifact,    curvature;
+    Graph:     "graph",     "graph", 1, [Load, Curvature],  graph: GraphParams,         DualGraph,            graph;
+    Hierarchy: "tree",      "hier",  1, [Graph],            hierarchy: HierarchyParams, HierarchyArtifact,    hierarchy;
+    Cut:       "watershed", "seg",   1, [Hierarchy],        cut: CutParams,             SegmentationArtifact, cut;
+}
+
+fn in_file(path: &Path, what: &str) -> String {
+    format!("{}: {what}", path.display())
+}
+
+/// Parses the source file (a mesh file in any supported format).
+#[allow(clippy::trivially_copy_pass_by_ref)] // every compute function takes its parents by reference
+fn load(source: &Source<'_>, (): &(), _: &LoadParams) -> Result<MeshArtifact> {
+    let mut loaded = morphoseg_core::io::parse_mesh_file(source.path, source.bytes()?)?;
+    for warning in std::mem::take(&mut loaded.warnings) {
+        source.warn(&format!("{}: {warning}", source.path.display()));
+    }
+    Ok(loaded.into_artifact())
+}
+
+fn curvature(
+    source: &Source<'_>,
+    (mesh,): &(Rc<MeshArtifact>,),
+    params: &CurvatureParams,
+) -> Result<CurvatureArtifact> {
+    let field = morphoseg_curvature::compute_curvature(&mesh.mesh, &params.stage())
+        .with_context(|| in_file(source.path, "curvature"))?;
+    Ok(CurvatureArtifact {
+        field,
+        method: params.describe(),
+    })
+}
+
+fn graph(
+    source: &Source<'_>,
+    (mesh, curvature): &(Rc<MeshArtifact>, Rc<CurvatureArtifact>),
+    params: &GraphParams,
+) -> Result<DualGraph> {
+    morphoseg_graph::dual_graph(&mesh.mesh, &curvature.field, &params.stage())
+        .with_context(|| in_file(source.path, "dual graph"))
+}
+
+fn hierarchy(
+    source: &Source<'_>,
+    (graph,): &(Rc<DualGraph>,),
+    params: &HierarchyParams,
+) -> Result<HierarchyArtifact> {
+    morphoseg_comptree::hierarchy(
+        &graph.graph,
+        Some(&graph.face_areas),
+        params.attribute.attribute(),
+    )
+    .with_context(|| in_file(source.path, "component tree"))
+}
+
+/// Keeps the requested minima and cuts the watershed of F′ on the spanning forest (the edges
+/// off it are +∞ in F′ and never join two regions).
+fn cut(
+    source: &Source<'_>,
+    (hierarchy,): &(Rc<HierarchyArtifact>,),
+    params: &CutParams,
+) -> Result<SegmentationArtifact> {
+    let selected = morphoseg_comptree::select(hierarchy, params.selection());
+    let minima = hierarchy.minima.len() as u32;
+    if let Some(Regions::Exact(n)) = params.regions
+        && let Some(warning) = region_count_warning(n, minima, selected.kept, hierarchy.components)
+    {
+        source.warn(&format!("{}: {warning}", source.path.display()));
+    }
+    let forest = hierarchy
+        .forest_graph(selected.forest_weights)
+        .with_context(|| in_file(source.path, "spanning forest"))?;
+    let cut = watershed_cut(&forest, &forest.weights, Algorithm::SpanningForest)
+        .with_context(|| in_file(source.path, "watershed"))?;
+    Ok(SegmentationArtifact {
+        segmentation: cut.segmentation,
+        minima_before_filtering: minima,
+    })
+}
+
+/// Why `--regions n` did not give n regions: fewer minima than asked, or more connected
+/// components than asked (each keeps a region). `None` when it did.
+pub fn region_count_warning(n: u32, minima: u32, kept: u32, components: u32) -> Option<String> {
+    if n > minima {
+        Some(format!(
+            "--regions {n}: the map has only {minima} minima, so {minima} regions"
+        ))
+    } else if n < kept {
+        Some(format!(
+            "--regions {n}: the graph has {components} connected components, each keeps a region"
+        ))
+    } else {
+        None
+    }
+}
