@@ -44,6 +44,9 @@ enum Command {
     Info(commands::info::Args),
     /// Convert a mesh between OBJ, PLY, OFF and STL, or into a mesh artifact (`.art`).
     Convert(commands::convert::Args),
+    /// Repair a defective mesh into a 2-manifold (local: keeps its faces; voxel: rebuilds a
+    /// closed surface), with a map back to its faces.
+    Repair(commands::repair::Args),
     /// Per-vertex principal curvatures and directions (Rusinkiewicz or quadric fit), as an
     /// artifact and/or TSV.
     Curvature(commands::curvature::Args),
@@ -110,6 +113,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Info(args) => commands::info::run(&args, global),
         Command::Convert(args) => commands::convert::run(&args, global),
+        Command::Repair(args) => commands::repair::run(&args, global),
         Command::Curvature(args) => commands::curvature::run(&args, global, &sub_matches),
         Command::Graph(args) => commands::graph::run(&args, global, &sub_matches),
         Command::Tree(args) => commands::tree::run(&args, global, &sub_matches),

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::rc::Rc;
 
 use anyhow::{Result, bail};
-use morphoseg_core::artifact::{DualGraph, MeshArtifact, SegmentationArtifact};
+use morphoseg_core::artifact::{DualGraph, MeshArtifact, RepairArtifact, SegmentationArtifact};
 use morphoseg_core::io::{self, WriteOptions};
 use morphoseg_core::mesh::{norm, sub};
 use morphoseg_core::topology::EdgeTable;
@@ -18,8 +18,8 @@ use crate::pipeline::{Run, stage};
 pub struct Segmented {
     /// The mesh as loaded from the input file (what outputs show).
     pub input: Rc<MeshArtifact>,
-    /// The mesh the stages ran on, with the map back to the input's faces.
-    pub working: Rc<MeshArtifact>,
+    /// What the repair stage did, and the mesh the stages ran on when it differs from `input`.
+    pub repair: Rc<RepairArtifact>,
     /// Labels per working face.
     pub segmentation: Rc<SegmentationArtifact>,
 }
@@ -29,20 +29,25 @@ impl Segmented {
     pub fn of(run: &mut Run<'_>) -> Result<Self> {
         let segmentation = run.output::<stage::Cut>()?;
         let input = run.output::<stage::Load>()?;
-        let working = Rc::clone(&input);
+        let repair = run.output::<stage::Repair>()?;
+        let faces = repair.working(&input).mesh.faces.len();
         let labels = segmentation.segmentation.labels.len();
-        if labels != working.mesh.faces.len() {
+        if labels != faces {
             bail!(
-                "{}: {labels} labels for a mesh of {} faces (the segmentation is not of this mesh)",
+                "{}: {labels} labels for a mesh of {faces} faces (the segmentation is not of this mesh)",
                 run.source().path.display(),
-                working.mesh.faces.len()
             );
         }
         Ok(Self {
             input,
-            working,
+            repair,
             segmentation,
         })
+    }
+
+    /// The mesh the stages ran on, with the map back to the input's faces.
+    pub fn working(&self) -> &MeshArtifact {
+        self.repair.working(&self.input)
     }
 
     /// Number of regions.
@@ -52,7 +57,7 @@ impl Segmented {
 
     /// One label per face of the input file (what `.seg` holds).
     pub fn per_input_face(&self) -> Vec<u32> {
-        self.working
+        self.working()
             .provenance
             .labels_per_input_face(&self.segmentation.segmentation.labels)
     }

@@ -144,6 +144,172 @@ pub struct LoadParams {}
 
 impl StageParams for LoadParams {}
 
+/// `--repair` values.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RepairMode {
+    /// Local first (nothing on a clean mesh); voxel when the result is still not a 2-manifold,
+    /// was cut into more pieces than it had, or is a soup of loose pieces.
+    #[default]
+    Auto,
+    /// Keep the input's faces: weld, drop degenerate and duplicate faces, cut non-manifold
+    /// edges and vertices, orient.
+    Local,
+    /// Rebuild a closed surface from a voxelization.
+    Voxel,
+    /// Use the mesh as it is.
+    None,
+}
+
+impl fmt::Display for RepairMode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Auto => "auto",
+            Self::Local => "local",
+            Self::Voxel => "voxel",
+            Self::None => "none",
+        })
+    }
+}
+
+checked_number! {
+    /// Cells on the longest side of the voxel grid.
+    Resolution(u32, wide i64) = 256;
+    |v| (1..=4096).contains(&v), "an integer from 1 to 4096"
+}
+
+checked_number! {
+    /// Ray directions of the parity vote.
+    RayDirections(u32, wide i64) = 3;
+    |v| v == 3 || v == 13, "3 or 13"
+}
+
+checked_number! {
+    /// Radius in cells of the morphological closing.
+    ClosingRadius(u32, wide i64) = 0;
+    |v| (0..=16).contains(&v), "an integer from 0 to 16"
+}
+
+checked_number! {
+    /// Taubin λ|μ steps.
+    TaubinSteps(u32, wide i64) = 10;
+    |v| (0..=1000).contains(&v), "an integer from 0 to 1000"
+}
+
+checked_number! {
+    /// A face count to decimate to.
+    TargetFaces(u32, wide i64) = 5000;
+    |v| (4..=2_000_000_000).contains(&v), "an integer from 4 to 2000000000"
+}
+
+checked_number! {
+    /// A distance as a fraction of the bounding-box diagonal.
+    DiagonalFraction(f64, wide f64) = 0.0;
+    |v| v.is_finite() && (0.0..=1.0).contains(&v), "a fraction of the bounding-box diagonal from 0 to 1"
+}
+
+/// Repair stage.
+#[derive(Clone, Debug, Default, PartialEq, clap::Args, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RepairParams {
+    /// How to repair the mesh before the stages: auto, local, voxel or none.
+    #[arg(long, value_enum, default_value_t)]
+    pub repair: RepairMode,
+    /// Voxel repair: cells on the longest side of the bounding box (1–4096).
+    #[arg(long, value_name = "N", default_value_t)]
+    pub resolution: Resolution,
+    /// Voxel repair: ray directions of the parity vote, 3 (axes) or 13 (with diagonals).
+    #[arg(long, value_name = "3|13", default_value_t)]
+    pub directions: RayDirections,
+    /// Voxel repair: radius in cells of a morphological closing, sealing gaps up to about
+    /// twice as wide (0–16; 0: none).
+    #[arg(long, value_name = "K", default_value_t)]
+    pub closing: ClosingRadius,
+    /// Voxel repair: Taubin λ|μ smoothing steps (λ 0.5, μ −0.53; 0–1000).
+    #[arg(long, value_name = "N", default_value_t)]
+    pub taubin: TaubinSteps,
+    /// Voxel repair: faces to decimate to (default: the input's, at least 5000).
+    #[arg(long, value_name = "N")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target_faces: Option<TargetFaces>,
+    /// Local repair: also weld vertices closer than this fraction of the diagonal (0: only
+    /// identical positions).
+    #[arg(long, value_name = "F", default_value_t)]
+    pub weld: DiagonalFraction,
+    /// Local repair: fill holes whose boundary is at most this fraction of the diagonal long
+    /// (0: none).
+    #[arg(long, value_name = "F", default_value_t)]
+    pub fill_holes: DiagonalFraction,
+}
+
+impl RepairParams {
+    /// The repair crate's parameters for a mesh whose bounding-box diagonal is `diagonal`.
+    pub fn stage(
+        &self,
+        diagonal: f64,
+    ) -> (
+        morphoseg_mesh_repair::LocalParams,
+        morphoseg_mesh_repair::VoxelParams,
+    ) {
+        (
+            morphoseg_mesh_repair::LocalParams {
+                weld_tolerance: self.weld.get() * diagonal,
+                max_hole: self.fill_holes.get() * diagonal,
+            },
+            morphoseg_mesh_repair::VoxelParams {
+                resolution: self.resolution.get(),
+                directions: if self.directions.get() == 13 {
+                    morphoseg_mesh_repair::Directions::Thirteen
+                } else {
+                    morphoseg_mesh_repair::Directions::Three
+                },
+                closing: self.closing.get(),
+                smooth: self.taubin.get(),
+                target_faces: self.target_faces.map(TargetFaces::get),
+            },
+        )
+    }
+}
+
+impl StageParams for RepairParams {
+    fn effective(&self) -> Self {
+        let defaults = Self::default();
+        let local_only = Self {
+            resolution: defaults.resolution,
+            directions: defaults.directions,
+            closing: defaults.closing,
+            taubin: defaults.taubin,
+            target_faces: None,
+            ..self.clone()
+        };
+        match self.repair {
+            RepairMode::None => Self {
+                repair: RepairMode::None,
+                ..defaults
+            },
+            RepairMode::Local => local_only,
+            RepairMode::Voxel => Self {
+                weld: defaults.weld,
+                fill_holes: defaults.fill_holes,
+                ..self.clone()
+            },
+            RepairMode::Auto => self.clone(),
+        }
+    }
+
+    fn describe(&self) -> String {
+        let e = self.effective();
+        match e.repair {
+            RepairMode::None => "none".into(),
+            RepairMode::Local => format!("local weld={} fill_holes={}", e.weld, e.fill_holes),
+            mode => format!(
+                "{mode} resolution={} directions={} closing={} taubin={}",
+                e.resolution, e.directions, e.closing, e.taubin
+            ),
+        }
+    }
+}
+
 /// `--method` values.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -487,6 +653,8 @@ pub struct SegmentParams {
     #[command(flatten)]
     pub load: LoadParams,
     #[command(flatten)]
+    pub repair: RepairParams,
+    #[command(flatten)]
     pub curvature: CurvatureParams,
     #[command(flatten)]
     pub graph: GraphParams,
@@ -532,6 +700,7 @@ impl SegmentParams {
             }
         };
         merge(serde_json::to_value(self.load.effective()).unwrap_or_default());
+        merge(serde_json::to_value(self.repair.effective()).unwrap_or_default());
         merge(serde_json::to_value(self.curvature.effective()).unwrap_or_default());
         merge(serde_json::to_value(self.graph.effective()).unwrap_or_default());
         merge(serde_json::to_value(self.hierarchy.effective()).unwrap_or_default());
@@ -542,6 +711,7 @@ impl SegmentParams {
     /// Every stage's cross-option rules.
     pub fn check(&self) -> Result<(), String> {
         self.load.check()?;
+        self.repair.check()?;
         self.curvature.check()?;
         self.graph.check()?;
         self.hierarchy.check()?;
@@ -557,6 +727,7 @@ impl SegmentParams {
         let mut remaining = table;
         let params = Self {
             load: take_stage(&mut remaining, &table_span)?,
+            repair: take_stage(&mut remaining, &table_span)?,
             curvature: take_stage(&mut remaining, &table_span)?,
             graph: take_stage(&mut remaining, &table_span)?,
             hierarchy: take_stage(&mut remaining, &table_span)?,
@@ -585,6 +756,7 @@ impl SegmentParams {
     pub fn keys() -> Vec<&'static str> {
         [
             field_names::<LoadParams>(),
+            field_names::<RepairParams>(),
             field_names::<CurvatureParams>(),
             field_names::<GraphParams>(),
             field_names::<HierarchyParams>(),
@@ -738,7 +910,8 @@ mod tests {
         assert_eq!(table(&text).unwrap(), params);
         assert_eq!(
             describe_value(&params.to_json()),
-            "method=quadric rings=5 map=hinv smooth=1 dihedral=0.0 attribute=area regions=7 \
+            "repair=auto resolution=256 directions=3 closing=0 taubin=10 weld=0.0 fill_holes=0.0 \
+             method=quadric rings=5 map=hinv smooth=1 dihedral=0.0 attribute=area regions=7 \
              auto_fraction=0.05"
         );
         assert_eq!(table("").unwrap(), SegmentParams::default());

@@ -15,6 +15,7 @@ pub mod maps;
 pub mod mesh;
 pub mod provenance;
 pub mod shapes;
+pub mod spatial;
 pub mod topology;
 pub mod tree;
 pub mod union_find;

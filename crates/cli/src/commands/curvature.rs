@@ -10,7 +10,7 @@ use serde::Serialize;
 
 use crate::Global;
 use crate::commands::{refuse_options_of_given_stages, write_stage_artifact};
-use crate::params::{CurvatureParams, SegmentParams};
+use crate::params::{CurvatureParams, RepairParams, SegmentParams};
 use crate::pipeline::{Run, StageId, ms, stage};
 
 /// Arguments of `morphoseg curvature`.
@@ -26,6 +26,8 @@ kmax, kmin, the kmax direction (x y z), the kmin direction (x y z) and the unit 
 pub struct Args {
     /// Mesh file (.obj, .ply, .off, .stl) or artifact.
     mesh: PathBuf,
+    #[command(flatten)]
+    repair: RepairParams,
     #[command(flatten)]
     curvature: CurvatureParams,
     /// Write the curvature artifact (with its mesh) here.
@@ -80,6 +82,7 @@ fn range(values: &[f64]) -> Range {
 
 pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()> {
     let params = SegmentParams {
+        repair: args.repair.clone(),
         curvature: args.curvature.clone(),
         ..SegmentParams::default()
     };

@@ -10,7 +10,7 @@ use serde::Serialize;
 
 use crate::Global;
 use crate::commands::{refuse_options_of_given_stages, write_stage_artifact};
-use crate::params::{CurvatureParams, GraphParams, SegmentParams, StageParams};
+use crate::params::{CurvatureParams, GraphParams, RepairParams, SegmentParams, StageParams};
 use crate::pipeline::{Run, StageId, stage};
 
 /// Arguments of `morphoseg graph`.
@@ -32,6 +32,8 @@ The TSV (--export-tsv) starts with a `#` comment line giving the vertex count, t
 pub struct Args {
     /// Mesh file or artifact (a curvature artifact's field is used as it is).
     input: PathBuf,
+    #[command(flatten)]
+    repair: RepairParams,
     #[command(flatten)]
     curvature: CurvatureParams,
     #[command(flatten)]
@@ -60,6 +62,7 @@ struct Summary {
 
 pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()> {
     let params = SegmentParams {
+        repair: args.repair.clone(),
         curvature: args.curvature.clone(),
         graph: args.graph.clone(),
         ..SegmentParams::default()

@@ -8,6 +8,7 @@ pub mod graph_watershed;
 pub mod info;
 pub mod psb;
 pub mod render;
+pub mod repair;
 pub mod run;
 pub mod segment;
 pub mod tree;
@@ -45,11 +46,12 @@ pub fn refuse_options_of_given_stages(run: &Run<'_>, matches: &clap::ArgMatches)
     Ok(())
 }
 
-/// Writes the artifact of a stage command: `S`'s output with the mesh it refers to, so the next
-/// stage (and every per-face export) needs this one file.
+/// Writes the artifact of a stage command: `S`'s output with the mesh it refers to (as loaded,
+/// and as repaired), so the next stage (and every per-face export) needs this one file.
 pub fn write_stage_artifact<S: Stage>(run: &mut Run<'_>, path: &Path) -> Result<()> {
     let mut bundle = Bundle::new();
     run.add_to::<stage::Load>(&mut bundle)?;
+    run.add_to::<stage::Repair>(&mut bundle)?;
     run.add_to::<S>(&mut bundle)?;
     bundle.write(path, Durability::Synced)?;
     Ok(())

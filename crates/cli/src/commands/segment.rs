@@ -28,8 +28,10 @@ their vertex ids), so results are deterministic.
 --regions auto (the default) keeps the minima whose extinction value is at least
 --auto-fraction of the largest one below the survivor.
 
-Open boundaries are fine; every connected component gets at least one region; a
-non-manifold mesh is refused (repair it first). Outputs, one label per face of the input
+The mesh is first repaired as --repair says (auto: the local repair, the identity on a clean
+mesh, else the voxel repair when the local one leaves a non-manifold, fragmented or soup-like
+mesh; see `morphoseg repair --help`). Open boundaries are fine; every connected component
+gets at least one region. Outputs, one label per face of the input
 file (a polygon takes the label of its first triangle): -o OUT.ply (face colours, `quality`
 and `label`), .obj (a group and material per region) or .off (face colours); --seg OUT.seg
 (the benchmark's format); --report R.json. With --work DIR every stage's artifact is cached
@@ -66,10 +68,31 @@ struct Report {
     faces: usize,
     minima_before_filtering: u32,
     regions: u32,
+    repair: RepairSummary,
     cached_stages: Vec<&'static str>,
     stages: serde_json::Map<String, serde_json::Value>,
     timings_ms: serde_json::Map<String, serde_json::Value>,
     region_stats: Vec<RegionStats>,
+}
+
+/// Which repair ran and why.
+#[derive(Serialize)]
+pub struct RepairSummary {
+    method: String,
+    reason: String,
+    /// Faces of the mesh the stages ran on.
+    faces: usize,
+}
+
+impl RepairSummary {
+    /// The repair of a segmentation.
+    pub fn of(result: &Segmented) -> Self {
+        Self {
+            method: result.repair.method.clone(),
+            reason: result.repair.reason.clone(),
+            faces: result.working().mesh.faces.len(),
+        }
+    }
 }
 
 pub fn run(args: &Args, global: Global) -> Result<()> {
@@ -133,6 +156,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
             faces: per_input_face.len(),
             minima_before_filtering: result.segmentation.minima_before_filtering,
             regions: result.regions(),
+            repair: RepairSummary::of(&result),
             cached_stages: run.reused_stages(),
             stages: run.stage_records(),
             timings_ms,

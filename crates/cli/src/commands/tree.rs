@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use crate::Global;
 use crate::commands::{refuse_options_of_given_stages, write_stage_artifact};
-use crate::params::{CurvatureParams, GraphParams, HierarchyParams, SegmentParams};
+use crate::params::{CurvatureParams, GraphParams, HierarchyParams, RepairParams, SegmentParams};
 use crate::pipeline::{Run, StageId, stage};
 
 /// Arguments of `morphoseg tree`.
@@ -26,6 +26,8 @@ N costs only the cut.")]
 pub struct Args {
     /// Mesh file or artifact (a graph or curvature artifact is used as it is).
     input: PathBuf,
+    #[command(flatten)]
+    repair: RepairParams,
     #[command(flatten)]
     curvature: CurvatureParams,
     #[command(flatten)]
@@ -55,6 +57,7 @@ struct Summary {
 
 pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()> {
     let params = SegmentParams {
+        repair: args.repair.clone(),
         curvature: args.curvature.clone(),
         graph: args.graph.clone(),
         hierarchy: args.hierarchy.clone(),

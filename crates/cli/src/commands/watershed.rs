@@ -9,7 +9,9 @@ use serde::Serialize;
 use crate::Global;
 use crate::commands::{refuse_options_of_given_stages, write_stage_artifact};
 use crate::outputs::Segmented;
-use crate::params::{CurvatureParams, CutParams, GraphParams, HierarchyParams, SegmentParams};
+use crate::params::{
+    CurvatureParams, CutParams, GraphParams, HierarchyParams, RepairParams, SegmentParams,
+};
 use crate::pipeline::{Run, StageId, stage};
 
 /// Arguments of `morphoseg watershed`.
@@ -24,6 +26,8 @@ per face of the input file.")]
 pub struct Args {
     /// Mesh file or artifact (a tree, graph or curvature artifact is used as it is).
     input: PathBuf,
+    #[command(flatten)]
+    repair: RepairParams,
     #[command(flatten)]
     curvature: CurvatureParams,
     #[command(flatten)]
@@ -58,6 +62,7 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
         bail!("nothing to write: give -o seg.art and/or --export-seg FILE");
     }
     let params = SegmentParams {
+        repair: args.repair.clone(),
         curvature: args.curvature.clone(),
         graph: args.graph.clone(),
         hierarchy: args.hierarchy.clone(),

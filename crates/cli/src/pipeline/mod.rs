@@ -440,6 +440,7 @@ mod tests {
         let mut run = Run::new(path, params, None, &warn).unwrap();
         let keys = vec![
             run.key::<stage::Load>().unwrap(),
+            run.key::<stage::Repair>().unwrap(),
             run.key::<stage::Curvature>().unwrap(),
             run.key::<stage::Graph>().unwrap(),
             run.key::<stage::Hierarchy>().unwrap(),
@@ -484,6 +485,16 @@ mod tests {
         let base = SegmentParams::default();
         let base_keys = all_keys(&mesh, &base);
         let variations = [
+            (
+                StageId::Repair,
+                SegmentParams {
+                    repair: crate::params::RepairParams {
+                        repair: crate::params::RepairMode::Voxel,
+                        ..crate::params::RepairParams::default()
+                    },
+                    ..base.clone()
+                },
+            ),
             (
                 StageId::Curvature,
                 SegmentParams {

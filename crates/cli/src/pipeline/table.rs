@@ -13,14 +13,14 @@ use std::rc::Rc;
 use anyhow::{Context, Result};
 use morphoseg_core::artifact::{
     Artifact, ArtifactKind, CurvatureArtifact, DualGraph, HierarchyArtifact, MeshArtifact,
-    SegmentationArtifact,
+    RepairArtifact, SegmentationArtifact,
 };
 use morphoseg_watershed::{Algorithm, watershed_cut};
 
 use super::{Parents, Source, Stage};
 use crate::params::{
-    CurvatureParams, CutParams, GraphParams, HierarchyParams, LoadParams, Regions, SegmentParams,
-    StageParams, field_names,
+    CurvatureParams, CutParams, GraphParams, HierarchyParams, LoadParams, Regions, RepairMode,
+    RepairParams, SegmentParams, StageParams, field_names,
 };
 
 macro_rules! stage_table {
@@ -111,12 +111,13 @@ macro_rules! stage_table {
 }
 
 stage_table! {
-    // id        name         stem   key  parents            params                       artifact              compute
-    Load:      "load",      "mesh",  1, [],                 load: LoadParams,           MeshArtifact,         load;
-    Curvature: "curvature", "curv",  1, [Load],             curvature: CurvatureParams, CurvatureArtifact,    curvature;
-    Graph:     "graph",     "graph", 1, [Load, Curvature],  graph: GraphParams,         DualGraph,            graph;
-    Hierarchy: "tree",      "hier",  1, [Graph],            hierarchy: HierarchyParams, HierarchyArtifact,    hierarchy;
-    Cut:       "watershed", "seg",   1, [Hierarchy],        cut: CutParams,             SegmentationArtifact, cut;
+    // id        name         stem    key  parents                   params                      artifact              compute
+    Load:      "load",      "mesh",   1, [],                        load: LoadParams,           MeshArtifact,         load;
+    Repair:    "repair",    "repair", 1, [Load],                    repair: RepairParams,       RepairArtifact,       repair;
+    Curvature: "curvature", "curv",   1, [Load, Repair],            curvature: CurvatureParams, CurvatureArtifact,    curvature;
+    Graph:     "graph",     "graph",  1, [Load, Repair, Curvature], graph: GraphParams,         DualGraph,            graph;
+    Hierarchy: "tree",      "hier",   1, [Graph],                   hierarchy: HierarchyParams, HierarchyArtifact,    hierarchy;
+    Cut:       "watershed", "seg",    1, [Hierarchy],               cut: CutParams,             SegmentationArtifact, cut;
 }
 
 fn in_file(path: &Path, what: &str) -> String {
@@ -133,11 +134,74 @@ fn load(source: &Source<'_>, (): &(), _: &LoadParams) -> Result<MeshArtifact> {
     Ok(loaded.into_artifact())
 }
 
+/// The repair stage's row.
+fn repair(
+    source: &Source<'_>,
+    (load,): &(Rc<MeshArtifact>,),
+    params: &RepairParams,
+) -> Result<RepairArtifact> {
+    Ok(repair_mesh(source.path, load, params)?.0)
+}
+
+/// Repairs a loaded mesh as asked, composing the repair's face map onto the load's; also
+/// returns the repair's own report (counts and timings, which the artifact leaves out so that
+/// it stays the same from run to run). `path` names the file in errors.
+pub fn repair_mesh(
+    path: &Path,
+    load: &MeshArtifact,
+    params: &RepairParams,
+) -> Result<(RepairArtifact, Option<morphoseg_mesh_repair::RepairReport>)> {
+    let mesh = &load.mesh;
+    let diagonal = mesh.bounding_box().map_or(0.0, |(lo, hi)| {
+        morphoseg_core::mesh::norm(morphoseg_core::mesh::sub(hi, lo))
+    });
+    let (local, voxel) = params.stage(diagonal);
+    let context = || in_file(path, "repair");
+    let (repaired, reason) = match params.repair {
+        RepairMode::None => {
+            let artifact = RepairArtifact {
+                repaired: None,
+                method: "none".into(),
+                reason: "not asked for (--repair none)".into(),
+            };
+            return Ok((artifact, None));
+        }
+        RepairMode::Local => (
+            morphoseg_mesh_repair::local(mesh, &local).with_context(context)?,
+            "local: asked for".to_owned(),
+        ),
+        RepairMode::Voxel => (
+            morphoseg_mesh_repair::voxel(mesh, &voxel).with_context(context)?,
+            "voxel: asked for".to_owned(),
+        ),
+        RepairMode::Auto => {
+            morphoseg_mesh_repair::auto(mesh, &local, &voxel).with_context(context)?
+        }
+    };
+    let unchanged = repaired.provenance.is_identity() && repaired.mesh == *mesh;
+    let artifact = RepairArtifact {
+        method: if unchanged {
+            "none"
+        } else {
+            repaired.report.method
+        }
+        .to_owned(),
+        reason,
+        repaired: (!unchanged).then(|| MeshArtifact {
+            mesh: repaired.mesh,
+            provenance: load.provenance.then(&repaired.provenance),
+            welded_vertices: load.welded_vertices,
+        }),
+    };
+    Ok((artifact, Some(repaired.report)))
+}
+
 fn curvature(
     source: &Source<'_>,
-    (mesh,): &(Rc<MeshArtifact>,),
+    (load, repair): &(Rc<MeshArtifact>, Rc<RepairArtifact>),
     params: &CurvatureParams,
 ) -> Result<CurvatureArtifact> {
+    let mesh = repair.working(load);
     let field = morphoseg_curvature::compute_curvature(&mesh.mesh, &params.stage())
         .with_context(|| in_file(source.path, "curvature"))?;
     Ok(CurvatureArtifact {
@@ -148,9 +212,10 @@ fn curvature(
 
 fn graph(
     source: &Source<'_>,
-    (mesh, curvature): &(Rc<MeshArtifact>, Rc<CurvatureArtifact>),
+    (load, repair, curvature): &(Rc<MeshArtifact>, Rc<RepairArtifact>, Rc<CurvatureArtifact>),
     params: &GraphParams,
 ) -> Result<DualGraph> {
+    let mesh = repair.working(load);
     morphoseg_graph::dual_graph(&mesh.mesh, &curvature.field, &params.stage())
         .with_context(|| in_file(source.path, "dual graph"))
 }

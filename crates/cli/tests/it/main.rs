@@ -346,13 +346,16 @@ fn graph_of_a_nonmanifold_mesh_fails_naming_the_edge() {
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 1 1 1\nf 1 2 3\nf 2 3 4\nf 2 3 5\n",
     )
     .unwrap();
-    let out = morphoseg(&["graph", mesh.to_str().unwrap()]);
+    let out = morphoseg(&["graph", mesh.to_str().unwrap(), "--repair", "none"]);
     assert_eq!(out.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
         stderr.contains("fin.obj") && stderr.contains("non-manifold") && stderr.contains("repair"),
         "{stderr}"
     );
+    // By default the mesh is repaired first (the fin is cut off into its own sheet).
+    let out = morphoseg(&["graph", mesh.to_str().unwrap(), "--json"]);
+    succeeded(&out);
 }
 
 #[test]
@@ -664,7 +667,7 @@ fn segment_writes_every_output_and_caches_its_stages() {
     let report: serde_json::Value = read_json(path("r2.json"));
     assert_eq!(
         report["cached_stages"],
-        serde_json::json!(["load", "curvature", "graph", "tree", "watershed"])
+        serde_json::json!(["load", "repair", "curvature", "graph", "tree", "watershed"])
     );
     assert_eq!(report["stages"]["watershed"]["status"], "cached");
     assert_eq!(std::fs::read_to_string(path("again.seg")).unwrap(), seg);
@@ -685,7 +688,7 @@ fn segment_writes_every_output_and_caches_its_stages() {
     // watershed run again.
     assert_eq!(
         report["cached_stages"],
-        serde_json::json!(["load", "curvature", "graph", "tree"])
+        serde_json::json!(["load", "repair", "curvature", "graph", "tree"])
     );
     assert_eq!(
         report["stages"]["watershed"],
@@ -731,14 +734,38 @@ fn segment_refuses_nonmanifold_and_handles_components_and_boundaries() {
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 1 1 1\nf 1 2 3\nf 2 3 4\nf 2 3 5\n",
     )
     .unwrap();
+    let seg = dir.path().join("x.seg");
     let out = morphoseg(&[
         "segment",
         fin.to_str().unwrap(),
         "--seg",
-        dir.path().join("x.seg").to_str().unwrap(),
+        seg.to_str().unwrap(),
+        "--repair",
+        "none",
     ]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("non-manifold"));
+    // Repaired by default: one label per input face, and the report says what ran.
+    let report = dir.path().join("x.json");
+    let out = morphoseg(&[
+        "segment",
+        fin.to_str().unwrap(),
+        "--seg",
+        seg.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    succeeded(&out);
+    assert_eq!(std::fs::read_to_string(&seg).unwrap().lines().count(), 3);
+    let report = read_json(&report);
+    assert_eq!(report["repair"]["method"], "voxel", "{report}");
+    assert!(
+        report["repair"]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("split"),
+        "{report}"
+    );
     // Two disjoint open strips and one region asked: one region per component, with a warning.
     let two = dir.path().join("two.obj");
     std::fs::write(
@@ -1053,4 +1080,109 @@ fn a_damaged_cache_artifact_is_recomputed_with_a_warning() {
         std::fs::read(path("a.seg")).unwrap(),
         std::fs::read(path("b.seg")).unwrap()
     );
+}
+
+/// Issue 10: `morphoseg repair` writes a manifold, its face map and a report, and its artifact
+/// carries the map back to the input's faces into `segment`.
+#[test]
+fn repair_writes_a_manifold_a_face_map_and_a_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    // A fin (three faces on one edge) and a flipped face.
+    std::fs::write(
+        path("fin.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 1 1 1\nf 1 2 3\nf 2 3 4\nf 2 3 5\nf 1 4 2\n",
+    )
+    .unwrap();
+    let out = morphoseg(&[
+        "repair",
+        &path("fin.obj"),
+        "--method",
+        "local",
+        "-o",
+        &path("fixed.ply"),
+        "--face-map",
+        &path("map.txt"),
+        "--report",
+        &path("r.json"),
+    ]);
+    succeeded(&out);
+    let report = read_json(path("r.json"));
+    assert_eq!(report["method"], "local");
+    assert_eq!(report["before"]["nonmanifold_edges"], 1);
+    assert_eq!(report["after"]["faces"], 4);
+    for key in ["input_to_output", "output_to_input"] {
+        let max = report["distances"][key]["max"].as_f64().unwrap();
+        assert!(max < 1e-9, "{key}: nothing moved, {max}");
+    }
+    assert!(
+        report["steps_ms"]["cut into sheets"].is_number(),
+        "{report}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(path("map.txt")).unwrap(),
+        "0\n1\n2\n3\n"
+    );
+    let fixed = info_json(Path::new(&path("fixed.ply")));
+    assert_eq!(fixed["nonmanifold_edges"], 0);
+    // Voxel, into an artifact that segment reads: labels come back per input face.
+    succeeded(&morphoseg(&[
+        "repair",
+        &path("fin.obj"),
+        "--method",
+        "voxel",
+        "--resolution",
+        "32",
+        "-o",
+        &path("closed.art"),
+        "--json",
+    ]));
+    let closed = info_json(Path::new(&path("closed.art")));
+    assert_eq!(closed["closed"], true);
+    assert_eq!(closed["manifold"], true);
+    succeeded(&morphoseg(&[
+        "segment",
+        &path("closed.art"),
+        "--seg",
+        &path("s.seg"),
+    ]));
+    assert_eq!(
+        std::fs::read_to_string(path("s.seg"))
+            .unwrap()
+            .lines()
+            .count(),
+        4
+    );
+}
+
+#[test]
+fn repair_refuses_what_it_cannot_repair() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    std::fs::write(path("nofaces.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\n").unwrap();
+    std::fs::write(
+        path("flat.obj"),
+        "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\nf 1 1 2\n",
+    )
+    .unwrap();
+    for (file, needle) in [("nofaces.obj", "no faces"), ("flat.obj", "degenerate")] {
+        let out = morphoseg(&["repair", &path(file), "-o", &path("out.ply")]);
+        assert_eq!(out.status.code(), Some(1), "{file}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains(file) && stderr.contains(needle), "{stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+        assert!(!Path::new(&path("out.ply")).exists(), "no partial output");
+    }
+    for resolution in ["0", "4097"] {
+        let out = morphoseg(&[
+            "repair",
+            &path("flat.obj"),
+            "-o",
+            &path("out.ply"),
+            "--resolution",
+            resolution,
+        ]);
+        assert_eq!(out.status.code(), Some(2), "{resolution}");
+        assert!(String::from_utf8_lossy(&out.stderr).contains("1 to 4096"));
+    }
 }

@@ -34,6 +34,7 @@ mod curvature;
 mod graph;
 mod hierarchy;
 mod mesh;
+mod repair;
 mod segmentation;
 
 use std::io::{Read, Seek, SeekFrom};
@@ -43,6 +44,7 @@ pub use curvature::{CurvatureArtifact, CurvatureField};
 pub use graph::DualGraph;
 pub use hierarchy::HierarchyArtifact;
 pub use mesh::MeshArtifact;
+pub use repair::RepairArtifact;
 pub use segmentation::SegmentationArtifact;
 
 use crate::InvariantError;
@@ -82,16 +84,19 @@ pub enum ArtifactKind {
     Descriptors = 6,
     /// A component tree with its ranked minima and spanning forest ([`HierarchyArtifact`]).
     Hierarchy = 7,
+    /// The repaired mesh and what was done ([`RepairArtifact`]).
+    Repair = 8,
 }
 
 impl ArtifactKind {
-    const ALL: [Self; 6] = [
+    const ALL: [Self; 7] = [
         Self::Mesh,
         Self::Curvature,
         Self::Graph,
         Self::Segmentation,
         Self::Descriptors,
         Self::Hierarchy,
+        Self::Repair,
     ];
 
     fn from_u32(value: u32) -> Option<Self> {
@@ -108,6 +113,7 @@ impl ArtifactKind {
             Self::Segmentation => "segmentation",
             Self::Descriptors => "descriptors",
             Self::Hierarchy => "component tree",
+            Self::Repair => "repair",
         }
     }
 }

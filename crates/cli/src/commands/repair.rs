@@ -1,0 +1,219 @@
+//! `morphoseg repair`: a defective mesh made a 2-manifold, with a map back to its faces.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use morphoseg_core::artifact::Bundle;
+use morphoseg_core::io::{self, Durability, MeshFormat, WriteOptions, write_atomically};
+use morphoseg_core::provenance::NO_FACE;
+use morphoseg_core::topology::{self, TopologyReport};
+use morphoseg_mesh_repair::{check_manifold, surface_distances};
+use serde::Serialize;
+
+use crate::Global;
+use crate::params::{RepairParams, SegmentParams};
+use crate::pipeline::{Run, StageId, ms, stage};
+
+/// Arguments of `morphoseg repair`.
+#[derive(Debug, clap::Args)]
+#[command(
+    mut_arg("repair", |a| a.long("method").value_name("auto|local|voxel|none")),
+    mut_arg("taubin", |a| a.visible_alias("smooth")),
+    after_long_help = "\
+local keeps the input's faces: it welds coincident vertices (--weld: also those closer than a
+fraction of the diagonal), drops degenerate and duplicate faces, cuts non-manifold edges and
+vertices into manifold sheets (one copy of a vertex per fan of faces; faces around an edge
+paired with their neighbour on the inner side), makes the winding consistent per component
+(outward on closed ones) and fills holes up to --fill-holes (a fraction of the diagonal).
+Every output face is one input face, in order.
+
+voxel rebuilds a closed 2-manifold: an exact parity count along rays through every cell centre
+(3 axes, or 13 directions with the diagonals), closed components each by themselves and
+united, open ones each voted on over the directions (a ray through a hole does not vote), the
+cells an open surface passes through kept as a thin shell so no sheet is lost; an optional
+closing (--closing K); marching cubes that are 2-manifold by construction; Taubin smoothing
+(--smooth N, λ 0.5, μ −0.53); decimation by quadric error that keeps it a manifold
+(--target-faces, default: the input's face count, at least 5000). Every output face maps to
+the nearest input face.
+
+auto (the default) runs local, and voxel when local leaves a non-manifold mesh, cuts it into
+more pieces than it had, or leaves a soup of more than 64 loose pieces.
+
+OUT may be .ply, .obj, .off, .stl or .art (a mesh artifact that `segment` reads with its map
+back to IN's faces). --face-map writes one line per output face: the input face it comes from
+(0-based, -1 for a face that fills a hole). The report (--report, or --json on stdout) has the
+counts of `info` before and after, the volume, the distances input→output and output→input
+(mean and max, in % of the bounding-box diagonal), components and timings per step.")]
+pub struct Args {
+    /// Mesh file (.obj, .ply, .off, .stl) or mesh artifact.
+    input: PathBuf,
+    #[command(flatten)]
+    params: RepairParams,
+    /// Write the repaired mesh here (.ply, .obj, .off, .stl, .art).
+    #[arg(short, long, value_name = "OUT")]
+    output: PathBuf,
+    /// Write the input face of every output face here, one per line.
+    #[arg(long, value_name = "FILE")]
+    face_map: Option<PathBuf>,
+    /// Write a JSON report here.
+    #[arg(long, value_name = "R.json")]
+    report: Option<PathBuf>,
+    /// Print the report as JSON on stdout instead of one line.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct Report {
+    file: String,
+    output: String,
+    method: String,
+    reason: String,
+    closed_manifold: bool,
+    before: TopologyReport,
+    after: TopologyReport,
+    /// Signed volume of the output (positive: outward faces).
+    volume: f64,
+    /// In % of the input's bounding-box diagonal.
+    distances: Distances,
+    steps_ms: serde_json::Map<String, serde_json::Value>,
+    timings_ms: serde_json::Map<String, serde_json::Value>,
+}
+
+#[derive(Serialize)]
+struct Distances {
+    input_to_output: MeanMax,
+    output_to_input: MeanMax,
+}
+
+#[derive(Serialize)]
+struct MeanMax {
+    mean: f64,
+    max: f64,
+}
+
+/// One line per face of `mesh`: the input face it comes from, `-1` for none.
+fn write_face_map(
+    path: &std::path::Path,
+    mesh: &morphoseg_core::artifact::MeshArtifact,
+) -> Result<()> {
+    write_atomically(path, |w| {
+        for f in 0..mesh.mesh.faces.len() {
+            match mesh.provenance.input_of(f) {
+                NO_FACE => writeln!(w, "-1")?,
+                p => writeln!(w, "{p}")?,
+            }
+        }
+        Ok(())
+    })
+    .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Distances between input and output both ways, in % of the input's diagonal.
+fn distances(input: &morphoseg_core::Mesh, output: &morphoseg_core::Mesh) -> Distances {
+    let diagonal = input.bounding_box().map_or(1.0, |(lo, hi)| {
+        morphoseg_core::mesh::norm(morphoseg_core::mesh::sub(hi, lo))
+    });
+    let d = surface_distances(input, output);
+    let percent = |x: f64| 100.0 * x / diagonal;
+    Distances {
+        input_to_output: MeanMax {
+            mean: percent(d.a_to_b.0),
+            max: percent(d.a_to_b.1),
+        },
+        output_to_input: MeanMax {
+            mean: percent(d.b_to_a.0),
+            max: percent(d.b_to_a.1),
+        },
+    }
+}
+
+pub fn run(args: &Args, global: Global) -> Result<()> {
+    let started = Instant::now();
+    let is_artifact = args
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("art"));
+    if !is_artifact && MeshFormat::from_extension(&args.output).is_none() {
+        bail!(
+            "{}: unknown output extension (use .ply, .obj, .off, .stl or .art)",
+            args.output.display()
+        );
+    }
+    let params = SegmentParams {
+        repair: args.params.clone(),
+        ..SegmentParams::default()
+    };
+    let warn = |w: &str| global.warn(w);
+    let mut run = Run::new(&args.input, &params, None, &warn)?;
+    let load = run.output::<stage::Load>()?;
+    let repaired_at = Instant::now();
+    let (repair, steps) = crate::pipeline::table::repair_mesh(&args.input, &load, &args.params)?;
+    let repair_ms = ms(repaired_at.elapsed());
+    let working = repair.working(&load);
+    let written = Instant::now();
+    if is_artifact {
+        let mut bundle = Bundle::new();
+        bundle.add(working, run.key::<stage::Repair>()?)?;
+        bundle.write(&args.output, Durability::Synced)?;
+    } else {
+        io::write_mesh(&args.output, &working.mesh, &WriteOptions::default())?;
+    }
+    if let Some(path) = &args.face_map {
+        write_face_map(path, working)?;
+    }
+    let write_ms = ms(written.elapsed());
+    let check = check_manifold(&working.mesh);
+    if args.report.is_none() && !args.json {
+        println!(
+            "{} → {}: {} ({}), {} faces{}",
+            args.input.display(),
+            args.output.display(),
+            repair.method,
+            repair.reason,
+            working.mesh.faces.len(),
+            if check.is_closed_manifold() {
+                ", a closed 2-manifold"
+            } else {
+                ""
+            }
+        );
+        return Ok(());
+    }
+    let mut timings_ms = serde_json::Map::new();
+    timings_ms.insert("load".into(), run.records[StageId::Load.index()].ms.into());
+    timings_ms.insert("repair".into(), repair_ms.into());
+    timings_ms.insert("write".into(), write_ms.into());
+    timings_ms.insert("total".into(), ms(started.elapsed()).into());
+    let report = Report {
+        file: args.input.display().to_string(),
+        output: args.output.display().to_string(),
+        method: repair.method.clone(),
+        reason: repair.reason.clone(),
+        closed_manifold: check.is_closed_manifold(),
+        before: topology::analyze(&load.mesh),
+        after: topology::analyze(&working.mesh),
+        volume: check.volume,
+        distances: distances(&load.mesh, &working.mesh),
+        steps_ms: steps
+            .map(|r| {
+                r.steps
+                    .iter()
+                    .map(|(name, ms)| ((*name).to_owned(), (*ms).into()))
+                    .collect()
+            })
+            .unwrap_or_default(),
+        timings_ms,
+    };
+    let text = serde_json::to_string_pretty(&report)?;
+    if let Some(path) = &args.report {
+        write_atomically(path, |w| writeln!(w, "{text}"))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    if args.json {
+        println!("{text}");
+    }
+    Ok(())
+}

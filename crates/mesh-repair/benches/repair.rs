@@ -1,0 +1,47 @@
+//! Repair speed: the decimator on a large closed mesh, the voxel repair on a sphere with a hole.
+//!
+//! `cargo bench -p morphoseg-mesh-repair`.
+
+// A benchmark whose input cannot be prepared should stop loudly.
+#![allow(clippy::unwrap_used)]
+
+use std::sync::OnceLock;
+
+use morphoseg_core::{Mesh, shapes};
+use morphoseg_mesh_repair::{VoxelParams, decimate, voxel};
+
+fn main() {
+    divan::main();
+}
+
+fn sphere() -> &'static Mesh {
+    static MESH: OnceLock<Mesh> = OnceLock::new();
+    MESH.get_or_init(|| shapes::icosphere(7))
+}
+
+fn sphere_with_hole() -> &'static Mesh {
+    static MESH: OnceLock<Mesh> = OnceLock::new();
+    MESH.get_or_init(|| {
+        let mut m = shapes::icosphere(5);
+        m.faces
+            .retain(|f| f.iter().any(|&v| m.positions[v as usize][2] <= 0.8));
+        m
+    })
+}
+
+/// 327,680 faces down to 30,000.
+#[divan::bench(sample_count = 5)]
+fn decimate_faces_327k_to_30k() -> Mesh {
+    decimate::decimate(divan::black_box(sphere()), 30_000, 0.01)
+}
+
+/// 20k faces, 256 cells on the longest side.
+#[divan::bench(sample_count = 5)]
+fn voxel_sphere_hole_res_256() -> usize {
+    let params = VoxelParams::default();
+    voxel(divan::black_box(sphere_with_hole()), &params)
+        .unwrap()
+        .mesh
+        .faces
+        .len()
+}

@@ -1,0 +1,258 @@
+//! Turns defective triangle meshes into 2-manifolds: a local repair that keeps the input's faces,
+//! and a volumetric one (parity-vote voxelization, manifold marching cubes, Taubin smoothing,
+//! quadric decimation) that always closes them, each with a map back to the input's faces.
+//!
+//! - [`local`] welds coincident vertices, drops degenerate and duplicate faces, cuts
+//!   non-manifold edges and vertices into manifold sheets (one copy of a vertex per fan), makes
+//!   the winding consistent per component (outward on closed ones) and optionally fills holes.
+//!   Every output face is one input face (or a fill face).
+//! - [`voxel`] classifies a grid by exact parity counts along rays with a vote over directions
+//!   (closed components on their own, united; open sheets kept as thin shells), extracts the
+//!   boundary with marching cubes that is 2-manifold by construction, smooths it (Taubin λ|μ)
+//!   and decimates it (quadric error, link condition, no normal flips). Every output face maps
+//!   to the nearest input face and every input face to the nearest output face.
+//!
+//! A pure function of a mesh and parameters: no IO, no printing, no other stage crate.
+
+mod local;
+mod manifold;
+mod smooth;
+mod voxel;
+mod weld;
+
+pub mod decimate;
+
+pub use local::LocalParams;
+pub use manifold::{ManifoldCheck, check_manifold};
+pub use voxel::{Directions, VoxelParams};
+
+use morphoseg_core::Mesh;
+use morphoseg_core::provenance::FaceProvenance;
+
+/// How to repair.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Method {
+    /// Keep the input's faces; fix what can be fixed locally.
+    Local(LocalParams),
+    /// Rebuild a closed surface from a voxelization.
+    Voxel(VoxelParams),
+}
+
+/// A repaired mesh and where its faces come from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Repaired {
+    /// The repaired mesh.
+    pub mesh: Mesh,
+    /// Its faces ↔ the input mesh's faces (`input_faces` = the input's face count).
+    pub provenance: FaceProvenance,
+    /// What was done.
+    pub report: RepairReport,
+}
+
+/// Counts and timings of a repair.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RepairReport {
+    /// `local` or `voxel`.
+    pub method: &'static str,
+    /// Vertices merged into an earlier one at the same position (or within the tolerance).
+    pub welded_vertices: usize,
+    /// Faces dropped because they have no area.
+    pub degenerate_faces: usize,
+    /// Faces dropped because an earlier face has the same vertices.
+    pub duplicate_faces: usize,
+    /// Mesh edges that had more than two faces.
+    pub nonmanifold_edges: usize,
+    /// Vertex copies made to cut non-manifold edges and vertices into sheets.
+    pub split_vertices: usize,
+    /// Faces whose winding was reversed.
+    pub flipped_faces: usize,
+    /// Holes closed, and the faces added to close them.
+    pub filled_holes: usize,
+    /// Faces added to fill holes (they map to no input face).
+    pub fill_faces: usize,
+    /// Voxel method: cells of the grid along x, y, z.
+    pub grid: [u32; 3],
+    /// Voxel method: edge length of a cell.
+    pub cell_size: f64,
+    /// Voxel method: input components classified as closed manifolds (each on its own) and
+    /// as open (together, by the vote).
+    pub closed_components: usize,
+    /// See `closed_components`.
+    pub open_components: usize,
+    /// Voxel method: faces of the marching-cubes surface before decimation.
+    pub extracted_faces: usize,
+    /// Voxel method: open components with a hole too wide to close, kept as shells.
+    pub shell_components: usize,
+    /// Voxel method: cavities filled and voxel-size islands far from the input removed.
+    pub dropped_specks: usize,
+    /// Wall-clock time of each step, in order.
+    pub steps: Vec<(&'static str, f64)>,
+}
+
+impl RepairReport {
+    fn time<T>(&mut self, step: &'static str, f: impl FnOnce(&mut Self) -> T) -> T {
+        let started = std::time::Instant::now();
+        let value = f(self);
+        self.steps
+            .push((step, started.elapsed().as_secs_f64() * 1e3));
+        value
+    }
+}
+
+/// Why a mesh cannot be repaired.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RepairError {
+    /// The mesh breaks a structural invariant (index out of range, NaN or infinite coordinate).
+    #[error("invalid mesh: {0}")]
+    InvalidMesh(#[from] morphoseg_core::InvariantError),
+    /// Nothing to repair.
+    #[error("the mesh has no faces")]
+    NoFaces,
+    /// Every face has zero area.
+    #[error("all {0} faces are degenerate (zero area): there is no surface to repair")]
+    OnlyDegenerateFaces(usize),
+    /// The voxelization found nothing inside (cannot happen for a mesh with area; kept so
+    /// that a future bug is an error, not an empty file).
+    #[error("the voxelization at resolution {0} found nothing inside")]
+    NothingInside(u32),
+    /// The resolution is out of range.
+    #[error("resolution {0}: must be an integer from 1 to 4096")]
+    Resolution(u32),
+}
+
+/// Repairs `mesh` with `method`.
+pub fn repair(mesh: &Mesh, method: &Method) -> Result<Repaired, RepairError> {
+    match method {
+        Method::Local(params) => local::repair(mesh, params),
+        Method::Voxel(params) => voxel::repair(mesh, params),
+    }
+}
+
+/// Local repair results with more components than this are a soup of loose pieces (each would
+/// be at least one region of a segmentation).
+pub const SOUP_COMPONENTS: usize = 64;
+
+/// The repair a segmentation wants: the local one (the identity on a clean mesh) when its
+/// result is a 2-manifold that the cut did not break into more pieces than the welded input
+/// had and that is not a soup; else the volumetric one. Returns the repair and why it was
+/// chosen.
+pub fn auto(
+    mesh: &Mesh,
+    local_params: &LocalParams,
+    voxel_params: &VoxelParams,
+) -> Result<(Repaired, String), RepairError> {
+    let repaired = local::repair(mesh, local_params)?;
+    let after = morphoseg_core::topology::analyze(&repaired.mesh);
+    let welded = weld::clean(mesh, local_params.weld_tolerance);
+    let before = morphoseg_core::topology::analyze(&welded.mesh).components;
+    let reason = if after.nonmanifold_edges > 0 || after.nonmanifold_vertices > 0 {
+        Some(format!(
+            "the local repair left {} non-manifold edges and {} vertices",
+            after.nonmanifold_edges, after.nonmanifold_vertices
+        ))
+    } else if after.components > SOUP_COMPONENTS {
+        Some(format!(
+            "{} loose pieces after the local repair (a soup: more than {SOUP_COMPONENTS})",
+            after.components
+        ))
+    } else if after.components > before {
+        Some(format!(
+            "cutting its non-manifold edges split it from {before} into {} pieces",
+            after.components
+        ))
+    } else {
+        None
+    };
+    match reason {
+        Some(reason) => Ok((
+            voxel::repair(mesh, voxel_params)?,
+            format!("voxel: {reason}"),
+        )),
+        None if repaired.provenance.is_identity() && repaired.mesh == *mesh => Ok((
+            repaired,
+            "none needed: already a clean 2-manifold".to_owned(),
+        )),
+        None => Ok((
+            repaired,
+            format!(
+                "local: a 2-manifold in {} pieces after welding, dropping and cutting",
+                after.components
+            ),
+        )),
+    }
+}
+
+/// Distances between two surfaces, sampled at the vertices and face centroids of each.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Distances {
+    /// Mean and largest distance from `a`'s samples to `b`.
+    pub a_to_b: (f64, f64),
+    /// Mean and largest distance from `b`'s samples to `a`.
+    pub b_to_a: (f64, f64),
+}
+
+/// Sampled one-sided distances both ways between `a` and `b` (both with faces).
+#[must_use]
+pub fn surface_distances(a: &Mesh, b: &Mesh) -> Distances {
+    use morphoseg_core::spatial::FaceIndex;
+    let samples = |m: &Mesh| -> Vec<[f64; 3]> {
+        let mut points: Vec<[f64; 3]> = m
+            .faces
+            .iter()
+            .flatten()
+            .map(|&v| m.positions[v as usize])
+            .collect();
+        points.sort_by(|x, y| {
+            x.iter()
+                .zip(y)
+                .fold(std::cmp::Ordering::Equal, |o, (p, q)| {
+                    o.then(p.total_cmp(q))
+                })
+        });
+        points.dedup();
+        points.extend((0..m.faces.len()).map(|f| {
+            let [x, y, z] = m.triangle(f);
+            std::array::from_fn(|i| (x[i] + y[i] + z[i]) / 3.0)
+        }));
+        points
+    };
+    let one_way = |from: &Mesh, to: &Mesh| {
+        let distances: Vec<f64> = FaceIndex::new(to)
+            .closest_many(&samples(from))
+            .into_iter()
+            .map(|hit| hit.map_or(f64::INFINITY, |(_, d)| d))
+            .collect();
+        let n = distances.len().max(1) as f64;
+        (
+            distances.iter().sum::<f64>() / n,
+            distances.iter().copied().fold(0.0, f64::max),
+        )
+    };
+    Distances {
+        a_to_b: one_way(a, b),
+        b_to_a: one_way(b, a),
+    }
+}
+
+/// The local repair (see the crate documentation).
+pub fn local(mesh: &Mesh, params: &LocalParams) -> Result<Repaired, RepairError> {
+    local::repair(mesh, params)
+}
+
+/// The volumetric repair (see the crate documentation).
+pub fn voxel(mesh: &Mesh, params: &VoxelParams) -> Result<Repaired, RepairError> {
+    voxel::repair(mesh, params)
+}
+
+/// Checks that `mesh` can be repaired at all: valid, with at least one face of positive area.
+fn check_input(mesh: &Mesh) -> Result<(), RepairError> {
+    mesh.validate()?;
+    if mesh.faces.is_empty() {
+        return Err(RepairError::NoFaces);
+    }
+    let threshold = weld::degenerate_area(mesh);
+    if (0..mesh.faces.len()).all(|f| weld::is_degenerate(mesh, f, threshold)) {
+        return Err(RepairError::OnlyDegenerateFaces(mesh.faces.len()));
+    }
+    Ok(())
+}

@@ -1,0 +1,674 @@
+//! The local repair: keeps the input's faces and fixes what can be fixed around them.
+//!
+//! 1. Weld coincident vertices; drop degenerate and duplicate faces.
+//! 2. Pair the faces around every edge: two faces on a manifold edge; on a non-manifold edge
+//!    the faces in angular order, each with the neighbour on its inner side, so that two solids
+//!    touching along an edge stay two closed sheets.
+//! 3. Cut: every vertex gets one copy per fan of faces joined through paired edges.
+//! 4. Orient: faces of a component agree across their shared edges; closed components point
+//!    outward (positive volume), open ones keep the winding most of their faces had.
+//! 5. Optionally fill boundary loops up to a length (a fan from the loop's centroid).
+//!
+//! Every output face is one input face, in input order, or a fill face that maps to none.
+
+use morphoseg_core::Mesh;
+use morphoseg_core::mesh::{cross, dot, norm, normalize, sub};
+use morphoseg_core::provenance::{FaceProvenance, NO_FACE};
+use morphoseg_core::spatial::FaceIndex;
+use morphoseg_core::topology::{EdgeTable, NO_EDGE};
+use morphoseg_core::union_find::UnionFind;
+
+use crate::manifold::component_volumes;
+use crate::weld::{Cleaned, clean};
+use crate::{RepairError, RepairReport, Repaired, check_input};
+
+/// Parameters of the local repair.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LocalParams {
+    /// Vertices closer than this are merged (0: only bit-identical positions).
+    pub weld_tolerance: f64,
+    /// Boundary loops at most this long (in mesh units) are filled (0: none).
+    pub max_hole: f64,
+}
+
+const NO_SIDE: u32 = u32::MAX;
+
+pub(crate) fn repair(mesh: &Mesh, params: &LocalParams) -> Result<Repaired, RepairError> {
+    check_input(mesh)?;
+    let mut report = RepairReport {
+        method: "local",
+        ..RepairReport::default()
+    };
+    // 1. Weld, drop degenerate and duplicate faces.
+    let cleaned = report.time("weld and drop", |_| clean(mesh, params.weld_tolerance));
+    report.welded_vertices = cleaned.welded;
+    report.degenerate_faces = cleaned.degenerate;
+    report.duplicate_faces = cleaned.duplicates;
+    let Cleaned {
+        mesh: Mesh {
+            mut positions,
+            mut faces,
+        },
+        kept,
+        duplicate_of,
+        ..
+    } = cleaned;
+    // 2.–3. Pair faces at edges and cut vertices into fans.
+    report.time("cut into sheets", |report| {
+        cut_into_sheets(&mut positions, &mut faces, report);
+    });
+    // 4. Orient.
+    report.time("orient", |report| {
+        report.flipped_faces = orient(&positions, &mut faces);
+    });
+    let mut out = Mesh { positions, faces };
+    // 5. Fill holes.
+    if params.max_hole > 0.0 {
+        report.time("fill holes", |report| {
+            let (holes, added) = fill_holes(&mut out, params.max_hole);
+            report.filled_holes = holes;
+            report.fill_faces = added;
+        });
+    }
+    let out = compact(&out);
+    // The map: kept faces are themselves; a dropped duplicate speaks through its twin, a
+    // dropped degenerate face through the nearest kept face.
+    let provenance = report.time("face map", |_| {
+        let mut output_of_input = vec![NO_FACE; mesh.faces.len()];
+        for (w, &f) in kept.iter().enumerate() {
+            output_of_input[f as usize] = w as u32;
+        }
+        // Built only when a face was dropped (never on a clean mesh).
+        let mut index = None;
+        for f in 0..mesh.faces.len() {
+            if output_of_input[f] != NO_FACE {
+                continue;
+            }
+            let twin = duplicate_of[f].map_or(NO_FACE, |g| output_of_input[g as usize]);
+            output_of_input[f] = if twin == NO_FACE {
+                let [a, b, c] = mesh.triangle(f);
+                let centroid = std::array::from_fn(|i| (a[i] + b[i] + c[i]) / 3.0);
+                index
+                    .get_or_insert_with(|| FaceIndex::new(&out))
+                    .closest(centroid)
+                    .map_or(0, |(g, _)| g)
+            } else {
+                twin
+            };
+        }
+        let mut input_of_face = kept.clone();
+        input_of_face.resize(out.faces.len(), NO_FACE);
+        FaceProvenance {
+            input_faces: mesh.faces.len() as u32,
+            input_of_face,
+            face_of_input: output_of_input,
+        }
+    });
+    let provenance = if provenance
+        .input_of_face
+        .iter()
+        .enumerate()
+        .all(|(w, &f)| w as u32 == f)
+        && provenance.input_of_face.len() == mesh.faces.len()
+    {
+        FaceProvenance::identity(mesh.faces.len())
+    } else {
+        provenance
+    };
+    Ok(Repaired {
+        mesh: out,
+        provenance,
+        report,
+    })
+}
+
+/// The other vertex of side `s` (`3f + k`: from corner `k` to corner `k + 1`).
+fn side_vertices(faces: &[[u32; 3]], s: u32) -> [u32; 2] {
+    let f = faces[s as usize / 3];
+    let k = s as usize % 3;
+    [f[k], f[(k + 1) % 3]]
+}
+
+/// Pairs the sides of every edge (`partner[s]`, or [`NO_SIDE`] on a boundary) and cuts each
+/// vertex into one copy per fan. A fan can go around a vertex and join two pairs of a
+/// non-manifold edge again; such an edge is then cut outright (none of its sides paired) and
+/// the vertices are split again, until every edge has at most two faces.
+fn cut_into_sheets(
+    positions: &mut Vec<[f64; 3]>,
+    faces: &mut [[u32; 3]],
+    report: &mut RepairReport,
+) {
+    let mut cut = vec![false; faces.len() * 3];
+    for round in 0..16 {
+        let table = edge_table(positions, faces);
+        let mut partner = vec![NO_SIDE; faces.len() * 3];
+        for e in 0..table.len() {
+            let all = table.sides(e);
+            if round == 0 && all.len() > 2 {
+                report.nonmanifold_edges += 1;
+            }
+            let sides: Vec<u32> = all.iter().copied().filter(|&s| !cut[s as usize]).collect();
+            match sides.len() {
+                0 | 1 => {}
+                2 => {
+                    partner[sides[0] as usize] = sides[1];
+                    partner[sides[1] as usize] = sides[0];
+                }
+                _ => {
+                    for (s, t) in pair_around_edge(positions, faces, table.edges[e], &sides) {
+                        partner[s as usize] = t;
+                        partner[t as usize] = s;
+                    }
+                }
+            }
+        }
+        report.split_vertices += split_fans(positions, faces, &partner);
+        let table = edge_table(positions, faces);
+        let mut crowded = false;
+        for e in 0..table.len() {
+            let sides = table.sides(e);
+            if sides.len() > 2 {
+                crowded = true;
+                for &s in sides {
+                    cut[s as usize] = true;
+                }
+            }
+        }
+        if !crowded {
+            return;
+        }
+    }
+}
+
+fn edge_table(positions: &[[f64; 3]], faces: &[[u32; 3]]) -> EdgeTable {
+    EdgeTable::new(&Mesh {
+        positions: vec![[0.0; 3]; positions.len()],
+        faces: faces.to_vec(),
+    })
+}
+
+/// Pairs the faces around a non-manifold edge `[a, b]`: sorted by angle about the edge, each
+/// face is paired with its neighbour on the side its normal does not point to (the inside of a
+/// solid), choosing the rotation that gives the most such pairs (ties: the first).
+fn pair_around_edge(
+    positions: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    [a, b]: [u32; 2],
+    sides: &[u32],
+) -> Vec<(u32, u32)> {
+    let (pa, pb) = (positions[a as usize], positions[b as usize]);
+    let axis = normalize(sub(pb, pa));
+    let reference = {
+        let helper = if axis[0].abs() < 0.9 {
+            [1.0, 0.0, 0.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
+        normalize(cross(axis, helper))
+    };
+    let binormal = cross(axis, reference);
+    // (angle, side, inside lies toward increasing angle)
+    let mut around: Vec<(f64, u32, bool)> = sides
+        .iter()
+        .map(|&s| {
+            let f = faces[s as usize / 3];
+            let c = f[(s as usize % 3 + 2) % 3];
+            let w = sub(positions[c as usize], pa);
+            let w = sub(w, morphoseg_core::mesh::scale(axis, dot(w, axis)));
+            let angle = dot(w, binormal).atan2(dot(w, reference));
+            let [p, q, r] = f.map(|v| positions[v as usize]);
+            let normal = cross(sub(q, p), sub(r, p));
+            let increasing = cross(axis, normalize(w));
+            (angle, s, dot(normal, increasing) < 0.0)
+        })
+        .collect();
+    around.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    let k = around.len();
+    let mut best: Option<(usize, Vec<(u32, u32)>)> = None;
+    for start in 0..k.min(if k.is_multiple_of(2) { 2 } else { k }) {
+        let mut pairs = Vec::new();
+        let mut score = 0;
+        let mut i = 0;
+        while i + 1 < k {
+            let (x, y) = (around[(start + i) % k], around[(start + i + 1) % k]);
+            // A solid wedge: x's inside faces y and y's inside faces x.
+            if x.2 && !y.2 {
+                score += 1;
+            }
+            pairs.push((x.1, y.1));
+            i += 2;
+        }
+        if best.as_ref().is_none_or(|(s, _)| score > *s) {
+            best = Some((score, pairs));
+        }
+    }
+    best.map(|(_, pairs)| pairs).unwrap_or_default()
+}
+
+/// Gives every vertex one copy per fan (faces around it joined through paired sides); the
+/// first fan keeps the vertex. Returns the copies made.
+fn split_fans(positions: &mut Vec<[f64; 3]>, faces: &mut [[u32; 3]], partner: &[u32]) -> usize {
+    let mut corners = UnionFind::new(faces.len() * 3);
+    let corner = |faces: &[[u32; 3]], f: usize, v: u32| {
+        let k = faces[f].iter().position(|&x| x == v).unwrap_or(0);
+        (3 * f + k) as u32
+    };
+    for (s, &t) in partner.iter().enumerate() {
+        if t == NO_SIDE || (t as usize) < s {
+            continue;
+        }
+        let [a, b] = side_vertices(faces, s as u32);
+        let (f, g) = (s / 3, t as usize / 3);
+        for v in [a, b] {
+            corners.union(corner(faces, f, v), corner(faces, g, v));
+        }
+    }
+    // The first root seen for a vertex keeps it; every other root gets a new copy.
+    let mut owner = vec![u32::MAX; positions.len()];
+    let mut copy_of_root = rustc_hash::FxHashMap::default();
+    let mut copies = 0;
+    for f in 0..faces.len() {
+        for k in 0..3 {
+            let v = faces[f][k];
+            let root = corners.find((3 * f + k) as u32);
+            if owner[v as usize] == u32::MAX {
+                owner[v as usize] = root;
+            } else if owner[v as usize] != root {
+                let new = *copy_of_root.entry(root).or_insert_with(|| {
+                    positions.push(positions[v as usize]);
+                    copies += 1;
+                    positions.len() as u32 - 1
+                });
+                faces[f][k] = new;
+            }
+        }
+    }
+    copies
+}
+
+/// Makes the winding agree across shared edges per component (breadth first from its first
+/// face); closed components end up with positive volume, open ones with the winding of most of
+/// their faces. Returns how many faces were flipped.
+fn orient(positions: &[[f64; 3]], faces: &mut [[u32; 3]]) -> usize {
+    let mesh = Mesh {
+        positions: positions.to_vec(),
+        faces: faces.to_vec(),
+    };
+    let table = EdgeTable::new(&mesh);
+    let n = faces.len();
+    let mut flip = vec![false; n];
+    let mut seen = vec![false; n];
+    let mut component = vec![u32::MAX; n];
+    let mut components: Vec<(Vec<u32>, bool)> = Vec::new(); // (faces, closed)
+    let mut queue = std::collections::VecDeque::new();
+    for start in 0..n {
+        if seen[start] {
+            continue;
+        }
+        let id = components.len() as u32;
+        let mut members = Vec::new();
+        let mut closed = true;
+        seen[start] = true;
+        queue.push_back(start);
+        while let Some(f) = queue.pop_front() {
+            component[f] = id;
+            members.push(f as u32);
+            for k in 0..3 {
+                let e = table.face_edges[f][k];
+                if e == NO_EDGE {
+                    continue;
+                }
+                let sides = table.sides(e as usize);
+                if sides.len() != 2 {
+                    closed = false;
+                    continue;
+                }
+                let other = if sides[0] as usize / 3 == f {
+                    sides[1]
+                } else {
+                    sides[0]
+                };
+                let g = other as usize / 3;
+                // Same direction along the edge means one of the two must flip.
+                let same = side_vertices(faces, (3 * f + k) as u32) == side_vertices(faces, other);
+                if !seen[g] {
+                    seen[g] = true;
+                    flip[g] = flip[f] ^ same;
+                    queue.push_back(g);
+                }
+            }
+        }
+        components.push((members, closed));
+    }
+    for (members, closed) in &components {
+        let flipped = members.iter().filter(|&&f| flip[f as usize]).count();
+        let reverse = if *closed {
+            // About a vertex of the component, so far-away meshes keep their precision.
+            let origin = positions[faces[members[0] as usize][0] as usize];
+            let volume: f64 = members
+                .iter()
+                .map(|&f| {
+                    let [a, b, c] = oriented(positions, faces[f as usize], flip[f as usize])
+                        .map(|p| sub(p, origin));
+                    dot(a, cross(b, c))
+                })
+                .sum();
+            volume < 0.0
+        } else {
+            2 * flipped > members.len()
+        };
+        if reverse {
+            for &f in members {
+                flip[f as usize] = !flip[f as usize];
+            }
+        }
+    }
+    let mut count = 0;
+    for (f, face) in faces.iter_mut().enumerate() {
+        if flip[f] {
+            face.swap(1, 2);
+            count += 1;
+        }
+    }
+    debug_assert!(
+        component_volumes(&Mesh {
+            positions: positions.to_vec(),
+            faces: faces.to_vec()
+        })
+        .iter()
+        .all(|v| v.is_finite())
+    );
+    count
+}
+
+fn oriented(positions: &[[f64; 3]], face: [u32; 3], flip: bool) -> [[f64; 3]; 3] {
+    let [a, b, c] = face.map(|v| positions[v as usize]);
+    if flip { [a, c, b] } else { [a, b, c] }
+}
+
+/// Fills boundary loops of length at most `max_length` with a fan from the loop's centroid.
+/// Returns (holes filled, faces added).
+fn fill_holes(mesh: &mut Mesh, max_length: f64) -> (usize, usize) {
+    let table = EdgeTable::new(mesh);
+    // Boundary sides, and for each vertex the boundary side leaving it (one per vertex on a
+    // manifold boundary).
+    let mut next_side = vec![NO_SIDE; mesh.positions.len()];
+    let mut boundary = Vec::new();
+    for e in 0..table.len() {
+        if let [s] = table.sides(e) {
+            let [a, _] = side_vertices(&mesh.faces, *s);
+            next_side[a as usize] = *s;
+            boundary.push(*s);
+        }
+    }
+    let mut used = vec![false; mesh.faces.len() * 3];
+    let (mut holes, mut added) = (0, 0);
+    for &start in &boundary {
+        if used[start as usize] {
+            continue;
+        }
+        // Walk the loop: the hole runs against the faces' winding.
+        let mut loop_vertices = Vec::new();
+        let mut length = 0.0;
+        let mut s = start;
+        let mut closed = false;
+        for _ in 0..=boundary.len() {
+            used[s as usize] = true;
+            let [a, b] = side_vertices(&mesh.faces, s);
+            loop_vertices.push(a);
+            length += norm(sub(mesh.positions[b as usize], mesh.positions[a as usize]));
+            let next = next_side[b as usize];
+            if next == NO_SIDE {
+                break;
+            }
+            if next == start {
+                closed = true;
+                break;
+            }
+            if used[next as usize] {
+                break;
+            }
+            s = next;
+        }
+        if !closed || loop_vertices.len() < 3 || length > max_length {
+            continue;
+        }
+        let count = loop_vertices.len() as f64;
+        let centroid = std::array::from_fn(|i| {
+            loop_vertices
+                .iter()
+                .map(|&v| mesh.positions[v as usize][i])
+                .sum::<f64>()
+                / count
+        });
+        mesh.positions.push(centroid);
+        let c = mesh.positions.len() as u32 - 1;
+        for i in 0..loop_vertices.len() {
+            let (a, b) = (
+                loop_vertices[i],
+                loop_vertices[(i + 1) % loop_vertices.len()],
+            );
+            mesh.faces.push([b, a, c]);
+            added += 1;
+        }
+        holes += 1;
+    }
+    (holes, added)
+}
+
+/// Drops unreferenced vertices, keeping the others in order.
+fn compact(mesh: &Mesh) -> Mesh {
+    let mut new_index = vec![u32::MAX; mesh.positions.len()];
+    for f in &mesh.faces {
+        for &v in f {
+            new_index[v as usize] = 0;
+        }
+    }
+    let mut positions = Vec::with_capacity(mesh.positions.len());
+    for (v, slot) in new_index.iter_mut().enumerate() {
+        if *slot == 0 {
+            *slot = positions.len() as u32;
+            positions.push(mesh.positions[v]);
+        }
+    }
+    let faces = mesh
+        .faces
+        .iter()
+        .map(|f| f.map(|v| new_index[v as usize]))
+        .collect();
+    Mesh { positions, faces }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::check_manifold;
+    use morphoseg_core::shapes;
+
+    fn local(mesh: &Mesh) -> Repaired {
+        repair(mesh, &LocalParams::default()).unwrap()
+    }
+
+    #[test]
+    fn a_clean_mesh_comes_back_unchanged() {
+        let sphere = shapes::icosphere(2);
+        let out = local(&sphere);
+        assert_eq!(out.mesh, sphere);
+        assert!(out.provenance.is_identity());
+        assert_eq!(out.report.flipped_faces, 0);
+    }
+
+    #[test]
+    fn welds_drops_and_orients() {
+        // A tetrahedron as an unwelded soup with one face flipped, one duplicated and one
+        // degenerate face added.
+        let tet = shapes::tetrahedron();
+        let mut soup = Mesh::default();
+        for (i, f) in tet.faces.iter().enumerate() {
+            let base = soup.positions.len() as u32;
+            for &v in f {
+                soup.positions.push(tet.positions[v as usize]);
+            }
+            soup.faces.push(if i == 2 {
+                [base, base + 2, base + 1]
+            } else {
+                [base, base + 1, base + 2]
+            });
+        }
+        soup.faces.push(soup.faces[0]);
+        soup.faces.push([0, 0, 1]);
+        let out = local(&soup);
+        assert_eq!(out.report.welded_vertices, 8);
+        assert_eq!(out.report.duplicate_faces, 1);
+        assert_eq!(out.report.degenerate_faces, 1);
+        assert_eq!(out.report.flipped_faces, 1);
+        assert_eq!(out.mesh.faces.len(), 4);
+        assert_eq!(out.mesh.positions.len(), 4);
+        assert!(check_manifold(&out.mesh).is_closed_manifold());
+        // The duplicate speaks through its twin; every kept face is itself.
+        assert_eq!(out.provenance.input_of_face, vec![0, 1, 2, 3]);
+        assert_eq!(out.provenance.face_of_input[4], 0);
+        assert!(out.provenance.face_of_input[5] < 4);
+        out.provenance.validate(4).unwrap();
+    }
+
+    #[test]
+    fn an_inside_out_closed_mesh_is_turned_outward() {
+        let mut tet = shapes::tetrahedron();
+        for f in &mut tet.faces {
+            f.swap(1, 2);
+        }
+        let out = local(&tet);
+        assert_eq!(out.report.flipped_faces, 4);
+        assert!(check_manifold(&out.mesh).is_closed_manifold());
+    }
+
+    /// Two unit cubes of triangles.
+    fn cube(offset: [f64; 3]) -> Mesh {
+        let mut m = Mesh::default();
+        for i in 0..8u32 {
+            m.positions.push([
+                f64::from(i & 1) + offset[0],
+                f64::from((i >> 1) & 1) + offset[1],
+                f64::from((i >> 2) & 1) + offset[2],
+            ]);
+        }
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        for [a, b, c, d] in quads {
+            m.faces.push([a, b, c]);
+            m.faces.push([a, c, d]);
+        }
+        m
+    }
+
+    fn union(a: &Mesh, b: &Mesh) -> Mesh {
+        let mut m = a.clone();
+        let offset = m.positions.len() as u32;
+        m.positions.extend_from_slice(&b.positions);
+        m.faces
+            .extend(b.faces.iter().map(|f| f.map(|v| v + offset)));
+        m
+    }
+
+    #[test]
+    fn two_cubes_touching_along_an_edge_become_two_closed_sheets() {
+        // The bowtie: welded, the shared edge has four faces.
+        let bowtie = union(&cube([0.0; 3]), &cube([1.0, 1.0, 0.0]));
+        assert!(check_manifold(&cube([0.0; 3])).is_closed_manifold());
+        let out = local(&bowtie);
+        assert_eq!(out.report.nonmanifold_edges, 1);
+        assert_eq!(out.report.split_vertices, 2);
+        let check = check_manifold(&out.mesh);
+        // By index every edge has two faces and every vertex one fan; by position the two
+        // cubes still touch along the edge, as they do in the input.
+        assert_eq!(check.topology.boundary_edges, 0, "{check:?}");
+        let by_index = morphoseg_core::topology::analyze(&out.mesh);
+        assert!(
+            by_index.closed && by_index.manifold && by_index.oriented,
+            "{by_index:?}"
+        );
+        assert_eq!(by_index.components, 2);
+        assert!((check.volume - 2.0).abs() < 1e-12);
+        assert_eq!(out.mesh.faces.len(), 24);
+    }
+
+    #[test]
+    fn joined_tetrahedra_keep_one_closed_tetrahedron_and_an_open_one() {
+        // Two tetrahedra sharing a face, written with the shared face twice.
+        let tet = shapes::tetrahedron();
+        let mut m = tet.clone();
+        m.positions.push([1.0, 1.0, 1.0]);
+        // The second tetrahedron on the far side of face [1, 2, 3].
+        m.faces.extend([[1, 2, 4], [2, 3, 4], [3, 1, 4], [1, 3, 2]]);
+        let out = local(&m);
+        assert_eq!(out.report.duplicate_faces, 1);
+        assert_eq!(out.report.nonmanifold_edges, 3);
+        let t = morphoseg_core::topology::analyze(&out.mesh);
+        assert!(t.manifold && t.oriented, "{t:?}");
+        assert_eq!(t.components, 2);
+        assert_eq!(t.boundary_edges, 3);
+    }
+
+    #[test]
+    fn holes_up_to_a_length_are_filled() {
+        let mut sphere = shapes::icosphere(2);
+        let top = sphere
+            .faces
+            .iter()
+            .position(|f| f.iter().all(|&v| sphere.positions[v as usize][2] > 0.5))
+            .unwrap();
+        sphere.faces.remove(top);
+        let filled = repair(
+            &sphere,
+            &LocalParams {
+                max_hole: 10.0,
+                ..LocalParams::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(filled.report.filled_holes, 1);
+        assert_eq!(filled.report.fill_faces, 3);
+        assert!(check_manifold(&filled.mesh).is_closed_manifold());
+        assert_eq!(*filled.provenance.input_of_face.last().unwrap(), NO_FACE);
+        let open = repair(
+            &sphere,
+            &LocalParams {
+                max_hole: 0.01,
+                ..LocalParams::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(open.report.filled_holes, 0);
+    }
+
+    #[test]
+    fn bad_input_is_a_typed_error() {
+        assert_eq!(
+            repair(&Mesh::default(), &LocalParams::default()),
+            Err(RepairError::NoFaces)
+        );
+        let flat = Mesh {
+            positions: vec![[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]],
+            faces: vec![[0, 1, 2], [0, 0, 1]],
+        };
+        assert_eq!(
+            repair(&flat, &LocalParams::default()),
+            Err(RepairError::OnlyDegenerateFaces(2))
+        );
+        let nan = Mesh {
+            positions: vec![[f64::NAN, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            faces: vec![[0, 1, 2]],
+        };
+        assert!(matches!(
+            repair(&nan, &LocalParams::default()),
+            Err(RepairError::InvalidMesh(_))
+        ));
+    }
+}

@@ -1,0 +1,609 @@
+//! The volumetric repair: voxelize with parity votes, extract a manifold surface, smooth it,
+//! decimate it, and map faces both ways.
+//!
+//! 1. Weld exactly and drop degenerate and duplicate faces (two copies of a face would cancel
+//!    in a parity count).
+//! 2. Split the faces into edge-connected components. A component whose every edge has two
+//!    faces is *closed*: its inside is its own exact parity along z, and the insides of all
+//!    closed components are united (parity over all of them would turn overlaps into holes).
+//!    Each other component is voted on by itself and the results united: along each direction
+//!    a voxel is inside when an odd number of the component's crossings lie before it, a ray
+//!    with an odd total (through a hole) does not vote, and the majority decides.
+//! 3. Voxels an open surface passes through are inside too, so a sheet that encloses nothing
+//!    survives as a thin closed shell; so do the voxels of a closed part thinner than a cell.
+//!    An open component with a hole too wide to bridge (a car body without a floor, a
+//!    bathtub) is only a shell: closing it would put a cap far from any input face.
+//! 4. Optional closing (dilate then erode by a cube of side 2K + 1) seals gaps narrower than
+//!    about 2K cells.
+//! 5. Marching cubes on the binary volume ([`mc`]): closed and 2-manifold by construction.
+//!    Cavities are filled (the union has no inner walls) and voxel-size islands far from the
+//!    input dropped.
+//! 6. Taubin smoothing, then quadric decimation to the target face count.
+//! 7. Each output face maps to the nearest input face, each input face to the nearest output
+//!    face (a bounding volume hierarchy on each side).
+
+mod classify;
+mod closing;
+mod grid;
+mod mc;
+mod raster;
+
+use morphoseg_core::Mesh;
+use morphoseg_core::mesh::{add, scale};
+use morphoseg_core::provenance::FaceProvenance;
+use morphoseg_core::spatial::FaceIndex;
+use morphoseg_core::topology::EdgeTable;
+use morphoseg_core::union_find::UnionFind;
+
+use crate::weld::clean;
+use crate::{RepairError, RepairReport, Repaired, check_input, decimate, smooth};
+use classify::Classifier;
+use grid::{Direction, Grid};
+use raster::Triangle;
+
+/// How many ray directions vote.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Directions {
+    /// The three axes (binvox's choice).
+    #[default]
+    Three,
+    /// Axes, face diagonals and body diagonals (Nooruddin & Turk's 13): more robust to large
+    /// holes, about four times slower to classify.
+    Thirteen,
+}
+
+/// Parameters of the volumetric repair.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VoxelParams {
+    /// Cells along the longest side of the bounding box (1 to 4096).
+    pub resolution: u32,
+    /// Directions of the parity vote.
+    pub directions: Directions,
+    /// Radius in cells of the morphological closing (0: none).
+    pub closing: u32,
+    /// Taubin λ|μ steps.
+    pub smooth: u32,
+    /// Faces to decimate to; `None`: about the input's, at least [`MIN_TARGET_FACES`].
+    pub target_faces: Option<u32>,
+}
+
+/// The smallest default face count: enough for a smooth surface of a simple part.
+pub const MIN_TARGET_FACES: usize = 5000;
+
+impl Default for VoxelParams {
+    fn default() -> Self {
+        Self {
+            resolution: 256,
+            directions: Directions::Three,
+            closing: 0,
+            smooth: 10,
+            target_faces: None,
+        }
+    }
+}
+
+pub(crate) fn repair(mesh: &Mesh, params: &VoxelParams) -> Result<Repaired, RepairError> {
+    check_input(mesh)?;
+    if !(1..=4096).contains(&params.resolution) {
+        return Err(RepairError::Resolution(params.resolution));
+    }
+    let mut report = RepairReport {
+        method: "voxel",
+        ..RepairReport::default()
+    };
+    let cleaned = report.time("weld and drop", |_| clean(mesh, 0.0));
+    report.welded_vertices = cleaned.welded;
+    report.degenerate_faces = cleaned.degenerate;
+    report.duplicate_faces = cleaned.duplicates;
+    let work = &cleaned.mesh;
+    let (component, closed) = report.time("components", |_| components(work));
+    // An open component with a hole too wide to bridge (its cap would stand farther than
+    // MAX_HOLE_RADIUS from any input face) is not voted on: it becomes a shell, like a sheet.
+    let wide_open = report.time("holes", |_| {
+        wide_open_components(work, &component, closed.len())
+    });
+    let closed_count = closed.iter().filter(|&&c| c).count();
+    report.closed_components = closed_count;
+    report.open_components = closed.len() - closed_count;
+
+    let grid = Grid::around(work, params.resolution, 2 + params.closing as usize);
+    report.grid = grid.dims.map(|d| d as u32);
+    report.cell_size = grid.cell;
+    let (closed_triangles, open_triangles, shell_triangles) =
+        split_triangles(work, &grid, &component, &closed, &wide_open);
+    report.shell_components = wide_open.iter().filter(|w| **w).count();
+    let directions: Vec<Direction> = match params.directions {
+        Directions::Three => Direction::AXES.to_vec(),
+        Directions::Thirteen => Direction::AXES
+            .iter()
+            .chain(&Direction::DIAGONALS)
+            .copied()
+            .collect(),
+    };
+    let classifier = report.time("scan conversion", |_| {
+        let (mut classifier, covers) = Classifier::new(
+            grid.dims,
+            &closed_triangles,
+            closed_count,
+            &open_triangles,
+            &directions,
+        );
+        let mut shells = open_triangles.clone();
+        shells.extend_from_slice(&shell_triangles);
+        shells.extend(
+            closed_triangles
+                .iter()
+                .filter(|t| !covers[t.tag as usize])
+                .copied(),
+        );
+        classifier.add_shells(&shells);
+        classifier
+    });
+    let surface = report.time("classify and extract", |_| {
+        extract(&grid, &classifier, params.closing as usize)
+    });
+    drop(classifier);
+    report.extracted_faces = surface.faces.len();
+    let input_index = FaceIndex::new(mesh);
+    let surface = report.time("drop specks", |report| {
+        let (kept, dropped) = drop_specks(&surface, grid.cell, &input_index);
+        report.dropped_specks = dropped;
+        kept
+    });
+    if surface.faces.is_empty() {
+        return Err(RepairError::NothingInside(params.resolution));
+    }
+    let mut surface = surface;
+    report.time("smooth", |_| smooth::taubin(&mut surface, params.smooth));
+    let target = params
+        .target_faces
+        .map_or_else(|| mesh.faces.len().max(MIN_TARGET_FACES), |t| t as usize);
+    // Nothing may move more than a cell (Taubin moves a vertex well under that).
+    let surface = report.time("decimate", |_| {
+        decimate::decimate(&surface, target, grid.cell)
+    });
+    let provenance = report.time("face map", |_| nearest_faces(mesh, &input_index, &surface));
+    Ok(Repaired {
+        mesh: surface,
+        provenance,
+        report,
+    })
+}
+
+/// Holes whose inradius (estimated as 2 · area / perimeter of the boundary loop) exceeds this
+/// fraction of the bounding-box diagonal are not closed by the vote.
+pub const MAX_HOLE_RADIUS: f64 = 0.04;
+
+/// Open components with a boundary loop wider than [`MAX_HOLE_RADIUS`] of the diagonal.
+fn wide_open_components(mesh: &Mesh, component: &[u32], count: usize) -> Vec<bool> {
+    use morphoseg_core::mesh::{cross, norm, sub};
+    let table = EdgeTable::new(mesh);
+    let diagonal = mesh
+        .bounding_box()
+        .map_or(0.0, |(lo, hi)| norm(sub(hi, lo)));
+    let side = |s: u32| {
+        let f = mesh.faces[s as usize / 3];
+        let k = s as usize % 3;
+        [f[k], f[(k + 1) % 3]]
+    };
+    // Boundary sides leaving each vertex.
+    let mut leaving: rustc_hash::FxHashMap<u32, Vec<u32>> = rustc_hash::FxHashMap::default();
+    let mut boundary = Vec::new();
+    for e in 0..table.len() {
+        if let [s] = table.sides(e) {
+            leaving.entry(side(*s)[0]).or_default().push(*s);
+            boundary.push(*s);
+        }
+    }
+    let mut used = rustc_hash::FxHashSet::default();
+    let mut wide = vec![false; count];
+    for &start in &boundary {
+        if !used.insert(start) {
+            continue;
+        }
+        let origin = mesh.positions[side(start)[0] as usize];
+        let (mut area, mut perimeter) = ([0.0; 3], 0.0);
+        let mut s = start;
+        loop {
+            let [a, b] = side(s);
+            let (pa, pb) = (mesh.positions[a as usize], mesh.positions[b as usize]);
+            perimeter += norm(sub(pb, pa));
+            let c = cross(sub(pa, origin), sub(pb, origin));
+            area = [area[0] + c[0], area[1] + c[1], area[2] + c[2]];
+            let next = leaving
+                .get(&b)
+                .and_then(|list| list.iter().copied().find(|t| !used.contains(t)));
+            match next {
+                Some(t) if t != start => {
+                    used.insert(t);
+                    s = t;
+                }
+                _ => break,
+            }
+        }
+        let inradius = if perimeter > 0.0 {
+            norm(area) / perimeter
+        } else {
+            0.0
+        };
+        if inradius > MAX_HOLE_RADIUS * diagonal {
+            wide[component[start as usize / 3] as usize] = true;
+        }
+    }
+    wide
+}
+
+/// The faces as triangles in grid units: those of closed components tagged by their closed
+/// component, those of open ones voted on by their open component, and those of wide-open
+/// components (shells only).
+fn split_triangles(
+    mesh: &Mesh,
+    grid: &Grid,
+    component: &[u32],
+    closed: &[bool],
+    wide_open: &[bool],
+) -> (Vec<Triangle>, Vec<Triangle>, Vec<Triangle>) {
+    let mut own_id = vec![u32::MAX; closed.len()];
+    let (mut next_closed, mut next_open) = (0u32, 0u32);
+    for (c, &is_closed) in closed.iter().enumerate() {
+        let next = if is_closed {
+            &mut next_closed
+        } else {
+            &mut next_open
+        };
+        own_id[c] = *next;
+        *next += 1;
+    }
+    let (mut closed_t, mut open_t, mut shell_t) = (Vec::new(), Vec::new(), Vec::new());
+    for f in 0..mesh.faces.len() {
+        let c = component[f] as usize;
+        let corners = mesh.triangle(f);
+        let triangle = Triangle {
+            fixed: corners.map(|p| grid.fixed(p)),
+            real: corners.map(|p| grid.to_grid(p)),
+            tag: own_id[c],
+        };
+        if closed[c] {
+            closed_t.push(triangle);
+        } else if wide_open[c] {
+            shell_t.push(triangle);
+        } else {
+            open_t.push(triangle);
+        }
+    }
+    (closed_t, open_t, shell_t)
+}
+
+/// Classifies the grid slice by slice (closing it when asked) into marching cubes.
+fn extract(grid: &Grid, classifier: &Classifier, closing_radius: usize) -> Mesh {
+    let [nx, ny, nz] = grid.dims;
+    let slices = (0..nz).map(|k| {
+        let mut slice = vec![0u8; nx * ny];
+        classifier.slice(k, &mut slice);
+        slice
+    });
+    let mut extractor = mc::Extractor::new(grid);
+    if closing_radius > 0 {
+        for slice in closing::closing(slices, grid.dims, closing_radius) {
+            extractor.push(slice);
+        }
+    } else {
+        for slice in slices {
+            extractor.push(slice);
+        }
+    }
+    extractor.finish()
+}
+
+/// Edge-connected components (through edges with any number of faces), and whether each is
+/// closed (every edge of it has exactly two faces).
+fn components(mesh: &Mesh) -> (Vec<u32>, Vec<bool>) {
+    let table = EdgeTable::new(mesh);
+    let mut sets = UnionFind::new(mesh.faces.len());
+    for e in 0..table.len() {
+        let sides = table.sides(e);
+        for pair in sides.windows(2) {
+            sets.union(pair[0] / 3, pair[1] / 3);
+        }
+    }
+    let (labels, count) = sets.labels();
+    let mut closed = vec![true; count];
+    for e in 0..table.len() {
+        let sides = table.sides(e);
+        if sides.len() != 2 {
+            for &s in sides {
+                closed[labels[s as usize / 3] as usize] = false;
+            }
+        }
+    }
+    (labels, closed)
+}
+
+/// Cavities (components of negative volume: outside voxels enclosed by the inside, from the
+/// vote or between intersecting sheets) are filled, in keeping with the union of the parts;
+/// islands of less than a cell farther than two cells from every input face are voxel noise.
+/// Returns the surface without them and how many were dropped.
+fn drop_specks(surface: &Mesh, cell: f64, input: &FaceIndex) -> (Mesh, usize) {
+    let table = EdgeTable::new(surface);
+    let mut sets = UnionFind::new(surface.faces.len());
+    for e in 0..table.len() {
+        for pair in table.sides(e).windows(2) {
+            sets.union(pair[0] / 3, pair[1] / 3);
+        }
+    }
+    let (labels, count) = sets.labels();
+    let origin = surface.positions.first().copied().unwrap_or([0.0; 3]);
+    let mut volume = vec![0.0; count];
+    let mut centre = vec![[0.0; 3]; count];
+    let mut faces = vec![0usize; count];
+    for (f, &label) in labels.iter().enumerate() {
+        let [a, b, c] = surface
+            .triangle(f)
+            .map(|p| morphoseg_core::mesh::sub(p, origin));
+        let l = label as usize;
+        volume[l] += morphoseg_core::mesh::dot(a, morphoseg_core::mesh::cross(b, c)) / 6.0;
+        centre[l] = add(centre[l], scale(add(add(a, b), c), 1.0 / 3.0));
+        faces[l] += 1;
+    }
+    let cell_volume = cell * cell * cell;
+    let keep: Vec<bool> = (0..count)
+        .map(|l| {
+            let v = volume[l] / cell_volume;
+            if v < 0.0 {
+                return false;
+            }
+            if v >= 1.0 {
+                return true;
+            }
+            let at = add(scale(centre[l], 1.0 / faces[l] as f64), origin);
+            input.closest(at).is_some_and(|(_, d)| d <= 2.0 * cell)
+        })
+        .collect();
+    let dropped = keep.iter().filter(|k| !**k).count();
+    if dropped == 0 {
+        return (surface.clone(), 0);
+    }
+    let mut out = Mesh {
+        positions: Vec::new(),
+        faces: Vec::new(),
+    };
+    let mut index = vec![u32::MAX; surface.positions.len()];
+    for (f, face) in surface.faces.iter().enumerate() {
+        if !keep[labels[f] as usize] {
+            continue;
+        }
+        let mapped = face.map(|v| {
+            if index[v as usize] == u32::MAX {
+                index[v as usize] = out.positions.len() as u32;
+                out.positions.push(surface.positions[v as usize]);
+            }
+            index[v as usize]
+        });
+        out.faces.push(mapped);
+    }
+    (out, dropped)
+}
+
+/// Output faces to their nearest input face, input faces to their nearest output face.
+fn nearest_faces(input: &Mesh, input_index: &FaceIndex, output: &Mesh) -> FaceProvenance {
+    let centroids = |m: &Mesh| -> Vec<[f64; 3]> {
+        (0..m.faces.len())
+            .map(|f| {
+                let [a, b, c] = m.triangle(f);
+                scale(add(add(a, b), c), 1.0 / 3.0)
+            })
+            .collect()
+    };
+    let to_input = input_index.closest_many(&centroids(output));
+    let to_output = FaceIndex::new(output).closest_many(&centroids(input));
+    FaceProvenance {
+        input_faces: input.faces.len() as u32,
+        input_of_face: to_input
+            .iter()
+            .map(|hit| hit.map_or(0, |(f, _)| f))
+            .collect(),
+        face_of_input: to_output
+            .iter()
+            .map(|hit| hit.map_or(0, |(f, _)| f))
+            .collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::check_manifold;
+    use morphoseg_core::shapes;
+
+    fn voxel(mesh: &Mesh, resolution: u32) -> Repaired {
+        repair(
+            mesh,
+            &VoxelParams {
+                resolution,
+                ..VoxelParams::default()
+            },
+        )
+        .unwrap()
+    }
+
+    fn volume(mesh: &Mesh) -> f64 {
+        check_manifold(mesh).volume
+    }
+
+    #[test]
+    fn a_small_hole_is_closed_and_a_wide_one_makes_a_shell() {
+        // An icosphere without the few faces at its pole: the hole is narrow enough to bridge.
+        let mut sphere = shapes::icosphere(4);
+        sphere
+            .faces
+            .retain(|f| f.iter().any(|&v| sphere.positions[v as usize][2] <= 0.997));
+        let out = voxel(&sphere, 64);
+        let check = check_manifold(&out.mesh);
+        assert!(check.is_closed_manifold(), "{check:?}");
+        assert_eq!(check.topology.components, 1);
+        // Nearly the ball. The open surface's own cells count as inside (its shell), which
+        // adds under one cell of skin: area 4π × cell 1/32.
+        let skin = 4.0 * std::f64::consts::PI / 32.0;
+        assert!(
+            check.volume > 4.0 && check.volume < 4.19 + skin,
+            "{}",
+            check.volume
+        );
+        out.provenance.validate(out.mesh.faces.len()).unwrap();
+        // The guide's `sphere_hole` (no cap above z = 0.8: an inradius of 0.6): a cap would
+        // stand 17 % of the diagonal from the input, so the surface stays a shell instead.
+        sphere
+            .faces
+            .retain(|f| f.iter().any(|&v| sphere.positions[v as usize][2] <= 0.8));
+        let shell = voxel(&sphere, 64);
+        let check = check_manifold(&shell.mesh);
+        assert!(check.is_closed_manifold(), "{check:?}");
+        assert_eq!(shell.report.shell_components, 1);
+        assert!(check.volume < 3.0 * skin, "{}", check.volume);
+    }
+
+    #[test]
+    fn overlapping_closed_parts_are_united_not_xored() {
+        // Two unit-sphere-like closed parts overlapping.
+        let a = shapes::icosphere(3);
+        let mut b = a.clone();
+        for p in &mut b.positions {
+            p[0] += 1.0;
+        }
+        let mut both = a.clone();
+        let offset = both.positions.len() as u32;
+        both.positions.extend_from_slice(&b.positions);
+        both.faces
+            .extend(b.faces.iter().map(|f| f.map(|v| v + offset)));
+        let out = voxel(&both, 64);
+        let check = check_manifold(&out.mesh);
+        assert!(check.is_closed_manifold(), "{check:?}");
+        assert_eq!(check.topology.components, 1);
+        // Union of two unit balls 1 apart: 2·(4π/3) − lens (5π/12) ≈ 7.07.
+        let union = 2.0 * 4.0 / 3.0 * std::f64::consts::PI - 5.0 * std::f64::consts::PI / 12.0;
+        assert!(
+            (check.volume / union - 1.0).abs() < 0.06,
+            "{} vs {union}",
+            check.volume
+        );
+        assert_eq!(out.report.closed_components, 2);
+    }
+
+    #[test]
+    fn duplicated_and_flipped_faces_do_not_cancel() {
+        let mut sphere = shapes::icosphere(3);
+        let n = sphere.faces.len();
+        for f in 0..n / 10 {
+            sphere.faces[f * 10].swap(1, 2);
+        }
+        for f in 0..n / 20 {
+            let face = sphere.faces[f * 20 + 3];
+            sphere.faces.push([face[2], face[1], face[0]]);
+        }
+        let out = voxel(&sphere, 64);
+        let check = check_manifold(&out.mesh);
+        assert!(check.is_closed_manifold(), "{check:?}");
+        let ball = 4.0 / 3.0 * std::f64::consts::PI;
+        assert!((check.volume / ball - 1.0).abs() < 0.05, "{}", check.volume);
+    }
+
+    #[test]
+    fn an_open_sheet_becomes_a_thin_closed_shell() {
+        let square = Mesh {
+            positions: vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [0.0, 1.0, 0.0],
+            ],
+            faces: vec![[0, 1, 2], [0, 2, 3]],
+        };
+        let out = voxel(&square, 32);
+        let check = check_manifold(&out.mesh);
+        assert!(check.is_closed_manifold(), "{check:?}");
+        // About one cell thick.
+        assert!(
+            check.volume > 0.0 && check.volume < 2.0 / 32.0,
+            "{}",
+            check.volume
+        );
+        assert!(out.mesh.faces.len() >= 2);
+    }
+
+    #[test]
+    fn a_clean_mesh_keeps_its_shape_and_genus() {
+        let torus = shapes::torus(1.0, 0.4, 64, 32);
+        let out = voxel(&torus, 64);
+        let check = check_manifold(&out.mesh);
+        assert!(check.is_closed_manifold(), "{check:?}");
+        assert_eq!(check.topology.genus, Some(1));
+        let exact = 2.0 * std::f64::consts::PI.powi(2) * 1.0 * 0.4 * 0.4;
+        assert!(
+            (check.volume / exact - 1.0).abs() < 0.05,
+            "{} vs {exact}",
+            check.volume
+        );
+        assert!(out.mesh.faces.len() <= MIN_TARGET_FACES);
+        // Every output face maps to an input face and back.
+        out.provenance.validate(out.mesh.faces.len()).unwrap();
+        assert_eq!(out.provenance.input_faces as usize, torus.faces.len());
+    }
+
+    #[test]
+    fn thirteen_directions_and_closing_also_give_closed_manifolds() {
+        let mut sphere = shapes::icosphere(3);
+        sphere
+            .faces
+            .retain(|f| f.iter().any(|&v| sphere.positions[v as usize][2] <= 0.6));
+        for params in [
+            VoxelParams {
+                resolution: 48,
+                directions: Directions::Thirteen,
+                ..VoxelParams::default()
+            },
+            VoxelParams {
+                resolution: 48,
+                closing: 2,
+                ..VoxelParams::default()
+            },
+        ] {
+            let out = repair(&sphere, &params).unwrap();
+            let check = check_manifold(&out.mesh);
+            assert!(check.is_closed_manifold(), "{params:?}: {check:?}");
+        }
+    }
+
+    #[test]
+    fn resolution_out_of_range_is_an_error() {
+        let tet = shapes::tetrahedron();
+        for resolution in [0, 4097] {
+            let params = VoxelParams {
+                resolution,
+                ..VoxelParams::default()
+            };
+            assert_eq!(
+                repair(&tet, &params),
+                Err(RepairError::Resolution(resolution))
+            );
+        }
+    }
+
+    #[test]
+    fn same_input_same_output_on_one_and_two_threads() {
+        let mut sphere = shapes::icosphere(3);
+        sphere
+            .faces
+            .retain(|f| f.iter().any(|&v| sphere.positions[v as usize][2] <= 0.7));
+        let run = |threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| voxel(&sphere, 40))
+        };
+        let (one, two) = (run(1), run(2));
+        assert_eq!(one.mesh, two.mesh);
+        assert_eq!(one.provenance, two.provenance);
+        let _ = volume(&one.mesh);
+    }
+}

@@ -1,0 +1,94 @@
+//! Issue 10: both repairs on the real defective meshes of `../shared/testdata/broken` and the
+//! clean controls (skipped with a message when the shared data is absent).
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::PathBuf;
+
+use morphoseg_core::Mesh;
+use morphoseg_core::io;
+use morphoseg_core::topology::analyze;
+use morphoseg_mesh_repair::{LocalParams, VoxelParams, auto, check_manifold, local, voxel};
+
+fn shared(relative: &str) -> Option<PathBuf> {
+    let root = std::env::var_os("MORPHOSEG_TESTDATA").map_or_else(
+        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/testdata"),
+        PathBuf::from,
+    );
+    root.is_dir().then(|| root.join(relative))
+}
+
+const BROKEN: [&str; 15] = [
+    "StanfordBunny.ply",
+    "angle_block.stl",
+    "bathtub.obj",
+    "bed.obj",
+    "beetle.obj",
+    "bunny-trimesh.ply",
+    "capsule.obj",
+    "chair-shapenet.off",
+    "chair_model.obj",
+    "cycloidal.ply",
+    "joined_tetrahedra.obj",
+    "planar_mesh.ply",
+    "soup.stl",
+    "teapot.obj",
+    "truck.obj",
+];
+
+const CLEAN: [&str; 4] = ["spot.obj", "fandisk.obj", "armadillo.obj", "3holes.off"];
+
+fn load(relative: &str) -> Option<Mesh> {
+    let Some(path) = shared(relative) else {
+        eprintln!("skipping: shared test data not found");
+        return None;
+    };
+    Some(io::read_mesh(&path).unwrap().mesh)
+}
+
+#[test]
+fn local_repair_makes_every_broken_file_a_manifold_by_index_and_keeps_clean_ones() {
+    for name in BROKEN {
+        let Some(mesh) = load(&format!("broken/{name}")) else {
+            return;
+        };
+        let out = local(&mesh, &LocalParams::default()).unwrap();
+        let t = analyze(&out.mesh);
+        assert!(t.manifold && t.oriented, "{name}: {t:?}");
+        assert_eq!(t.degenerate_faces + t.duplicate_faces, 0, "{name}");
+        // Every output face is one input face, in input order.
+        out.provenance.validate(out.mesh.faces.len()).unwrap();
+        let sources = &out.provenance.input_of_face;
+        assert!(sources.windows(2).all(|w| w[0] < w[1]), "{name}");
+    }
+    for name in CLEAN {
+        let Some(mesh) = load(&format!("models/{name}")) else {
+            return;
+        };
+        let out = local(&mesh, &LocalParams::default()).unwrap();
+        assert_eq!(out.mesh.faces, mesh.faces, "{name}: same faces, same order");
+        assert!(out.provenance.is_identity(), "{name}");
+        let (_, reason) = auto(&mesh, &LocalParams::default(), &VoxelParams::default()).unwrap();
+        assert!(reason.starts_with("none needed"), "{name}: {reason}");
+    }
+}
+
+#[test]
+fn voxel_repair_closes_every_broken_file() {
+    // A coarse grid keeps the debug-build test short; tools/repair_reference.py checks the
+    // acceptance at 256 against trimesh and manifold3d.
+    let params = VoxelParams {
+        resolution: 64,
+        ..VoxelParams::default()
+    };
+    for name in BROKEN {
+        let Some(mesh) = load(&format!("broken/{name}")) else {
+            return;
+        };
+        let out = voxel(&mesh, &params).unwrap();
+        let check = check_manifold(&out.mesh);
+        assert!(check.is_closed_manifold(), "{name}: {check:?}");
+        out.provenance.validate(out.mesh.faces.len()).unwrap();
+        assert_eq!(out.provenance.input_faces as usize, mesh.faces.len());
+    }
+}
