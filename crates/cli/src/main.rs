@@ -2,7 +2,8 @@
 //!
 //! This is the only crate that prints, parses arguments or uses `anyhow`; the library crates
 //! return typed errors and this binary reports each once (`error: …` on stderr, exit code 1;
-//! usage errors exit with 2).
+//! a value outside its option's rule, such as `--resolution 0`, is bad input too; a malformed
+//! command line — unknown subcommand or option, missing argument — exits with 2).
 
 mod commands;
 mod input;
@@ -93,7 +94,16 @@ impl Global {
 }
 
 fn main() -> ExitCode {
-    let matches = Cli::command().get_matches();
+    let matches = match Cli::command().try_get_matches() {
+        Ok(matches) => matches,
+        Err(error) if error.kind() == clap::error::ErrorKind::ValueValidation => {
+            // One line, like every other bad input: clap's hint to try --help is for usage.
+            let text = error.render().to_string();
+            eprintln!("{}", text.lines().next().unwrap_or("error: invalid value"));
+            return ExitCode::FAILURE;
+        }
+        Err(error) => error.exit(),
+    };
     let cli = match Cli::from_arg_matches(&matches) {
         Ok(cli) => cli,
         Err(error) => error.exit(),

@@ -128,6 +128,28 @@ impl FaceIndex {
     }
 }
 
+impl FaceIndex {
+    /// How many faces accepted by `accept` the ray `origin + t·direction`, `t > 0`, crosses:
+    /// odd when `origin` is inside a closed surface made of those faces (for a direction that
+    /// meets no edge or vertex exactly).
+    #[must_use]
+    pub fn crossings(
+        &self,
+        origin: [f64; 3],
+        direction: [f64; 3],
+        accept: impl Fn(u32) -> bool,
+    ) -> usize {
+        let culling = direction.map(|d| if d == 0.0 { f64::MIN_POSITIVE } else { d });
+        let ray = bvh::ray::Ray::new(Point3::from(origin), Vector3::from(culling));
+        self.bvh
+            .traverse(&ray, &self.shapes)
+            .into_iter()
+            .filter(|shape| accept(shape.face))
+            .filter(|shape| ray_triangle(origin, direction, shape.corners).is_some_and(|t| t > 0.0))
+            .count()
+    }
+}
+
 /// Where the ray enters `aabb` (−∞ when it starts inside; +∞ when it misses).
 fn ray_box_entry(origin: [f64; 3], direction: [f64; 3], aabb: &Aabb<f64, 3>) -> f64 {
     let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
@@ -289,6 +311,16 @@ mod tests {
             let q = closest_point_on_triangle(p, mesh.triangle(face as usize));
             assert!((dot(sub(p, q), sub(p, q)).sqrt() - brute).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn crossings_tell_inside_from_outside() {
+        let mesh = shapes::icosphere(3);
+        let index = FaceIndex::new(&mesh);
+        let d = [0.3713, 0.1927, 0.9083];
+        assert_eq!(index.crossings([0.1, 0.05, 0.0], d, |_| true) % 2, 1);
+        assert_eq!(index.crossings([1.5, 0.05, 0.0], d, |_| true) % 2, 0);
+        assert_eq!(index.crossings([0.1, 0.05, 0.0], d, |_| false), 0);
     }
 
     #[test]

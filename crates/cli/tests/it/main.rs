@@ -126,10 +126,18 @@ fn usage_errors_exit_2() {
     assert_eq!(morphoseg(&["info"]).status.code(), Some(2));
     assert_eq!(morphoseg(&["frobnicate"]).status.code(), Some(2));
     assert_eq!(
-        morphoseg(&["--threads", "x", "info", "a.ply"])
-            .status
-            .code(),
+        morphoseg(&["info", "a.ply", "--frobnicate"]).status.code(),
         Some(2)
+    );
+    // A value outside its rule is bad input: one line, exit 1.
+    let threads = morphoseg(&["--threads", "x", "info", "a.ply"]);
+    assert_eq!(threads.status.code(), Some(1));
+    assert_eq!(
+        String::from_utf8_lossy(&threads.stderr)
+            .trim_end()
+            .lines()
+            .count(),
+        1
     );
     assert_eq!(morphoseg(&["--help"]).status.code(), Some(0));
 }
@@ -1182,7 +1190,13 @@ fn repair_refuses_what_it_cannot_repair() {
             "--resolution",
             resolution,
         ]);
-        assert_eq!(out.status.code(), Some(2), "{resolution}");
-        assert!(String::from_utf8_lossy(&out.stderr).contains("1 to 4096"));
+        assert_eq!(out.status.code(), Some(1), "{resolution}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            stderr.contains("--resolution") && stderr.contains("1 to 4096"),
+            "{stderr}"
+        );
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+        assert!(!Path::new(&path("out.ply")).exists(), "no partial output");
     }
 }

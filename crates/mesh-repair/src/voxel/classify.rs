@@ -80,6 +80,9 @@ pub struct Classifier {
     open: Vec<Crossings>,
     /// Sorted ids `i + nx·(j + ny·k)` of the voxels a shell surface passes through.
     shell: Vec<u64>,
+    /// Every open crossing belongs to one component (the common case of a scan): no
+    /// bookkeeping per component.
+    single_open: bool,
 }
 
 impl Classifier {
@@ -107,12 +110,16 @@ impl Classifier {
                 .map(|d| Crossings::build(*d, dims, open))
                 .collect()
         };
+        let single_open = open
+            .iter()
+            .all(|t| t.tag == open.first().map_or(0, |f| f.tag));
         (
             Self {
                 dims,
                 closed,
                 open: open_crossings,
                 shell: Vec::new(),
+                single_open,
             },
             covers,
         )
@@ -166,7 +173,11 @@ impl Classifier {
         out.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
             let mut scratch = Scratch::default();
             for (i, cell) in row.iter_mut().enumerate() {
-                *cell = u8::from(self.inside(i, j, k, &mut scratch));
+                *cell = u8::from(if self.single_open {
+                    self.inside_single(i, j, k)
+                } else {
+                    self.inside(i, j, k, &mut scratch)
+                });
             }
         });
         let base = (nx * ny * k) as u64;
@@ -175,6 +186,29 @@ impl Classifier {
         for &id in self.shell[from..].iter().take_while(|&&id| id < end) {
             out[(id - base) as usize] = 1;
         }
+    }
+
+    /// [`Classifier::inside`] when all open crossings are of one component.
+    fn inside_single(&self, i: usize, j: usize, k: usize) -> bool {
+        if let Some(closed) = &self.closed
+            && closed.contains(i, j, k as f64)
+        {
+            return true;
+        }
+        let p = [i as i64, j as i64, k as i64];
+        let (mut inside, mut outside) = (0u32, 0u32);
+        for crossings in &self.open {
+            let (depths, _, s) = crossings.at_voxel(p);
+            if depths.len() % 2 == 1 {
+                continue; // through a hole: abstains
+            }
+            if depths.partition_point(|&d| d < s) % 2 == 1 {
+                inside += 1;
+            } else {
+                outside += 1;
+            }
+        }
+        inside > outside
     }
 
     fn inside(&self, i: usize, j: usize, k: usize, scratch: &mut Scratch) -> bool {

@@ -34,6 +34,7 @@ use morphoseg_core::provenance::FaceProvenance;
 use morphoseg_core::spatial::FaceIndex;
 use morphoseg_core::topology::EdgeTable;
 use morphoseg_core::union_find::UnionFind;
+use rayon::prelude::*;
 
 use crate::weld::clean;
 use crate::{RepairError, RepairReport, Repaired, check_input, decimate, smooth};
@@ -320,9 +321,10 @@ fn components(mesh: &Mesh) -> (Vec<u32>, Vec<bool>) {
 }
 
 /// Cavities (components of negative volume: outside voxels enclosed by the inside, from the
-/// vote or between intersecting sheets) are filled, in keeping with the union of the parts;
-/// islands of less than a cell farther than two cells from every input face are voxel noise.
-/// Returns the surface without them and how many were dropped.
+/// vote or between intersecting sheets) are filled, in keeping with the union of the parts,
+/// and so are the islands they held (components inside another); islands of less than a cell
+/// farther than two cells from every input face are voxel noise. Returns the surface without
+/// them and how many were dropped.
 fn drop_specks(surface: &Mesh, cell: f64, input: &FaceIndex) -> (Mesh, usize) {
     let table = EdgeTable::new(surface);
     let mut sets = UnionFind::new(surface.faces.len());
@@ -359,6 +361,8 @@ fn drop_specks(surface: &Mesh, cell: f64, input: &FaceIndex) -> (Mesh, usize) {
             input.closest(at).is_some_and(|(_, d)| d <= 2.0 * cell)
         })
         .collect();
+    let mut keep = keep;
+    drop_enclosed(surface, &labels, &mut keep);
     let dropped = keep.iter().filter(|k| !**k).count();
     if dropped == 0 {
         return (surface.clone(), 0);
@@ -382,6 +386,62 @@ fn drop_specks(surface: &Mesh, cell: f64, input: &FaceIndex) -> (Mesh, usize) {
         out.faces.push(mapped);
     }
     (out, dropped)
+}
+
+/// Drops the kept components that lie inside another kept one (islands a filled cavity held):
+/// a ray from one of the island's vertices crosses the others an odd number of times. Only
+/// components whose bounding box lies inside another's are tested, each against the faces of
+/// the components whose boxes hold it (a scan; there are few such islands).
+fn drop_enclosed(surface: &Mesh, labels: &[u32], keep: &mut [bool]) {
+    use morphoseg_core::spatial::ray_triangle;
+    let count = keep.len();
+    if count < 2 {
+        return;
+    }
+    let mut boxes = vec![([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]); count];
+    let mut first_vertex = vec![u32::MAX; count];
+    for (f, &label) in labels.iter().enumerate() {
+        let l = label as usize;
+        if first_vertex[l] == u32::MAX {
+            first_vertex[l] = surface.faces[f][0];
+        }
+        for p in surface.triangle(f) {
+            for k in 0..3 {
+                boxes[l].0[k] = boxes[l].0[k].min(p[k]);
+                boxes[l].1[k] = boxes[l].1[k].max(p[k]);
+            }
+        }
+    }
+    let inside_box = |inner: usize, outer: usize| {
+        (0..3).all(|k| {
+            boxes[outer].0[k] <= boxes[inner].0[k] && boxes[inner].1[k] <= boxes[outer].1[k]
+        })
+    };
+    let oblique = [0.371_3, 0.192_7, 0.908_3];
+    let enclosed: Vec<usize> = (0..count)
+        .filter(|&l| keep[l])
+        .filter_map(|l| {
+            let holders: Vec<bool> = (0..count)
+                .map(|o| o != l && keep[o] && inside_box(l, o))
+                .collect();
+            if !holders.contains(&true) {
+                return None;
+            }
+            let at = surface.positions[first_vertex[l] as usize];
+            let crossings: usize = (0..surface.faces.len())
+                .into_par_iter()
+                .with_min_len(4096)
+                .filter(|&f| holders[labels[f] as usize])
+                .filter(|&f| {
+                    ray_triangle(at, oblique, surface.triangle(f)).is_some_and(|t| t > 0.0)
+                })
+                .count();
+            (crossings % 2 == 1).then_some(l)
+        })
+        .collect();
+    for l in enclosed {
+        keep[l] = false;
+    }
 }
 
 /// Output faces to their nearest input face, input faces to their nearest output face.
