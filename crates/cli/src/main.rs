@@ -6,6 +6,7 @@
 //! command line — unknown subcommand or option, missing argument — exits with 2).
 
 mod commands;
+mod index_file;
 mod input;
 mod outputs;
 mod params;
@@ -75,6 +76,14 @@ enum Command {
     /// Run a declared pipeline (TOML) over many meshes in parallel, with one progress bar and a
     /// summary.
     Run(commands::run::Args),
+    /// Build, extend or inspect a retrieval index: many meshes segmented and described, in
+    /// one file.
+    Index(commands::index::Args),
+    /// The indexed objects nearest to query meshes: whole objects, fragments, chosen regions.
+    Query(commands::query::Args),
+    /// Retrieval scores on a labelled collection (NN, FT, ST, E, DCG; fragments), per
+    /// descriptor and combined, with optional cross-validated weights.
+    RetrievalEval(commands::retrieval_eval::Args),
 }
 
 /// Options every command sees.
@@ -134,6 +143,9 @@ fn main() -> ExitCode {
         Command::Eval(args) => commands::eval::run(&args, global),
         Command::Render(args) => commands::render::run(&args, global),
         Command::Run(args) => commands::run::run(&args, global),
+        Command::Index(args) => commands::index::run(&args, global),
+        Command::Query(args) => commands::query::run(&args, global),
+        Command::RetrievalEval(args) => commands::retrieval_eval::run(&args, global),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -647,6 +647,14 @@ impl StageParams for CutParams {
     }
 }
 
+/// Descriptor stage: no options yet (its bins are part of the index format; see
+/// `morphoseg-descriptors`).
+#[derive(Clone, Debug, Default, PartialEq, clap::Args, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DescribeParams {}
+
+impl StageParams for DescribeParams {}
+
 /// Every parameter of the segmentation, one struct per stage, with flat keys.
 #[derive(Clone, Debug, Default, PartialEq, clap::Args)]
 pub struct SegmentParams {
@@ -662,6 +670,8 @@ pub struct SegmentParams {
     pub hierarchy: HierarchyParams,
     #[command(flatten)]
     pub cut: CutParams,
+    #[command(flatten)]
+    pub describe: DescribeParams,
 }
 
 /// A `[segment]` value that failed its rule, with where it is.
@@ -705,6 +715,7 @@ impl SegmentParams {
         merge(serde_json::to_value(self.graph.effective()).unwrap_or_default());
         merge(serde_json::to_value(self.hierarchy.effective()).unwrap_or_default());
         merge(serde_json::to_value(self.cut.effective()).unwrap_or_default());
+        merge(serde_json::to_value(self.describe.effective()).unwrap_or_default());
         serde_json::Value::Object(all)
     }
 
@@ -715,7 +726,8 @@ impl SegmentParams {
         self.curvature.check()?;
         self.graph.check()?;
         self.hierarchy.check()?;
-        self.cut.check()
+        self.cut.check()?;
+        self.describe.check()
     }
 
     /// Reads a flat `[segment]` table: each key goes to the stage whose struct declares it,
@@ -732,6 +744,7 @@ impl SegmentParams {
             graph: take_stage(&mut remaining, &table_span)?,
             hierarchy: take_stage(&mut remaining, &table_span)?,
             cut: take_stage(&mut remaining, &table_span)?,
+            describe: take_stage(&mut remaining, &table_span)?,
         };
         if let Some((key, _)) = remaining.into_iter().next() {
             return Err(TableError {
@@ -761,8 +774,29 @@ impl SegmentParams {
             field_names::<GraphParams>(),
             field_names::<HierarchyParams>(),
             field_names::<CutParams>(),
+            field_names::<DescribeParams>(),
         ]
         .concat()
+    }
+
+    /// The effective parameters as the body of a `[segment]` table (one `key = value` a line),
+    /// which [`SegmentParams::from_toml`] reads back to the same parameters.
+    pub fn to_toml(&self) -> String {
+        use std::fmt::Write;
+        let mut text = String::new();
+        if let serde_json::Value::Object(map) = self.to_json() {
+            for (key, value) in map {
+                let _infallible = writeln!(text, "{key} = {value}");
+            }
+        }
+        text
+    }
+
+    /// Reads the body of a `[segment]` table.
+    pub fn from_toml(text: &str) -> Result<Self, String> {
+        let table = toml::de::DeTable::parse(text).map_err(|e| e.to_string())?;
+        let span = table.span();
+        Self::from_table(table.into_inner(), span).map_err(|e| e.describe(text))
     }
 }
 

@@ -16,6 +16,7 @@ pub mod mesh;
 pub mod provenance;
 pub mod shapes;
 pub mod spatial;
+pub mod sphere;
 pub mod topology;
 pub mod tree;
 pub mod union_find;

@@ -74,6 +74,7 @@ parents_tuple!();
 parents_tuple!(A);
 parents_tuple!(A, B);
 parents_tuple!(A, B, C);
+parents_tuple!(A, B, C, D);
 
 /// The input of a run: a mesh file's bytes, or an artifact file whose sections are given.
 pub struct Source<'a> {
@@ -394,10 +395,15 @@ impl<'a> Run<'a> {
         Ok(())
     }
 
-    /// Names of the stages not computed in this run (taken from the work directory or the
-    /// input, or not needed), in table order.
+    /// Names of the stages up to the last one this run used that it did not compute (taken
+    /// from the work directory or the input, or not needed for what was asked), in table
+    /// order. Stages past the last one used (descriptors, for a segmentation) are left out.
     pub fn reused_stages(&self) -> Vec<&'static str> {
-        StageId::ALL
+        let last_used = StageId::ALL
+            .iter()
+            .rposition(|id| self.records[id.index()].status != Status::Unused)
+            .unwrap_or(0);
+        StageId::ALL[..=last_used]
             .iter()
             .filter(|id| !matches!(self.records[id.index()].status, Status::Computed(_)))
             .map(|id| id.name())
@@ -445,6 +451,7 @@ mod tests {
             run.key::<stage::Graph>().unwrap(),
             run.key::<stage::Hierarchy>().unwrap(),
             run.key::<stage::Cut>().unwrap(),
+            run.key::<stage::Describe>().unwrap(),
         ];
         assert_eq!(keys.len(), StageId::ALL.len(), "a stage is missing here");
         assert!(run.records.iter().all(|r| r.status == Status::Unused));

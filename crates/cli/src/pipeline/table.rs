@@ -12,15 +12,15 @@ use std::rc::Rc;
 
 use anyhow::{Context, Result};
 use morphoseg_core::artifact::{
-    Artifact, ArtifactKind, CurvatureArtifact, DualGraph, HierarchyArtifact, MeshArtifact,
-    RepairArtifact, SegmentationArtifact,
+    Artifact, ArtifactKind, CurvatureArtifact, DescriptorArtifact, DualGraph, HierarchyArtifact,
+    MeshArtifact, RepairArtifact, SegmentationArtifact,
 };
 use morphoseg_watershed::{Algorithm, watershed_cut};
 
 use super::{Parents, Source, Stage};
 use crate::params::{
-    CurvatureParams, CutParams, GraphParams, HierarchyParams, LoadParams, Regions, RepairMode,
-    RepairParams, SegmentParams, StageParams, field_names,
+    CurvatureParams, CutParams, DescribeParams, GraphParams, HierarchyParams, LoadParams, Regions,
+    RepairMode, RepairParams, SegmentParams, StageParams, field_names,
 };
 
 macro_rules! stage_table {
@@ -118,6 +118,7 @@ stage_table! {
     Graph:     "graph",     "graph",  1, [Load, Repair, Curvature], graph: GraphParams,         DualGraph,            graph;
     Hierarchy: "tree",      "hier",   1, [Graph],                   hierarchy: HierarchyParams, HierarchyArtifact,    hierarchy;
     Cut:       "watershed", "seg",    1, [Hierarchy],               cut: CutParams,             SegmentationArtifact, cut;
+    Describe:  "describe",  "desc",   1, [Load, Repair, Curvature, Cut], describe: DescribeParams, DescriptorArtifact, describe;
 }
 
 fn in_file(path: &Path, what: &str) -> String {
@@ -272,4 +273,26 @@ pub fn region_count_warning(n: u32, minima: u32, kept: u32, components: u32) -> 
     } else {
         None
     }
+}
+
+/// Shape descriptors of the object and of each region, on the working mesh.
+fn describe(
+    source: &Source<'_>,
+    (load, repair, curvature, cut): &(
+        Rc<MeshArtifact>,
+        Rc<RepairArtifact>,
+        Rc<CurvatureArtifact>,
+        Rc<SegmentationArtifact>,
+    ),
+    _: &DescribeParams,
+) -> Result<DescriptorArtifact> {
+    let mesh = repair.working(load);
+    morphoseg_descriptors::describe(
+        &mesh.mesh,
+        &curvature.field,
+        &cut.segmentation.labels,
+        cut.segmentation.region_count,
+        &morphoseg_descriptors::Params::default(),
+    )
+    .with_context(|| in_file(source.path, "descriptors"))
 }

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 mod psb_outputs;
+mod retrieval;
 
 fn morphoseg(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_morphoseg"))
@@ -334,10 +335,14 @@ fn curvature_and_graph_chain_through_artifacts_and_tsv() {
     let refused = morphoseg(&["graph", &path("c.art"), "--method", "quadric"]);
     assert_eq!(refused.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&refused.stderr).contains("already holds curvature"));
-    // An unknown map is a usage error that lists the maps.
+    // An unknown map is a bad value: one line that lists the maps, exit 1.
     let usage = morphoseg(&["graph", mesh.to_str().unwrap(), "--map", "x"]);
-    assert_eq!(usage.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&usage.stderr).contains("hinv"));
+    assert_eq!(usage.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&usage.stderr);
+    assert!(
+        stderr.contains("hinv") && stderr.trim_end().lines().count() == 1,
+        "{stderr}"
+    );
     // The mesh travels with the graph artifact: its curvature is the mesh's.
     let again = morphoseg(&["curvature", &path("g.art"), "--export-tsv", &path("g.tsv")]);
     succeeded(&again);

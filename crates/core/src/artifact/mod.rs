@@ -31,8 +31,10 @@
 //! kind); stage crates keep their working structures private.
 
 mod curvature;
+mod descriptors;
 mod graph;
 mod hierarchy;
+pub mod index;
 mod mesh;
 mod repair;
 mod segmentation;
@@ -41,6 +43,7 @@ use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 pub use curvature::{CurvatureArtifact, CurvatureField};
+pub use descriptors::{DescriptorArtifact, DescriptorLayout, Frame, Part, RegionDescriptor};
 pub use graph::DualGraph;
 pub use hierarchy::HierarchyArtifact;
 pub use mesh::MeshArtifact;
@@ -80,16 +83,22 @@ pub enum ArtifactKind {
     // 4 was the component tree with its filtered map (format version 1); retired.
     /// Per-face region labels ([`SegmentationArtifact`]).
     Segmentation = 5,
-    /// Per-region descriptors.
+    /// Shape descriptors of the object and its regions ([`DescriptorArtifact`]).
     Descriptors = 6,
     /// A component tree with its ranked minima and spanning forest ([`HierarchyArtifact`]).
     Hierarchy = 7,
     /// The repaired mesh and what was done ([`RepairArtifact`]).
     Repair = 8,
+    /// A retrieval index's table of contents ([`index::IndexCatalog`]).
+    IndexCatalog = 9,
+    /// A retrieval index's object rows ([`index::IndexObjects`]).
+    IndexObjects = 10,
+    /// A retrieval index's region blocks ([`index::IndexRegions`]).
+    IndexRegions = 11,
 }
 
 impl ArtifactKind {
-    const ALL: [Self; 7] = [
+    const ALL: [Self; 10] = [
         Self::Mesh,
         Self::Curvature,
         Self::Graph,
@@ -97,6 +106,9 @@ impl ArtifactKind {
         Self::Descriptors,
         Self::Hierarchy,
         Self::Repair,
+        Self::IndexCatalog,
+        Self::IndexObjects,
+        Self::IndexRegions,
     ];
 
     fn from_u32(value: u32) -> Option<Self> {
@@ -114,6 +126,9 @@ impl ArtifactKind {
             Self::Descriptors => "descriptors",
             Self::Hierarchy => "component tree",
             Self::Repair => "repair",
+            Self::IndexCatalog => "index catalogue",
+            Self::IndexObjects => "index object table",
+            Self::IndexRegions => "index region table",
         }
     }
 }
@@ -655,6 +670,53 @@ impl ArtifactFile {
         }
         let value = decode_payload(&section, &payload).map_err(in_file)?;
         Ok((section, value))
+    }
+
+    /// Reads bytes `start..start + len` of the payload of the section of `kind`, unchecked:
+    /// the section checksum covers only whole payloads, so whoever reads by range checks what
+    /// it reads (the index's region blocks carry their own digests).
+    pub fn read_range(
+        &mut self,
+        kind: ArtifactKind,
+        start: u64,
+        len: u64,
+    ) -> Result<Vec<u8>, ArtifactFileError> {
+        let in_file = |kind| ArtifactFileError {
+            path: self.path.clone(),
+            kind,
+        };
+        let section = *self.header.section(kind).ok_or_else(|| {
+            in_file(ArtifactError::MissingSection {
+                found: describe_kinds(&self.header.kinds()),
+                expected: kind,
+            })
+        })?;
+        if start.checked_add(len).is_none_or(|end| end > section.len) {
+            return Err(in_file(ArtifactError::BadTable(format!(
+                "bytes {start}..{} lie outside the {}-byte {} section",
+                start.saturating_add(len),
+                section.len,
+                kind.name()
+            ))));
+        }
+        let mut bytes = Vec::new();
+        self.file
+            .seek(SeekFrom::Start(section.offset + start))
+            .and_then(|_| (&mut self.file).take(len).read_to_end(&mut bytes))
+            .map_err(|e| in_file(ArtifactError::Io(e.to_string())))?;
+        if bytes.len() as u64 != len {
+            return Err(in_file(ArtifactError::Truncated {
+                expected: section.offset + start + len,
+                found: section.offset + start + bytes.len() as u64,
+            }));
+        }
+        Ok(bytes)
+    }
+
+    /// The file's path.
+    #[must_use]
+    pub fn path(&self) -> &Path {
+        &self.path
     }
 }
 

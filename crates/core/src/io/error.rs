@@ -40,6 +40,9 @@ pub enum FormatError {
     /// The file has no bytes.
     #[error("file is empty")]
     Empty,
+    /// A gzip-compressed file does not decompress.
+    #[error("gzip: {0}")]
+    Gzip(String),
     /// Neither the extension nor the content tells the format.
     #[error("unknown mesh format: {0} (supported: .obj, .ply, .off, .stl)")]
     UnknownFormat(String),

@@ -158,9 +158,59 @@ pub fn read_mesh(path: &Path) -> Result<LoadedMesh, MeshIoError> {
     parse_mesh_file(path, &bytes)
 }
 
+/// The most bytes a gzip-compressed mesh may decompress to (a compression bomb stops here).
+pub const MAX_DECOMPRESSED: u64 = 1 << 32;
+
+/// The bytes of a gzip-compressed file (any number of members), at most [`MAX_DECOMPRESSED`].
+fn gunzip(bytes: &[u8]) -> FormatResult<Vec<u8>> {
+    use std::io::Read;
+    let mut out = Vec::new();
+    flate2::read::MultiGzDecoder::new(bytes)
+        .take(MAX_DECOMPRESSED + 1)
+        .read_to_end(&mut out)
+        .map_err(|e| FormatError::Gzip(e.to_string()))?;
+    if out.len() as u64 > MAX_DECOMPRESSED {
+        return Err(FormatError::Gzip(format!(
+            "decompresses to more than {} GiB",
+            MAX_DECOMPRESSED >> 30
+        )));
+    }
+    Ok(out)
+}
+
+/// True for the gzip magic bytes.
+fn is_gzip(bytes: &[u8]) -> bool {
+    bytes.starts_with(&[0x1f, 0x8b])
+}
+
+/// The bytes themselves, or what they decompress to when they are gzip-compressed.
+pub(crate) fn decompressed(bytes: &[u8]) -> FormatResult<std::borrow::Cow<'_, [u8]>> {
+    if is_gzip(bytes) {
+        Ok(std::borrow::Cow::Owned(gunzip(bytes)?))
+    } else {
+        Ok(std::borrow::Cow::Borrowed(bytes))
+    }
+}
+
 /// Parses the bytes of the file at `path` (already read by the caller, e.g. to digest them),
-/// choosing the format by extension, else by content.
+/// choosing the format by extension, else by content. A gzip-compressed file (`bunny.off.gz`)
+/// is decompressed first and its format told by the extension before `.gz`, else by content.
 pub fn parse_mesh_file(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, MeshIoError> {
+    if is_gzip(bytes) {
+        let inner = gunzip(bytes).map_err(|e| e.at_path(path))?;
+        let stem = if extension_of(path).eq_ignore_ascii_case("gz") {
+            path.with_extension("")
+        } else {
+            path.to_path_buf()
+        };
+        let format = MeshFormat::from_extension(&stem)
+            .or_else(|| MeshFormat::sniff(&inner))
+            .ok_or_else(|| {
+                FormatError::UnknownFormat("gzip-compressed content not recognised".into())
+                    .at_path(path)
+            })?;
+        return parse_mesh(&inner, format).map_err(|e| e.at_path(path));
+    }
     let format = MeshFormat::from_extension(path)
         .or_else(|| MeshFormat::sniff(bytes))
         .ok_or_else(|| {

@@ -32,9 +32,11 @@ pub fn parse_seg(bytes: &[u8]) -> FormatResult<Vec<u32>> {
     Ok(labels)
 }
 
-/// Reads a `.seg` file; with `face_count`, checks that it has one label per face.
+/// Reads a `.seg` file (optionally gzip-compressed); with `face_count`, checks that it has one
+/// label per face.
 pub fn read_seg(path: &Path, face_count: Option<usize>) -> Result<Vec<u32>, MeshIoError> {
     let bytes = std::fs::read(path).map_err(|e| FormatError::from(e).at_path(path))?;
+    let bytes = super::decompressed(&bytes).map_err(|e| e.at_path(path))?;
     let labels = parse_seg(&bytes).map_err(|e| e.at_path(path))?;
     if let Some(faces) = face_count
         && labels.len() != faces

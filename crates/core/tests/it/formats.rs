@@ -252,3 +252,42 @@ fn format_is_sniffed_when_the_extension_says_nothing() {
         assert_eq!(loaded.format.name(), format);
     }
 }
+
+#[test]
+fn gzip_compressed_meshes_and_segmentations_read_like_the_plain_files() {
+    use std::io::Write;
+    let gzip = |bytes: &[u8]| {
+        let mut encoder = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+        encoder.write_all(bytes).unwrap();
+        encoder.finish().unwrap()
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let plain = testdata("meshes/mixed_polygons.off");
+    let bytes = std::fs::read(&plain).unwrap();
+    let packed = dir.path().join("mixed.off.gz");
+    std::fs::write(&packed, gzip(&bytes)).unwrap();
+    let (a, b) = (
+        io::read_mesh(&plain).unwrap(),
+        io::read_mesh(&packed).unwrap(),
+    );
+    assert_eq!(a.mesh, b.mesh);
+    assert_eq!(a.polygon_of_face, b.polygon_of_face);
+    // Without the inner extension the content decides.
+    let anonymous = dir.path().join("mesh.gz");
+    std::fs::write(&anonymous, gzip(&bytes)).unwrap();
+    assert_eq!(io::read_mesh(&anonymous).unwrap().mesh, a.mesh);
+    // A damaged stream is an error naming the file.
+    let mut damaged = gzip(&bytes);
+    damaged.truncate(damaged.len() / 2);
+    let broken = dir.path().join("broken.off.gz");
+    std::fs::write(&broken, damaged).unwrap();
+    let error = io::read_mesh(&broken).unwrap_err().to_string();
+    assert!(
+        error.contains("broken.off.gz") && error.contains("gzip"),
+        "{error}"
+    );
+    // Segmentations too.
+    let seg = dir.path().join("labels.seg.gz");
+    std::fs::write(&seg, gzip(b"0\n1\n1\n")).unwrap();
+    assert_eq!(io::read_seg(&seg, Some(3)).unwrap(), vec![0, 1, 1]);
+}

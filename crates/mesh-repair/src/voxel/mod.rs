@@ -420,12 +420,12 @@ fn drop_enclosed(surface: &Mesh, labels: &[u32], keep: &mut [bool]) {
     let oblique = [0.371_3, 0.192_7, 0.908_3];
     let enclosed: Vec<usize> = (0..count)
         .filter(|&l| keep[l])
-        .filter_map(|l| {
+        .filter(|&l| {
             let holders: Vec<bool> = (0..count)
                 .map(|o| o != l && keep[o] && inside_box(l, o))
                 .collect();
             if !holders.contains(&true) {
-                return None;
+                return false;
             }
             let at = surface.positions[first_vertex[l] as usize];
             let crossings: usize = (0..surface.faces.len())
@@ -436,7 +436,7 @@ fn drop_enclosed(surface: &Mesh, labels: &[u32], keep: &mut [bool]) {
                     ray_triangle(at, oblique, surface.triangle(f)).is_some_and(|t| t > 0.0)
                 })
                 .count();
-            (crossings % 2 == 1).then_some(l)
+            crossings % 2 == 1
         })
         .collect();
     for l in enclosed {

@@ -1,0 +1,334 @@
+//! `morphoseg index build|add|info`: a retrieval index of many meshes in one file.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Result, bail};
+use morphoseg_core::artifact::DescriptorArtifact;
+use morphoseg_descriptors::{OBJECT_LAYOUT, REGION_LAYOUT};
+use morphoseg_retrieval::IndexBuilder;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::Global;
+use crate::index_file::{IndexReader, describe_mesh, mesh_paths, write_index};
+use crate::params::SegmentParams;
+use crate::progress;
+
+/// Arguments of `morphoseg index`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    command: IndexCommand,
+}
+
+#[derive(Debug, clap::Subcommand)]
+enum IndexCommand {
+    /// Segment, describe and index meshes (in parallel) into a new index file.
+    Build(BuildArgs),
+    /// Add meshes to an index, processed with the index's own parameters.
+    Add(AddArgs),
+    /// What an index holds: objects, regions, layouts, parameters, sizes.
+    Info(InfoArgs),
+}
+
+/// Arguments of `morphoseg index build`.
+#[derive(Debug, clap::Args)]
+#[command(after_long_help = "\
+Every mesh goes through the segment pipeline (with the segment options given here, cached in
+--work when given) and the descriptor stage; the index stores the options, and `index add` and
+`query` process their meshes with them. A mesh that fails is reported and skipped; the index
+holds the others and the exit code is 1. The index is written only when the command has
+finished, so an interrupted or failed build never leaves a partial file under its name.")]
+pub struct BuildArgs {
+    /// Mesh files (OBJ, PLY, OFF, STL, optionally gzip-compressed).
+    #[arg(value_name = "MESH")]
+    meshes: Vec<PathBuf>,
+    /// A file listing more meshes, one path a line (relative to the current directory;
+    /// blank lines and lines starting with # are skipped).
+    #[arg(long, value_name = "FILE")]
+    list: Option<PathBuf>,
+    /// The index file to write.
+    #[arg(short, long, value_name = "INDEX")]
+    output: PathBuf,
+    /// Cache every stage's artifact here, per mesh.
+    #[arg(long, value_name = "DIR")]
+    work: Option<PathBuf>,
+    #[command(flatten)]
+    params: SegmentParams,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Arguments of `morphoseg index add`.
+#[derive(Debug, clap::Args)]
+pub struct AddArgs {
+    /// The index to extend (replaced atomically when the command has finished).
+    index: PathBuf,
+    /// Mesh files to add.
+    #[arg(value_name = "MESH")]
+    meshes: Vec<PathBuf>,
+    /// A file listing more meshes, one path a line.
+    #[arg(long, value_name = "FILE")]
+    list: Option<PathBuf>,
+    /// Cache every stage's artifact here, per mesh.
+    #[arg(long, value_name = "DIR")]
+    work: Option<PathBuf>,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Arguments of `morphoseg index info`.
+#[derive(Debug, clap::Args)]
+pub struct InfoArgs {
+    /// The index.
+    index: PathBuf,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs `morphoseg index …`.
+pub fn run(args: &Args, global: Global) -> Result<()> {
+    match &args.command {
+        IndexCommand::Build(a) => build(a, global),
+        IndexCommand::Add(a) => add(a, global),
+        IndexCommand::Info(a) => info(a),
+    }
+}
+
+#[derive(Serialize)]
+struct Failure {
+    path: String,
+    error: String,
+}
+
+#[derive(Serialize)]
+struct Summary {
+    index: String,
+    objects: usize,
+    added: usize,
+    failed: Vec<Failure>,
+    bytes: u64,
+    seconds: f64,
+}
+
+type Described = Result<(DescriptorArtifact, [u8; 32])>;
+
+/// Describes every mesh in parallel (results in input order), with one progress bar.
+fn describe_all(
+    paths: &[PathBuf],
+    params: &SegmentParams,
+    work: Option<&Path>,
+    global: Global,
+) -> Vec<Described> {
+    let bar = progress::bar(paths.len() as u64, "describing", global);
+    let warn = |message: &str| global.warn(message);
+    let results = paths
+        .par_iter()
+        .map(|path| {
+            let result = describe_mesh(path, params, work, &warn);
+            bar.inc(1);
+            result
+        })
+        .collect();
+    bar.finish_and_clear();
+    results
+}
+
+/// Adds what was described to `builder`; returns the failures (reported on stderr as they are
+/// found, in input order).
+fn add_described(
+    builder: &mut IndexBuilder,
+    paths: &[PathBuf],
+    described: Vec<Described>,
+) -> Vec<Failure> {
+    let mut failures = Vec::new();
+    for (path, result) in paths.iter().zip(described) {
+        let shown = path.display().to_string();
+        let outcome = result.and_then(|(descriptors, source)| {
+            builder
+                .add(shown.clone(), source, &descriptors)
+                .map_err(|e| anyhow::anyhow!("{shown}: {e}"))
+        });
+        if let Err(error) = outcome {
+            // Printed even with --quiet: a skipped mesh changes the exit code.
+            eprintln!("error: {error:#}");
+            failures.push(Failure {
+                path: shown,
+                error: format!("{error:#}"),
+            });
+        }
+    }
+    failures
+}
+
+fn refuse_overwriting_an_input(output: &Path, inputs: &[PathBuf]) -> Result<()> {
+    let canonical = |p: &Path| std::fs::canonicalize(p).ok();
+    if let Some(out) = canonical(output)
+        && inputs.iter().any(|i| canonical(i).as_ref() == Some(&out))
+    {
+        bail!(
+            "{}: is one of the meshes to index; choose another output",
+            output.display()
+        );
+    }
+    Ok(())
+}
+
+fn report(summary: &Summary, json: bool) -> Result<()> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(summary)?);
+    } else {
+        let failed = if summary.failed.is_empty() {
+            String::new()
+        } else {
+            format!(", {} failed", summary.failed.len())
+        };
+        println!(
+            "{}: {} objects ({} added{failed}), {:.1} MB, {:.1} s",
+            summary.index,
+            summary.objects,
+            summary.added,
+            summary.bytes as f64 / 1e6,
+            summary.seconds
+        );
+    }
+    if summary.failed.is_empty() {
+        Ok(())
+    } else {
+        bail!(
+            "{} of {} meshes failed (the index holds the others)",
+            summary.failed.len(),
+            summary.added + summary.failed.len()
+        )
+    }
+}
+
+fn build(args: &BuildArgs, global: Global) -> Result<()> {
+    let started = Instant::now();
+    args.params.check().map_err(anyhow::Error::msg)?;
+    let paths = mesh_paths(&args.meshes, args.list.as_deref())?;
+    refuse_overwriting_an_input(&args.output, &paths)?;
+    let described = describe_all(&paths, &args.params, args.work.as_deref(), global);
+    let mut builder = IndexBuilder::new(args.params.to_toml(), OBJECT_LAYOUT, REGION_LAYOUT);
+    let failed = add_described(&mut builder, &paths, described);
+    if builder.is_empty() {
+        bail!(
+            "no mesh could be indexed ({} failed); nothing written",
+            failed.len()
+        );
+    }
+    let objects = builder.len();
+    let bytes = write_index(&args.output, builder)?;
+    report(
+        &Summary {
+            index: args.output.display().to_string(),
+            objects,
+            added: objects,
+            failed,
+            bytes,
+            seconds: started.elapsed().as_secs_f64(),
+        },
+        args.json,
+    )
+}
+
+fn add(args: &AddArgs, global: Global) -> Result<()> {
+    let started = Instant::now();
+    let reader = IndexReader::open(&args.index)?;
+    let params = reader.params()?;
+    let mut paths = mesh_paths(&args.meshes, args.list.as_deref())?;
+    refuse_overwriting_an_input(&args.index, &paths)?;
+    let mut builder = reader.into_builder()?;
+    let before = builder.len();
+    paths.retain(|p| {
+        let shown = p.display().to_string();
+        let known = builder.catalog().entries.iter().any(|e| e.path == shown);
+        if known {
+            global.warn(&format!("{shown}: already in the index; skipped"));
+        }
+        !known
+    });
+    let described = describe_all(&paths, &params, args.work.as_deref(), global);
+    let failed = add_described(&mut builder, &paths, described);
+    let objects = builder.len();
+    let bytes = write_index(&args.index, builder)?;
+    report(
+        &Summary {
+            index: args.index.display().to_string(),
+            objects,
+            added: objects - before,
+            failed,
+            bytes,
+            seconds: started.elapsed().as_secs_f64(),
+        },
+        args.json,
+    )
+}
+
+#[derive(Serialize)]
+struct Info {
+    index: String,
+    objects: usize,
+    regions: u64,
+    mean_regions: f64,
+    open_objects: usize,
+    object_bytes: usize,
+    region_bytes: u64,
+    file_bytes: u64,
+    object_layout: String,
+    region_layout: String,
+    pipeline: serde_json::Value,
+}
+
+fn info(args: &InfoArgs) -> Result<()> {
+    let reader = IndexReader::open(&args.index)?;
+    let catalog = &reader.catalog;
+    let params = reader.params()?;
+    let regions: u64 = catalog.entries.iter().map(|e| u64::from(e.regions)).sum();
+    let objects = catalog.entries.len();
+    let info = Info {
+        index: args.index.display().to_string(),
+        objects,
+        regions,
+        mean_regions: regions as f64 / objects.max(1) as f64,
+        open_objects: catalog
+            .entries
+            .iter()
+            .filter(|e| e.boundary_fraction > 0.0)
+            .count(),
+        object_bytes: reader.objects.rows.len(),
+        region_bytes: catalog.entries.iter().map(|e| u64::from(e.block_len)).sum(),
+        file_bytes: std::fs::metadata(&args.index).map_or(0, |m| m.len()),
+        object_layout: format!("{:?}", catalog.object_layout),
+        region_layout: format!("{:?}", catalog.region_layout),
+        pipeline: params.to_json(),
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&info)?);
+    } else {
+        println!("index         {}", info.index);
+        println!(
+            "objects       {} ({} open)",
+            info.objects, info.open_objects
+        );
+        println!(
+            "regions       {} ({:.1} per object)",
+            info.regions, info.mean_regions
+        );
+        println!(
+            "bytes         {} in all: {} object rows, {} region blocks",
+            info.file_bytes, info.object_bytes, info.region_bytes
+        );
+        println!("object bins   {}", info.object_layout);
+        println!("region bins   {}", info.region_layout);
+        println!(
+            "pipeline      {}",
+            crate::params::describe_value(&info.pipeline)
+        );
+    }
+    Ok(())
+}

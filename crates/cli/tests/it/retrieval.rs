@@ -1,0 +1,290 @@
+//! `index build|add|info`, `query` and `retrieval-eval` as a user runs them.
+
+use std::path::{Path, PathBuf};
+
+use morphoseg_core::io::{WriteOptions, write_mesh};
+use morphoseg_core::{Mesh, shapes};
+
+use super::{morphoseg, shared, succeeded, testdata};
+
+/// A few distinct closed meshes written into `dir`: two tori, a stretched sphere and the
+/// bundled wavy torus.
+fn meshes(dir: &Path) -> Vec<PathBuf> {
+    let stretched = {
+        let mut m = shapes::icosphere(3);
+        for p in &mut m.positions {
+            *p = [2.0 * p[0], p[1], 0.7 * p[2] + 0.3 * p[0] * p[0]];
+        }
+        m
+    };
+    let made: [(&str, Mesh); 3] = [
+        ("fat_torus.off", shapes::torus(3.0, 1.2, 48, 24)),
+        ("thin_torus.off", shapes::torus(3.0, 0.4, 48, 24)),
+        ("egg.ply", stretched),
+    ];
+    let mut paths: Vec<PathBuf> = made
+        .iter()
+        .map(|(name, mesh)| {
+            let path = dir.join(name);
+            write_mesh(&path, mesh, &WriteOptions::default()).unwrap();
+            path
+        })
+        .collect();
+    paths.push(testdata("meshes/wavy_torus.obj"));
+    paths
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn one_line_error(out: &std::process::Output, needle: &str) {
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(stderr.contains(needle), "{needle:?} not in {stderr}");
+}
+
+#[test]
+fn an_index_finds_each_of_its_meshes_first_and_grows_with_add() {
+    let dir = tempfile::tempdir().unwrap();
+    let paths = meshes(dir.path());
+    let index = dir.path().join("shapes.idx");
+    let mut args = vec!["index", "build", "-o", s(&index), "--json"];
+    args.extend(paths[..3].iter().map(|p| s(p)));
+    let out = morphoseg(&args);
+    succeeded(&out);
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["objects"], 3);
+
+    let add = morphoseg(&["index", "add", s(&index), s(&paths[3]), s(&paths[0])]);
+    succeeded(&add);
+    assert!(String::from_utf8_lossy(&add.stderr).contains("already in the index"));
+    let info = morphoseg(&["index", "info", s(&index), "--json"]);
+    succeeded(&info);
+    let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    assert_eq!(info["objects"], 4);
+    assert!(info["regions"].as_u64().unwrap() >= 4);
+
+    let mut args = vec!["query", s(&index), "--json", "-k", "4"];
+    args.extend(paths.iter().map(|p| s(p)));
+    let out = morphoseg(&args);
+    succeeded(&out);
+    let results: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let results = results.as_array().unwrap();
+    assert_eq!(results.len(), 4);
+    for (query, path) in results.iter().zip(&paths) {
+        assert_eq!(query["query"], s(path));
+        let hits = query["results"].as_array().unwrap();
+        assert_eq!(hits.len(), 4);
+        assert_eq!(hits[0]["rank"], 1);
+        assert_eq!(hits[0]["path"], s(path), "{query}");
+        assert_eq!(hits[0]["distance"], 0.0);
+        let distances: Vec<f64> = hits
+            .iter()
+            .map(|h| h["distance"].as_f64().unwrap())
+            .collect();
+        assert!(distances.is_sorted(), "{distances:?}");
+    }
+
+    // The same query twice gives the same bytes, whatever the thread count.
+    let one = morphoseg(&["--threads", "1", "query", s(&index), s(&paths[1]), "--json"]);
+    let two = morphoseg(&["--threads", "2", "query", s(&index), s(&paths[1]), "--json"]);
+    assert_eq!(one.stdout, two.stdout);
+
+    // A region the query does not have.
+    let out = morphoseg(&["query", s(&index), s(&paths[0]), "--regions", "0,999"]);
+    one_line_error(&out, "no region 999");
+    // Restricted to a region that exists, the regions mode runs.
+    let out = morphoseg(&["query", s(&index), s(&paths[0]), "--regions", "0", "--json"]);
+    succeeded(&out);
+    let results: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(results[0]["mode"], "regions");
+}
+
+#[test]
+fn damaged_indexes_and_failed_builds_are_one_line_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let paths = meshes(dir.path());
+    let index = dir.path().join("a.idx");
+    succeeded(&morphoseg(&[
+        "index",
+        "build",
+        s(&paths[0]),
+        s(&paths[1]),
+        "-o",
+        s(&index),
+    ]));
+    let bytes = std::fs::read(&index).unwrap();
+    let query = |file: &Path| morphoseg(&["query", s(file), s(&paths[0])]);
+
+    let truncated = dir.path().join("truncated.idx");
+    std::fs::write(&truncated, &bytes[..bytes.len() - 10]).unwrap();
+    one_line_error(&query(&truncated), "truncated");
+
+    // A flipped byte in the last payload (the region table) or in the object table.
+    for (name, at) in [
+        ("corrupt-end.idx", bytes.len() - 3),
+        ("corrupt-mid.idx", bytes.len() / 2),
+    ] {
+        let mut damaged = bytes.clone();
+        damaged[at] ^= 0x40;
+        let path = dir.path().join(name);
+        std::fs::write(&path, &damaged).unwrap();
+        let out = query(&path);
+        assert_eq!(out.status.code(), Some(1), "{name}");
+        assert_eq!(
+            String::from_utf8_lossy(&out.stderr)
+                .trim_end()
+                .lines()
+                .count(),
+            1
+        );
+    }
+
+    // Another container version.
+    let mut old = bytes.clone();
+    old[8..12].copy_from_slice(&1u32.to_le_bytes());
+    let path = dir.path().join("old.idx");
+    std::fs::write(&path, &old).unwrap();
+    one_line_error(&query(&path), "rebuild");
+
+    // A mesh artifact is not an index.
+    let art = dir.path().join("mesh.art");
+    succeeded(&morphoseg(&["convert", s(&paths[0]), s(&art)]));
+    one_line_error(&query(&art), "not a morphoseg index");
+
+    // A list naming an unreadable mesh: the others are indexed, the failure reported, exit 1.
+    let list = dir.path().join("list.txt");
+    std::fs::write(
+        &list,
+        format!(
+            "# meshes\n{}\n\n{}\n",
+            s(&paths[2]),
+            s(&dir.path().join("missing.obj"))
+        ),
+    )
+    .unwrap();
+    let partial = dir.path().join("partial.idx");
+    let out = morphoseg(&["index", "build", "--list", s(&list), "-o", s(&partial)]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("missing.obj"));
+    let info = morphoseg(&["index", "info", s(&partial), "--json"]);
+    succeeded(&info);
+    assert_eq!(
+        serde_json::from_slice::<serde_json::Value>(&info.stdout).unwrap()["objects"],
+        1
+    );
+
+    // Nothing indexable: nothing written.
+    let none = dir.path().join("none.idx");
+    let out = morphoseg(&[
+        "index",
+        "build",
+        s(&dir.path().join("missing.obj")),
+        "-o",
+        s(&none),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(!none.exists());
+    // An output into a missing folder: an error, no partial file anywhere.
+    let out = morphoseg(&[
+        "index",
+        "build",
+        s(&paths[0]),
+        "-o",
+        s(&dir.path().join("no/such/dir.idx")),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    // The index may not replace one of its meshes.
+    let out = morphoseg(&["index", "build", s(&paths[0]), "-o", s(&paths[0])]);
+    one_line_error(&out, "is one of the meshes");
+    assert!(paths[0].exists());
+}
+
+#[test]
+fn an_empty_index_is_refused_with_advice() {
+    use morphoseg_core::artifact::{Bundle, CacheKey};
+    let dir = tempfile::tempdir().unwrap();
+    let paths = meshes(dir.path());
+    let builder = morphoseg_retrieval::IndexBuilder::new(
+        String::new(),
+        morphoseg_descriptors::OBJECT_LAYOUT,
+        morphoseg_descriptors::REGION_LAYOUT,
+    );
+    let (catalog, objects, regions) = builder.finish();
+    let mut bundle = Bundle::new();
+    bundle.add(&catalog, CacheKey::default()).unwrap();
+    bundle.add(&objects, CacheKey::default()).unwrap();
+    bundle.add(&regions, CacheKey::default()).unwrap();
+    let path = dir.path().join("empty.idx");
+    std::fs::write(&path, bundle.encode()).unwrap();
+    one_line_error(
+        &morphoseg(&["query", s(&path), s(&paths[0])]),
+        "index is empty",
+    );
+}
+
+#[test]
+fn retrieval_eval_scores_a_small_labelled_collection() {
+    let Some(root) = shared("retrieval/psb-seg-subset") else {
+        eprintln!("skipped: ../shared/testdata not found");
+        return;
+    };
+    // Three classes of three models (the first three of each in the shared table).
+    let table = std::fs::read_to_string(root.join("labels.tsv")).unwrap();
+    let mut lines = table.lines();
+    let mut kept = vec![lines.next().unwrap().to_owned()];
+    for class in ["Human", "Cup", "Ant"] {
+        kept.extend(
+            lines
+                .clone()
+                .filter(|l| l.split('\t').nth(1) == Some(class))
+                .take(3)
+                .map(str::to_owned),
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let labels = dir.path().join("labels.tsv");
+    std::fs::write(&labels, kept.join("\n") + "\n").unwrap();
+    let out = morphoseg(&[
+        "retrieval-eval",
+        "--data",
+        s(&root),
+        "--labels",
+        s(&labels),
+        "--json",
+    ]);
+    succeeded(&out);
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["models"], 9);
+    assert_eq!(report["classes"], 3);
+    assert_eq!(report["fragments"], 9);
+    let rows = report["rows"].as_array().unwrap();
+    let names: Vec<&str> = rows.iter().map(|r| r[0].as_str().unwrap()).collect();
+    assert!(
+        names.contains(&"egi") && names.contains(&"combined (default)"),
+        "{names:?}"
+    );
+    for row in rows {
+        let whole = &row[1]["whole"];
+        for key in ["nn", "ft", "st", "e", "dcg"] {
+            let v = whole[key].as_f64().unwrap();
+            assert!((0.0..=1.0).contains(&v), "{key} {v}");
+        }
+        let source = row[1]["source_first"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&source));
+    }
+    // Three well-separated classes: the combined distance gets the nearest neighbour right
+    // for most queries.
+    let combined = rows.iter().find(|r| r[0] == "combined (default)").unwrap();
+    assert!(
+        combined[1]["whole"]["nn"].as_f64().unwrap() >= 0.6,
+        "{combined}"
+    );
+}

@@ -1,0 +1,490 @@
+//! Distances between quantised descriptors.
+//!
+//! A part's distance is `Σ |a − b| / 255` over its bytes, the L1 distance between the square
+//! roots of two histograms (0 for equal ones, at most 2·√bins). The EGI's takes the best of the
+//! four proper flips of the query's axes (each a permutation of the sphere's cells). An object
+//! distance weighs the parts; a region-set distance assigns query regions to object regions
+//! one to one, at least total area-weighted cost (Kuhn–Munkres), and adds how differently the
+//! matched regions share the area.
+
+use std::ops::Range;
+
+use morphoseg_core::artifact::{DescriptorLayout, Part};
+use morphoseg_core::sphere::SphereCells;
+use pathfinding::prelude::{Matrix, kuhn_munkres_min};
+
+use crate::encode::Block;
+
+/// How parts and terms are weighed. The defaults were chosen by cross-validation on the shared
+/// labelled subset (see the README's retrieval section).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Weights {
+    /// Per part (in [`Part::ALL`] order) of the object distance, in the object mode.
+    pub object: [f32; 6],
+    /// Per part of the object distance added to the region-set distance in the regions mode.
+    pub partial: [f32; 6],
+    /// Per part of the distance between two regions.
+    pub region: [f32; 6],
+    /// Weight of the symmetric region-set distance in the object mode.
+    pub region_set: f32,
+    /// Weight of the difference in area shares of matched regions.
+    pub area: f32,
+    /// Weight of the difference in layout of matched regions: how far apart their centroids
+    /// are, each side over its own mean such distance.
+    pub layout: f32,
+    /// Cost of a query region left without a partner (the object has fewer regions).
+    pub unmatched: f32,
+}
+
+impl Default for Weights {
+    fn default() -> Self {
+        Self {
+            object: [2.0, 1.0, 8.0, 1.0, 8.0, 2.0],
+            partial: [1.0, 2.0, 0.5, 1.0, 8.0, 0.0],
+            region: [1.0, 1.0, 1.0, 1.0, 2.0, 1.0],
+            region_set: 0.25,
+            area: 2.0,
+            layout: 0.25,
+            unmatched: 4.0,
+        }
+    }
+}
+
+/// Where each part lies in a layout's bytes, and how the EGI cells move under each flip.
+#[derive(Clone, Debug)]
+pub struct Geometry {
+    ranges: [Range<usize>; 6],
+    flips: [Vec<u16>; 4],
+    len: usize,
+}
+
+impl Geometry {
+    /// For descriptors of `layout`.
+    #[must_use]
+    pub fn new(layout: &DescriptorLayout) -> Self {
+        let cells = SphereCells::shared(u32::from(layout.egi_level));
+        Self {
+            ranges: Part::ALL.map(|p| layout.range(p)),
+            flips: cells.flips.clone(),
+            len: layout.len(),
+        }
+    }
+
+    /// Bytes of a descriptor.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// False: every layout has bins.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// `bytes` (one descriptor) made ready to be compared against many.
+    #[must_use]
+    pub fn prepare(&self, bytes: &[u8]) -> Prepared {
+        let egi = &bytes[self.ranges[3].clone()];
+        let flipped = self.flips.clone().map(|flip| {
+            let mut moved = vec![0u8; egi.len()];
+            for (c, &to) in flip.iter().enumerate() {
+                moved[to as usize] = egi[c];
+            }
+            moved
+        });
+        Prepared {
+            bytes: bytes.to_vec(),
+            flipped_egi: flipped,
+        }
+    }
+
+    /// The distance of each part between a prepared descriptor and a stored one.
+    #[must_use]
+    pub fn parts(&self, query: &Prepared, stored: &[u8]) -> [f32; 6] {
+        std::array::from_fn(|p| {
+            let range = self.ranges[p].clone();
+            let raw = if p == 3 {
+                query
+                    .flipped_egi
+                    .iter()
+                    .map(|q| sad(q, &stored[range.clone()]))
+                    .min()
+                    .unwrap_or(0)
+            } else {
+                sad(&query.bytes[range.clone()], &stored[range])
+            };
+            raw as f32 / 255.0
+        })
+    }
+
+    /// The weighted distance.
+    #[must_use]
+    pub fn weighted(&self, weights: &[f32; 6], query: &Prepared, stored: &[u8]) -> f32 {
+        let parts = self.parts(query, stored);
+        parts.iter().zip(weights).map(|(d, w)| d * w).sum()
+    }
+}
+
+/// A descriptor ready to be compared: its bytes and its EGI under each proper flip.
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    bytes: Vec<u8>,
+    flipped_egi: [Vec<u8>; 4],
+}
+
+/// Sum of absolute differences (vectorises to `psadbw`-style code).
+fn sad(a: &[u8], b: &[u8]) -> u32 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| u32::from(x.abs_diff(*y)))
+        .sum()
+}
+
+/// A query's regions, prepared.
+#[derive(Clone, Debug)]
+pub struct QueryRegions {
+    regions: Vec<Prepared>,
+    /// Area shares among the query's regions (sum 1).
+    shares: Vec<f32>,
+    /// Centroids, in the object's mean cords.
+    centroids: Vec<[f32; 3]>,
+}
+
+impl QueryRegions {
+    /// The regions of `block` at `positions` (all when `None`), each weighed by its area
+    /// share.
+    #[must_use]
+    pub fn new(geometry: &Geometry, block: &Block, positions: Option<&[usize]>) -> Self {
+        let chosen: Vec<usize> =
+            positions.map_or_else(|| (0..block.regions.len()).collect(), <[usize]>::to_vec);
+        let weight = |p: usize| block.regions[p].area_fraction;
+        let total: f32 = chosen.iter().map(|&p| weight(p)).sum();
+        Self {
+            regions: chosen
+                .iter()
+                .map(|&p| geometry.prepare(&block.regions[p].shape))
+                .collect(),
+            centroids: chosen.iter().map(|&p| block.regions[p].centroid).collect(),
+            shares: chosen
+                .iter()
+                .map(|&p| {
+                    if total > 0.0 {
+                        weight(p) / total
+                    } else {
+                        1.0 / chosen.len() as f32
+                    }
+                })
+                .collect(),
+        }
+    }
+
+    /// Number of regions.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.regions.len()
+    }
+
+    /// True when no region was chosen.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.regions.is_empty()
+    }
+}
+
+/// Region-set distances between a query and one object.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RegionSetDistance {
+    /// Query regions matched into the object, weighted by the query's shares.
+    pub query_to_object: f32,
+    /// Object regions matched into the query, weighted by the object's shares.
+    pub object_to_query: f32,
+}
+
+/// Matches the query's regions to `target`'s both ways.
+#[must_use]
+pub fn region_set(
+    geometry: &Geometry,
+    weights: &Weights,
+    query: &QueryRegions,
+    target: &Block,
+) -> RegionSetDistance {
+    let (n, m) = (query.len(), target.regions.len());
+    if n == 0 || m == 0 {
+        let cost = if n == m { 0.0 } else { weights.unmatched };
+        return RegionSetDistance {
+            query_to_object: cost,
+            object_to_query: cost,
+        };
+    }
+    let mut cost = vec![0.0f32; n * m];
+    for (i, q) in query.regions.iter().enumerate() {
+        for (j, t) in target.regions.iter().enumerate() {
+            cost[i * m + j] = geometry.weighted(&weights.region, q, &t.shape);
+        }
+    }
+    let total: f32 = target.regions.iter().map(|r| r.area_fraction).sum();
+    let target_shares: Vec<f32> = target
+        .regions
+        .iter()
+        .map(|r| {
+            if total > 0.0 {
+                r.area_fraction / total
+            } else {
+                1.0 / m as f32
+            }
+        })
+        .collect();
+    let target_centroids: Vec<[f32; 3]> = target.regions.iter().map(|r| r.centroid).collect();
+    let query_side = Side {
+        shares: &query.shares,
+        centroids: &query.centroids,
+    };
+    let target_side = Side {
+        shares: &target_shares,
+        centroids: &target_centroids,
+    };
+    let query_to_object = one_way(&cost, n, m, &query_side, &target_side, weights, false);
+    let object_to_query = one_way(&cost, n, m, &target_side, &query_side, weights, true);
+    RegionSetDistance {
+        query_to_object,
+        object_to_query,
+    }
+}
+
+/// One side of a match: area shares and centroids of its regions.
+struct Side<'a> {
+    shares: &'a [f32],
+    centroids: &'a [[f32; 3]],
+}
+
+/// How differently the matched regions lie: for every two matched pairs, the distance between
+/// their centroids on each side over that side's mean such distance, compared, weighted by
+/// the product of their "from" shares. 0 for fewer than two pairs.
+fn layout_difference(pairs: &[(usize, usize)], from: &Side<'_>, to: &Side<'_>) -> f32 {
+    let distance = |c: &[[f32; 3]], a: usize, b: usize| {
+        let d: f32 = (0..3).map(|k| (c[a][k] - c[b][k]).powi(2)).sum();
+        d.sqrt()
+    };
+    let mut pair_weights = Vec::new();
+    let (mut from_d, mut to_d) = (Vec::new(), Vec::new());
+    for (i, &(f1, t1)) in pairs.iter().enumerate() {
+        for &(f2, t2) in &pairs[i + 1..] {
+            pair_weights.push(from.shares[f1] * from.shares[f2]);
+            from_d.push(distance(from.centroids, f1, f2));
+            to_d.push(distance(to.centroids, t1, t2));
+        }
+    }
+    let total: f32 = pair_weights.iter().sum();
+    let mean = |d: &[f32]| d.iter().zip(&pair_weights).map(|(x, w)| x * w).sum::<f32>() / total;
+    let (from_mean, to_mean) = (mean(&from_d), mean(&to_d));
+    if total <= 0.0 || from_mean <= 0.0 || to_mean <= 0.0 {
+        return 0.0;
+    }
+    from_d
+        .iter()
+        .zip(&to_d)
+        .zip(&pair_weights)
+        .map(|((a, b), w)| w * (a / from_mean - b / to_mean).abs())
+        .sum::<f32>()
+        / total
+}
+
+/// Fixed-point scale of the assignment costs (Kuhn–Munkres wants an ordered integer type).
+const COST_SCALE: f32 = 1e6;
+
+/// Assigns each "from" region (rows of `cost` unless `transposed`) to a distinct "to" region
+/// at least total cost `share · cost`; a "from" region left over (more of them than "to"
+/// regions) costs `weights.unmatched`. Adds the area term over the matched pairs.
+fn one_way(
+    cost: &[f32],
+    n: usize,
+    m: usize,
+    from: &Side<'_>,
+    to: &Side<'_>,
+    weights: &Weights,
+    transposed: bool,
+) -> f32 {
+    let (from_shares, to_shares) = (from.shares, to.shares);
+    let (from_len, to_len) = if transposed { (m, n) } else { (n, m) };
+    let at = |f: usize, t: usize| {
+        if transposed {
+            cost[t * m + f]
+        } else {
+            cost[f * m + t]
+        }
+    };
+    // Kuhn–Munkres needs rows ≤ columns: with more "from" regions, assign "to" regions to them.
+    let pairs: Vec<(usize, usize)> = if from_len <= to_len {
+        let matrix = Matrix::from_fn(from_len, to_len, |(f, t)| {
+            (from_shares[f] * at(f, t) * COST_SCALE).round() as i64
+        });
+        let (_, assignment) = kuhn_munkres_min(&matrix);
+        assignment.into_iter().enumerate().collect()
+    } else {
+        let matrix = Matrix::from_fn(to_len, from_len, |(t, f)| {
+            (from_shares[f] * at(f, t) * COST_SCALE).round() as i64
+        });
+        let (_, assignment) = kuhn_munkres_min(&matrix);
+        assignment
+            .into_iter()
+            .enumerate()
+            .map(|(t, f)| (f, t))
+            .collect()
+    };
+    let mut matched = vec![false; from_len];
+    let mut total = 0.0;
+    let (mut from_mass, mut to_mass) = (0.0f32, 0.0f32);
+    for &(f, t) in &pairs {
+        matched[f] = true;
+        total += from_shares[f] * at(f, t);
+        from_mass += from_shares[f];
+        to_mass += to_shares[t];
+    }
+    for f in (0..from_len).filter(|f| !matched[*f]) {
+        total += from_shares[f] * weights.unmatched;
+    }
+    if weights.area > 0.0 && from_mass > 0.0 && to_mass > 0.0 {
+        let area: f32 = pairs
+            .iter()
+            .map(|&(f, t)| (from_shares[f] / from_mass - to_shares[t] / to_mass).abs())
+            .sum();
+        total += weights.area * area;
+    }
+    if weights.layout > 0.0 {
+        total += weights.layout * layout_difference(&pairs, from, to);
+    }
+    total
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::encode::EncodedRegion;
+
+    const LAYOUT: DescriptorLayout = DescriptorLayout {
+        alpha: 2,
+        beta: 2,
+        rho: 2,
+        egi_level: 0,
+        shape_index: 1,
+        d2: 2,
+    };
+
+    fn region(area: f32, fill: u8) -> EncodedRegion {
+        EncodedRegion {
+            area_fraction: area,
+            scale: 1.0,
+            centroid: [f32::from(fill), 0.0, 0.0],
+            shape: vec![fill; LAYOUT.len()],
+        }
+    }
+
+    #[test]
+    fn part_distances_are_l1_over_255_and_the_egi_takes_the_best_flip() {
+        let geometry = Geometry::new(&LAYOUT);
+        let mut a = vec![0u8; LAYOUT.len()];
+        let mut b = a.clone();
+        a[0] = 255;
+        b[1] = 255;
+        let egi = LAYOUT.range(Part::Egi);
+        // An EGI with one cell, and the same EGI flipped about x (another cell).
+        let cells = SphereCells::new(0);
+        a[egi.start + 3] = 200;
+        b[egi.start + cells.flips[1][3] as usize] = 200;
+        let parts = geometry.parts(&geometry.prepare(&a), &b);
+        // Both alpha bins differ by 255.
+        assert_eq!(parts[0], 2.0);
+        assert_eq!(parts[3], 0.0);
+        assert_eq!(parts[4], 0.0);
+        let w = [2.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        assert_eq!(geometry.weighted(&w, &geometry.prepare(&a), &b), 4.0);
+    }
+
+    #[test]
+    fn a_fragment_matches_the_object_it_was_cut_from() {
+        let geometry = Geometry::new(&LAYOUT);
+        let weights = Weights {
+            area: 0.0,
+            ..Weights::default()
+        };
+        let object = Block {
+            regions: vec![region(0.5, 10), region(0.3, 100), region(0.2, 200)],
+            adjacency: vec![],
+        };
+        let other = Block {
+            regions: vec![region(0.5, 50), region(0.5, 150)],
+            adjacency: vec![],
+        };
+        // The fragment holds the object's regions 1 and 2, in another order.
+        let fragment = Block {
+            regions: vec![region(0.6, 200), region(0.4, 100)],
+            adjacency: vec![],
+        };
+        let query = QueryRegions::new(&geometry, &fragment, None);
+        let source = region_set(&geometry, &weights, &query, &object);
+        assert_eq!(source.query_to_object, 0.0);
+        // One-way from the object: its region 0 has no equal, and costs its share.
+        assert!(source.object_to_query > 0.0);
+        let elsewhere = region_set(&geometry, &weights, &query, &other);
+        assert!(elsewhere.query_to_object > 0.0);
+        // Restricted to the first fragment region, only that one counts.
+        let one = QueryRegions::new(&geometry, &fragment, Some(&[0]));
+        assert_eq!(one.len(), 1);
+        assert_eq!(
+            region_set(&geometry, &weights, &one, &object).query_to_object,
+            0.0
+        );
+    }
+
+    #[test]
+    fn more_query_regions_than_object_regions_pay_for_the_unmatched() {
+        let geometry = Geometry::new(&LAYOUT);
+        let weights = Weights {
+            area: 0.0,
+            unmatched: 3.0,
+            ..Weights::default()
+        };
+        let object = Block {
+            regions: vec![region(1.0, 10)],
+            adjacency: vec![],
+        };
+        let query = Block {
+            regions: vec![region(0.75, 10), region(0.25, 10)],
+            adjacency: vec![],
+        };
+        let d = region_set(
+            &geometry,
+            &weights,
+            &QueryRegions::new(&geometry, &query, None),
+            &object,
+        );
+        // The larger query region matches at cost 0, the smaller pays 3 · 0.25.
+        assert!((d.query_to_object - 0.75).abs() < 1e-6, "{d:?}");
+        assert_eq!(d.object_to_query, 0.0);
+    }
+
+    #[test]
+    fn the_area_term_counts_how_differently_matched_regions_share_the_area() {
+        let geometry = Geometry::new(&LAYOUT);
+        let weights = Weights {
+            area: 1.0,
+            ..Weights::default()
+        };
+        let a = Block {
+            regions: vec![region(0.5, 10), region(0.5, 100)],
+            adjacency: vec![],
+        };
+        let b = Block {
+            regions: vec![region(0.8, 10), region(0.2, 100)],
+            adjacency: vec![],
+        };
+        let d = region_set(
+            &geometry,
+            &weights,
+            &QueryRegions::new(&geometry, &a, None),
+            &b,
+        );
+        assert!((d.query_to_object - 0.6).abs() < 1e-6, "{d:?}");
+    }
+}

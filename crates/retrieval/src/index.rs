@@ -1,0 +1,429 @@
+//! Building, extending and searching an index.
+//!
+//! A search scores every object row (rayon over the rows), keeps the best candidates, asks
+//! the caller for their region blocks and re-ranks them with the region-set distance. Ties
+//! are broken by index order, so results do not depend on the thread count.
+
+use morphoseg_core::artifact::index::{
+    INDEX_VERSION, IndexCatalog, IndexEntry, IndexObjects, IndexRegions, block_digest,
+};
+use morphoseg_core::artifact::{DescriptorArtifact, DescriptorLayout, RegionDescriptor};
+use rayon::prelude::*;
+
+use crate::distance::{Geometry, QueryRegions, RegionSetDistance, Weights, region_set};
+use crate::encode::{Block, EncodedRegion, MAX_REGIONS, quantise};
+
+/// Why an index could not be built, extended or searched.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SearchError {
+    /// The descriptors were measured with other bins than the index's.
+    #[error("descriptors of layout {found:?} cannot join an index of layout {expected:?}")]
+    Layout {
+        /// The index's layout.
+        expected: DescriptorLayout,
+        /// The descriptors'.
+        found: DescriptorLayout,
+    },
+    /// The index has no object.
+    #[error("the index is empty: add meshes with `morphoseg index add`")]
+    Empty,
+    /// `--regions` named a label the query does not have.
+    #[error("the query has no region {label} (its regions: {available})")]
+    UnknownRegion {
+        /// The label asked for.
+        label: u32,
+        /// The labels it has, in words.
+        available: String,
+    },
+    /// A region block is damaged or does not match the catalogue.
+    #[error("index entry {entry} ({path}): {message}")]
+    Block {
+        /// Its position.
+        entry: usize,
+        /// Its path.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The sections do not agree with each other.
+    #[error("damaged index: {0}")]
+    Inconsistent(String),
+}
+
+/// Accumulates objects into the three sections of an index.
+#[derive(Clone, Debug)]
+pub struct IndexBuilder {
+    catalog: IndexCatalog,
+    rows: Vec<u8>,
+    blocks: Vec<u8>,
+}
+
+impl IndexBuilder {
+    /// An empty index of objects processed with `pipeline` (parameter text) into `layouts`
+    /// (object, region).
+    #[must_use]
+    pub fn new(
+        pipeline: String,
+        object_layout: DescriptorLayout,
+        region_layout: DescriptorLayout,
+    ) -> Self {
+        Self {
+            catalog: IndexCatalog {
+                version: INDEX_VERSION,
+                pipeline,
+                object_layout,
+                region_layout,
+                entries: Vec::new(),
+            },
+            rows: Vec::new(),
+            blocks: Vec::new(),
+        }
+    }
+
+    /// Continues an existing index (its sections as read).
+    pub fn from_sections(
+        catalog: IndexCatalog,
+        objects: IndexObjects,
+        regions: IndexRegions,
+    ) -> Result<Self, SearchError> {
+        check_sections(&catalog, &objects)?;
+        let blocks_len: u64 = catalog.entries.iter().map(|e| u64::from(e.block_len)).sum();
+        if blocks_len != regions.blocks.len() as u64 {
+            return Err(SearchError::Inconsistent(format!(
+                "the catalogue's region blocks take {blocks_len} bytes, the region table has {}",
+                regions.blocks.len()
+            )));
+        }
+        Ok(Self {
+            catalog,
+            rows: objects.rows,
+            blocks: regions.blocks,
+        })
+    }
+
+    /// Objects so far.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.catalog.entries.len()
+    }
+
+    /// True before the first object.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.catalog.entries.is_empty()
+    }
+
+    /// The catalogue so far.
+    #[must_use]
+    pub fn catalog(&self) -> &IndexCatalog {
+        &self.catalog
+    }
+
+    /// Appends one object.
+    pub fn add(
+        &mut self,
+        path: String,
+        source: [u8; 32],
+        descriptors: &DescriptorArtifact,
+    ) -> Result<(), SearchError> {
+        for (expected, found) in [
+            (self.catalog.object_layout, descriptors.object_layout),
+            (self.catalog.region_layout, descriptors.region_layout),
+        ] {
+            if expected != found {
+                return Err(SearchError::Layout { expected, found });
+            }
+        }
+        let block = Block::of(descriptors).to_bytes();
+        self.catalog.entries.push(IndexEntry {
+            path,
+            source,
+            regions: descriptors.regions.len().min(MAX_REGIONS) as u32,
+            block_offset: self.blocks.len() as u64,
+            block_len: block.len() as u32,
+            block_digest: block_digest(&block),
+            boundary_fraction: descriptors.boundary_fraction as f32,
+        });
+        self.rows.extend(quantise(&descriptors.object));
+        self.blocks.extend(block);
+        Ok(())
+    }
+
+    /// The three sections.
+    #[must_use]
+    pub fn finish(self) -> (IndexCatalog, IndexObjects, IndexRegions) {
+        let row_len = self.catalog.object_layout.len() as u32;
+        (
+            self.catalog,
+            IndexObjects {
+                row_len,
+                rows: self.rows,
+            },
+            IndexRegions {
+                blocks: self.blocks,
+            },
+        )
+    }
+}
+
+/// Checks that the object table has one row of the catalogue's layout per entry.
+pub fn check_sections(catalog: &IndexCatalog, objects: &IndexObjects) -> Result<(), SearchError> {
+    let row_len = catalog.object_layout.len();
+    if objects.row_len as usize != row_len || objects.rows.len() != row_len * catalog.entries.len()
+    {
+        return Err(SearchError::Inconsistent(format!(
+            "{} objects in the catalogue, {} bytes of {}-byte rows in the object table",
+            catalog.entries.len(),
+            objects.rows.len(),
+            objects.row_len
+        )));
+    }
+    Ok(())
+}
+
+/// How a query is compared.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Mode {
+    /// Regions when the query is open (a fragment or a partial scan) or restricted to some
+    /// regions, else object.
+    #[default]
+    Auto,
+    /// Whole object against whole object: object distance plus the symmetric region-set
+    /// distance.
+    Object,
+    /// The query's regions matched into each object's (a part finds the whole).
+    Regions,
+}
+
+/// A query: a described mesh, optionally restricted to some of its region labels.
+#[derive(Clone, Copy, Debug)]
+pub struct Query<'a> {
+    /// Its descriptors.
+    pub descriptors: &'a DescriptorArtifact,
+    /// Region labels to match (regions mode); `None`: all.
+    pub regions: Option<&'a [u32]>,
+    /// How to compare.
+    pub mode: Mode,
+}
+
+/// Search settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SearchParams {
+    /// Results wanted.
+    pub k: usize,
+    /// Objects re-ranked with their region blocks (at least `k`).
+    pub candidates: usize,
+    /// Weights of the distances.
+    pub weights: Weights,
+    /// In auto mode, a query with more than this share of boundary edges is open.
+    pub open_boundary: f32,
+}
+
+impl Default for SearchParams {
+    fn default() -> Self {
+        Self {
+            k: 10,
+            candidates: 256,
+            weights: Weights::default(),
+            open_boundary: 0.0,
+        }
+    }
+}
+
+/// One result.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Position in the index.
+    pub entry: usize,
+    /// Distance to the query (smaller is closer).
+    pub distance: f32,
+}
+
+/// The mode a query runs in.
+#[must_use]
+pub fn resolve_mode(query: &Query<'_>, params: &SearchParams) -> Mode {
+    match query.mode {
+        Mode::Auto if query.regions.is_some() => Mode::Regions,
+        Mode::Auto if query.descriptors.boundary_fraction as f32 > params.open_boundary => {
+            Mode::Regions
+        }
+        Mode::Auto => Mode::Object,
+        mode => mode,
+    }
+}
+
+/// The query's regions as a block: those with the labels asked for (all by default), at most
+/// [`MAX_REGIONS`], largest first.
+pub fn query_block(
+    descriptors: &DescriptorArtifact,
+    labels: Option<&[u32]>,
+) -> Result<Block, SearchError> {
+    let chosen: Vec<&RegionDescriptor> = match labels {
+        None => descriptors.regions.iter().collect(),
+        Some(labels) => labels
+            .iter()
+            .map(|&label| {
+                descriptors
+                    .regions
+                    .iter()
+                    .find(|r| r.label == label)
+                    .ok_or_else(|| SearchError::UnknownRegion {
+                        label,
+                        available: describe_labels(descriptors),
+                    })
+            })
+            .collect::<Result<_, _>>()?,
+    };
+    let mut chosen = chosen;
+    chosen.sort_by(|a, b| {
+        b.area_fraction
+            .total_cmp(&a.area_fraction)
+            .then(a.label.cmp(&b.label))
+    });
+    chosen.dedup_by_key(|r| r.label);
+    chosen.truncate(MAX_REGIONS);
+    Ok(Block {
+        regions: chosen
+            .iter()
+            .map(|r| EncodedRegion::of(r, &descriptors.frame))
+            .collect(),
+        adjacency: Vec::new(),
+    })
+}
+
+fn describe_labels(descriptors: &DescriptorArtifact) -> String {
+    let labels: Vec<u32> = descriptors.regions.iter().map(|r| r.label).collect();
+    match labels.as_slice() {
+        [] => "none".into(),
+        [only] => only.to_string(),
+        [first, .., last] if labels.windows(2).all(|w| w[1] == w[0] + 1) => {
+            format!("{first} to {last}")
+        }
+        _ => labels
+            .iter()
+            .map(u32::to_string)
+            .collect::<Vec<_>>()
+            .join(", "),
+    }
+}
+
+/// The weights of the object descriptors' parts in `mode` (resolved).
+#[must_use]
+pub fn part_weights(mode: Mode, weights: &Weights) -> &[f32; 6] {
+    match mode {
+        Mode::Regions => &weights.partial,
+        Mode::Object | Mode::Auto => &weights.object,
+    }
+}
+
+/// A query's distance to one object in `mode` (resolved), from the distances of their object
+/// descriptors' parts and their region-set distances: object mode weighs the parts and adds
+/// the symmetric region-set distance; regions mode matches the query's regions into the
+/// object's and adds the parts with the partial-query weights (the parts a fragment shares
+/// with its whole, such as the shape-index histogram).
+#[must_use]
+pub fn combine(mode: Mode, weights: &Weights, parts: &[f32; 6], set: RegionSetDistance) -> f32 {
+    let object: f32 = parts
+        .iter()
+        .zip(part_weights(mode, weights))
+        .map(|(d, w)| d * w)
+        .sum();
+    match mode {
+        Mode::Regions => object + set.query_to_object,
+        Mode::Object | Mode::Auto => {
+            object + weights.region_set * 0.5 * (set.query_to_object + set.object_to_query)
+        }
+    }
+}
+
+/// The best `params.k` objects for `query`, best first. `fetch(entry)` returns an entry's
+/// region block bytes (checked here against the catalogue's digest).
+pub fn search(
+    catalog: &IndexCatalog,
+    objects: &IndexObjects,
+    query: &Query<'_>,
+    params: &SearchParams,
+    mut fetch: impl FnMut(usize) -> Result<Vec<u8>, String>,
+) -> Result<Vec<Hit>, SearchError> {
+    check_sections(catalog, objects)?;
+    for (expected, found) in [
+        (catalog.object_layout, query.descriptors.object_layout),
+        (catalog.region_layout, query.descriptors.region_layout),
+    ] {
+        if expected != found {
+            return Err(SearchError::Layout { expected, found });
+        }
+    }
+    if catalog.entries.is_empty() {
+        return Err(SearchError::Empty);
+    }
+    let weights = &params.weights;
+    let mode = resolve_mode(query, params);
+    let object_geometry = Geometry::new(&catalog.object_layout);
+    let region_geometry = Geometry::new(&catalog.region_layout);
+    let query_row = object_geometry.prepare(&quantise(&query.descriptors.object));
+    let regions = QueryRegions::new(
+        &region_geometry,
+        &query_block(query.descriptors, query.regions)?,
+        None,
+    );
+
+    // First pass: the part distances of every row; candidates by their weighted sum (by the
+    // object weights when the mode gives the parts none).
+    let row_len = objects.row_len as usize;
+    let parts: Vec<[f32; 6]> = objects
+        .rows
+        .par_chunks_exact(row_len)
+        .map(|row| object_geometry.parts(&query_row, row))
+        .collect();
+    let mut ranking_weights = part_weights(mode, weights);
+    if ranking_weights.iter().all(|w| *w == 0.0) {
+        ranking_weights = &weights.object;
+    }
+    let first: Vec<f32> = parts
+        .iter()
+        .map(|p| p.iter().zip(ranking_weights).map(|(d, w)| d * w).sum())
+        .collect();
+    let mut order: Vec<usize> = (0..first.len()).collect();
+    let candidates = params.candidates.max(params.k).min(order.len());
+    let by_first = |a: &usize, b: &usize| first[*a].total_cmp(&first[*b]).then(a.cmp(b));
+    if candidates < order.len() {
+        order.select_nth_unstable_by(candidates, by_first);
+        order.truncate(candidates);
+    }
+    order.sort_by(by_first);
+
+    // Second pass: re-rank the candidates with their regions.
+    let mut blocks = Vec::with_capacity(order.len());
+    for &entry in &order {
+        let info = &catalog.entries[entry];
+        let block_error = |message: String| SearchError::Block {
+            entry,
+            path: info.path.clone(),
+            message,
+        };
+        let bytes = fetch(entry).map_err(block_error)?;
+        if block_digest(&bytes) != info.block_digest {
+            return Err(block_error("region block checksum mismatch".into()));
+        }
+        blocks.push(Block::parse(&bytes, catalog.region_layout.len()).map_err(block_error)?);
+    }
+    let mut hits: Vec<Hit> = order
+        .par_iter()
+        .zip(&blocks)
+        .map(|(&entry, block)| {
+            let set = region_set(&region_geometry, weights, &regions, block);
+            Hit {
+                entry,
+                distance: combine(mode, weights, &parts[entry], set),
+            }
+        })
+        .collect();
+    hits.sort_by(|a, b| {
+        a.distance
+            .total_cmp(&b.distance)
+            .then(a.entry.cmp(&b.entry))
+    });
+    hits.truncate(params.k);
+    Ok(hits)
+}

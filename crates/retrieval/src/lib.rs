@@ -1,0 +1,23 @@
+//! Content-based retrieval over described meshes.
+//!
+//! - [`encode`]: descriptors quantised for the index: every histogram bin `h` is stored as the
+//!   byte `round(255·√h)`, so one byte per bin keeps small bins distinguishable, and the
+//!   distance between two histograms is the L1 distance of their square roots (a Hellinger-type
+//!   distance) computed on the bytes directly;
+//! - [`distance`]: per-part distances, the EGI compared under the four proper axis flips, the
+//!   weighted object distance and the region-set distance (an optimal one-to-one assignment of
+//!   query regions to object regions, weighted by area);
+//! - [`index`]: building and extending an index (its three artifact sections) and searching it,
+//!   reading region blocks only for the candidates;
+//! - [`metrics`]: the Princeton Shape Benchmark's NN, FT, ST, E and DCG.
+//!
+//! This crate depends on `morphoseg-core` only; it reads no files (a search asks its caller for
+//! the region blocks it needs) and prints nothing.
+
+pub mod distance;
+pub mod encode;
+pub mod index;
+pub mod metrics;
+
+pub use distance::Weights;
+pub use index::{Hit, IndexBuilder, Mode, Query, SearchError, search};
