@@ -57,6 +57,9 @@ pub fn check(root: &Path) -> Vec<String> {
             if name == "core" {
                 check_core_source(&dir.join("src"), &file, &mut problems);
             }
+            if name == "cli" {
+                check_cli_source(&file, &mut problems);
+            }
         }
     }
     check_manifest(&root.join("xtask"), "xtask", &mut problems);
@@ -64,6 +67,38 @@ pub fn check(root: &Path) -> Vec<String> {
         check_source(&file, true, &mut problems);
     }
     problems
+}
+
+/// File writes a command must leave to `Staged` (claimed before any work, put in place together).
+const DIRECT_WRITES: &[&str] = &[
+    "fs::write(",
+    "File::create",
+    "write_atomically",
+    "write_mesh(",
+];
+
+/// The CLI prints only through `staged.rs` (no panic on a closed or full stream), and its
+/// commands write files only through `Staged`.
+fn check_cli_source(file: &Path, problems: &mut Vec<String>) {
+    if file.ends_with("staged.rs") {
+        return;
+    }
+    let text = fs::read_to_string(file).unwrap_or_default();
+    let is_command = file.parent().is_some_and(|p| p.ends_with("commands"));
+    for (number, code) in code_lines(&text) {
+        if let Some(call) = PRINTING.iter().find(|f| code.contains(*f)) {
+            problems.push(format!(
+                "{}:{number}: print through `outln!` or `staged::eprint_line` (`{call}` panics on a closed stream)",
+                file.display()
+            ));
+        }
+        if is_command && let Some(call) = DIRECT_WRITES.iter().find(|f| code.contains(*f)) {
+            problems.push(format!(
+                "{}:{number}: write outputs through `Staged` (`{call}`)",
+                file.display()
+            ));
+        }
+    }
 }
 
 /// `core` prints nothing; only `io/` and the artifact container touch the file system.

@@ -9,11 +9,11 @@ use morphoseg_core::artifact::index::{INDEX_VERSION, IndexCatalog, IndexObjects,
 use morphoseg_core::artifact::{
     ArtifactError, ArtifactFile, ArtifactKind, Bundle, CacheKey, DescriptorArtifact,
 };
-use morphoseg_core::io::Durability;
 use morphoseg_retrieval::IndexBuilder;
 
 use crate::params::SegmentParams;
 use crate::pipeline::{Run, stage};
+use crate::staged::Staged;
 
 /// An open index: catalogue and object table read and checked; region blocks on demand.
 pub struct IndexReader {
@@ -132,8 +132,8 @@ impl Blocks {
     }
 }
 
-/// Writes an index atomically and durably: a failed command leaves no file under `path`.
-pub fn write_index(path: &Path, builder: IndexBuilder) -> Result<u64> {
+/// Stages an index into a command's claimed outputs; returns its size in bytes.
+pub fn write_index(staged: &mut Staged, path: &Path, builder: IndexBuilder) -> Result<u64> {
     let (catalog, objects, regions) = builder.finish();
     let mut bundle = Bundle::new();
     let key = CacheKey::default();
@@ -141,9 +141,15 @@ pub fn write_index(path: &Path, builder: IndexBuilder) -> Result<u64> {
     bundle.add(&objects, key)?;
     bundle.add(&regions, key)?;
     let bytes = bundle.encode();
-    morphoseg_core::io::write_file_atomically(path, &bytes, Durability::Synced)
-        .with_context(|| format!("cannot write {}", path.display()))?;
+    staged.bytes(path, &bytes)?;
     Ok(bytes.len() as u64)
+}
+
+/// Writes a mesh a command makes for itself and reads back (a fragment to describe), not a
+/// user output: it needs no claim, only an atomic write.
+pub fn write_scratch_mesh(path: &Path, mesh: &morphoseg_core::Mesh) -> Result<()> {
+    morphoseg_core::io::write_mesh(path, mesh, &morphoseg_core::io::WriteOptions::default())?;
+    Ok(())
 }
 
 /// A mesh described with `params` (cached in `work` when given), and its file's digest.

@@ -12,6 +12,7 @@ mod outputs;
 mod params;
 mod pipeline;
 mod progress;
+mod staged;
 
 use std::process::ExitCode;
 
@@ -97,7 +98,7 @@ impl Global {
     /// Prints a warning on stderr unless `--quiet`.
     pub fn warn(self, message: &str) {
         if !self.quiet {
-            eprintln!("warning: {message}");
+            staged::eprint_line(&format!("warning: {message}"));
         }
     }
 }
@@ -108,7 +109,7 @@ fn main() -> ExitCode {
         Err(error) if error.kind() == clap::error::ErrorKind::ValueValidation => {
             // One line, like every other bad input: clap's hint to try --help is for usage.
             let text = error.render().to_string();
-            eprintln!("{}", text.lines().next().unwrap_or("error: invalid value"));
+            staged::eprint_line(text.lines().next().unwrap_or("error: invalid value"));
             return ExitCode::FAILURE;
         }
         Err(error) => error.exit(),
@@ -125,7 +126,7 @@ fn main() -> ExitCode {
             .num_threads(threads)
             .build_global()
     {
-        eprintln!("error: cannot start {threads} threads: {error}");
+        staged::eprint_line(&format!("error: cannot start {threads} threads: {error}"));
         return ExitCode::FAILURE;
     }
     let global = Global { quiet: cli.quiet };
@@ -150,7 +151,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
-            eprintln!("error: {error:#}");
+            staged::eprint_line(&format!("error: {error:#}"));
             ExitCode::FAILURE
         }
     }

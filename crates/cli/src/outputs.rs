@@ -13,6 +13,7 @@ use morphoseg_core::topology::EdgeTable;
 use serde::Serialize;
 
 use crate::pipeline::{Run, stage};
+use crate::staged::Staged;
 
 /// A segmentation with the meshes it refers to.
 pub struct Segmented {
@@ -27,6 +28,16 @@ pub struct Segmented {
 impl Segmented {
     /// Runs `run` up to the cut and takes the meshes the labels refer to.
     pub fn of(run: &mut Run<'_>) -> Result<Self> {
+        match Self::try_of(run) {
+            Err(error) if run.used_cache() => {
+                run.recompute_without_cache(&format!("{error:#}"));
+                Self::try_of(run)
+            }
+            result => result,
+        }
+    }
+
+    fn try_of(run: &mut Run<'_>) -> Result<Self> {
         let segmentation = run.output::<stage::Cut>()?;
         let input = run.output::<stage::Load>()?;
         let repair = run.output::<stage::Repair>()?;
@@ -71,12 +82,17 @@ impl Segmented {
 }
 
 /// Writes `mesh` with one label per triangle (`.ply`, `.obj` or `.off`).
-pub fn write_coloured(path: &Path, mesh: &morphoseg_core::Mesh, labels: &[u32]) -> Result<()> {
+pub fn write_coloured(
+    staged: &mut Staged,
+    path: &Path,
+    mesh: &morphoseg_core::Mesh,
+    labels: &[u32],
+) -> Result<()> {
     let options = WriteOptions {
         face_labels: Some(labels),
         ascii: false,
     };
-    io::write_mesh(path, mesh, &options)?;
+    io::write_mesh_to(staged.outputs(), path, mesh, &options)?;
     Ok(())
 }
 

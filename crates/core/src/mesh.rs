@@ -122,6 +122,53 @@ impl Mesh {
         (0..self.faces.len()).map(|f| self.face_area(f)).sum()
     }
 
+    /// The power of two that brings the largest absolute coordinate into [1, 2) (1 for a mesh
+    /// without vertices or at the origin). Multiplying by a power of two is exact, so a stage
+    /// that computes on [`Mesh::normalised`] gives the same result for the mesh at any scale
+    /// and never overflows or underflows (squared lengths of 1e-100 or 1e100 would).
+    #[must_use]
+    pub fn unit_scale(&self) -> f64 {
+        let largest = self
+            .positions
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, c| m.max(c.abs()));
+        if largest == 0.0 || !largest.is_finite() {
+            return 1.0;
+        }
+        // The binary exponent of `largest`, from its bits (normal numbers) or its log.
+        let exponent = if largest >= f64::MIN_POSITIVE {
+            ((largest.to_bits() >> 52) & 0x7ff) as i32 - 1023
+        } else {
+            largest.log2().floor() as i32
+        };
+        power_of_two(-exponent.clamp(-1022, 1023))
+    }
+
+    /// This mesh with every coordinate multiplied by `factor`.
+    #[must_use]
+    pub fn scaled(&self, factor: f64) -> Self {
+        Self {
+            positions: self
+                .positions
+                .iter()
+                .map(|p| p.map(|c| c * factor))
+                .collect(),
+            faces: self.faces.clone(),
+        }
+    }
+
+    /// The mesh at its [`Mesh::unit_scale`], and that scale (borrowed when it is 1).
+    #[must_use]
+    pub fn normalised(&self) -> (std::borrow::Cow<'_, Self>, f64) {
+        let scale = self.unit_scale();
+        if scale == 1.0 {
+            (std::borrow::Cow::Borrowed(self), 1.0)
+        } else {
+            (std::borrow::Cow::Owned(self.scaled(scale)), scale)
+        }
+    }
+
     /// Axis-aligned bounding box `(min, max)` of all vertices, referenced or not; `None` when the
     /// mesh has no vertices.
     #[must_use]
@@ -139,6 +186,12 @@ impl Mesh {
                 }),
         )
     }
+}
+
+/// `2^n` for `n` in −1022..=1023, exactly.
+#[must_use]
+pub fn power_of_two(n: i32) -> f64 {
+    f64::from_bits(((n.clamp(-1022, 1023) + 1023) as u64) << 52)
 }
 
 /// `a − b`.

@@ -76,10 +76,16 @@ pub fn compute_curvature(
     params: &CurvatureParams,
 ) -> Result<CurvatureField, CurvatureError> {
     mesh.validate()?;
-    let field = match params.method {
-        CurvatureMethod::Rusinkiewicz => methods::rusinkiewicz::curvature(mesh),
-        CurvatureMethod::QuadricFit { rings } => methods::quadric::curvature(mesh, rings.max(1)),
+    // Computed at unit scale (exact), so no squared length under- or overflows at any scale.
+    let (mesh, scale) = mesh.normalised();
+    let mut field = match params.method {
+        CurvatureMethod::Rusinkiewicz => methods::rusinkiewicz::curvature(&mesh),
+        CurvatureMethod::QuadricFit { rings } => methods::quadric::curvature(&mesh, rings.max(1)),
     };
+    // Curvature is an inverse length: back to the input's units.
+    for k in field.kmax.iter_mut().chain(&mut field.kmin) {
+        *k *= scale;
+    }
     debug_assert!(field.validate().is_ok());
     Ok(field)
 }

@@ -139,13 +139,18 @@ pub fn dual_graph(
             faces: table.sides(first).len(),
         });
     }
-    let face_areas: Vec<f64> = (0..mesh.faces.len())
+    // Areas and normals at unit scale (exact), so nothing under- or overflows at any scale;
+    // areas and the length go back to the input's units.
+    let (unit_mesh, scale) = mesh.normalised();
+    let mesh = &*unit_mesh;
+    let unit_areas: Vec<f64> = (0..mesh.faces.len())
         .into_par_iter()
         .with_min_len(1 << 12)
         .map(|f| mesh.face_area(f))
         .collect();
     // Summed in face order: the same value as `characteristic_length(mesh)`, one pass less.
-    let length = characteristic_length_of_area(face_areas.iter().sum());
+    let length = characteristic_length_of_area(unit_areas.iter().sum()) / scale;
+    let face_areas: Vec<f64> = unit_areas.iter().map(|a| a / (scale * scale)).collect();
     let map = params.map;
     let smoothed;
     let (kmax, kmin) = if params.smoothing_passes > 0 {

@@ -105,9 +105,9 @@ pub enum RepairError {
     /// The mesh breaks a structural invariant (index out of range, NaN or infinite coordinate).
     #[error("invalid mesh: {0}")]
     InvalidMesh(#[from] morphoseg_core::InvariantError),
-    /// Nothing to repair.
-    #[error("the mesh has no faces")]
-    NoFaces,
+    /// Nothing to repair: vertices only (a point cloud), or nothing at all.
+    #[error("{0} vertices and no faces: a point cloud, not a surface")]
+    NoFaces(usize),
     /// Every face has zero area.
     #[error("all {0} faces are degenerate (zero area): there is no surface to repair")]
     OnlyDegenerateFaces(usize),
@@ -123,9 +123,27 @@ pub enum RepairError {
 /// Repairs `mesh` with `method`.
 pub fn repair(mesh: &Mesh, method: &Method) -> Result<Repaired, RepairError> {
     match method {
-        Method::Local(params) => local::repair(mesh, params),
-        Method::Voxel(params) => voxel::repair(mesh, params),
+        Method::Local(params) => local(mesh, params),
+        Method::Voxel(params) => voxel(mesh, params),
     }
+}
+
+/// Runs `repair` on `mesh` at its unit scale (an exact power of two, so no squared length
+/// under- or overflows at any scale) and brings the result back to the input's units.
+fn at_unit_scale<T>(
+    mesh: &Mesh,
+    repair: impl FnOnce(&Mesh) -> Result<T, RepairError>,
+    repaired: impl FnOnce(&mut T) -> &mut Repaired,
+) -> Result<T, RepairError> {
+    mesh.validate()?;
+    let (unit, scale) = mesh.normalised();
+    let mut result = repair(&unit)?;
+    if scale != 1.0 {
+        let r = repaired(&mut result);
+        r.mesh = r.mesh.scaled(1.0 / scale);
+        r.report.cell_size /= scale;
+    }
+    Ok(result)
 }
 
 /// Local repair results with more components than this are a soup of loose pieces (each would
@@ -137,6 +155,18 @@ pub const SOUP_COMPONENTS: usize = 64;
 /// had and that is not a soup; else the volumetric one. Returns the repair and why it was
 /// chosen.
 pub fn auto(
+    mesh: &Mesh,
+    local_params: &LocalParams,
+    voxel_params: &VoxelParams,
+) -> Result<(Repaired, String), RepairError> {
+    at_unit_scale(
+        mesh,
+        |unit| auto_at_unit_scale(unit, local_params, voxel_params),
+        |(repaired, _)| repaired,
+    )
+}
+
+fn auto_at_unit_scale(
     mesh: &Mesh,
     local_params: &LocalParams,
     voxel_params: &VoxelParams,
@@ -236,19 +266,19 @@ pub fn surface_distances(a: &Mesh, b: &Mesh) -> Distances {
 
 /// The local repair (see the crate documentation).
 pub fn local(mesh: &Mesh, params: &LocalParams) -> Result<Repaired, RepairError> {
-    local::repair(mesh, params)
+    at_unit_scale(mesh, |unit| local::repair(unit, params), |r| r)
 }
 
 /// The volumetric repair (see the crate documentation).
 pub fn voxel(mesh: &Mesh, params: &VoxelParams) -> Result<Repaired, RepairError> {
-    voxel::repair(mesh, params)
+    at_unit_scale(mesh, |unit| voxel::repair(unit, params), |r| r)
 }
 
 /// Checks that `mesh` can be repaired at all: valid, with at least one face of positive area.
 fn check_input(mesh: &Mesh) -> Result<(), RepairError> {
     mesh.validate()?;
     if mesh.faces.is_empty() {
-        return Err(RepairError::NoFaces);
+        return Err(RepairError::NoFaces(mesh.positions.len()));
     }
     let threshold = weld::degenerate_area(mesh);
     if (0..mesh.faces.len()).all(|f| weld::is_degenerate(mesh, f, threshold)) {

@@ -652,7 +652,7 @@ mod tests {
     fn bad_input_is_a_typed_error() {
         assert_eq!(
             repair(&Mesh::default(), &LocalParams::default()),
-            Err(RepairError::NoFaces)
+            Err(RepairError::NoFaces(0))
         );
         let flat = Mesh {
             positions: vec![[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]],

@@ -25,6 +25,26 @@ pub struct RenderOptions {
     pub views: u32,
 }
 
+impl RenderOptions {
+    /// Checks the size before any work: each view at least 8×8 pixels, the image at most 2^26.
+    pub fn check(&self) -> Result<(), RenderError> {
+        let Self {
+            width,
+            height,
+            views,
+        } = *self;
+        let tile = width.checked_div(views).unwrap_or(0);
+        if tile < 8 || height < 8 || u64::from(width) * u64::from(height) > 1 << 26 {
+            return Err(RenderError::BadSize {
+                width,
+                height,
+                views,
+            });
+        }
+        Ok(())
+    }
+}
+
 impl Default for RenderOptions {
     fn default() -> Self {
         Self {
@@ -78,8 +98,27 @@ const BACKGROUND: [u8; 3] = [255, 255, 255];
 const BORDER: [u8; 3] = [25, 25, 25];
 const NO_FACE: u32 = u32::MAX;
 
+/// Labels renumbered `0..k` in increasing order of the `k` distinct labels (dense labels are
+/// unchanged).
+fn compact_labels(labels: &[u32]) -> Vec<u32> {
+    let mut distinct = labels.to_vec();
+    distinct.sort_unstable();
+    distinct.dedup();
+    if distinct
+        .last()
+        .is_none_or(|&m| m as usize + 1 == distinct.len())
+    {
+        return labels.to_vec();
+    }
+    labels
+        .iter()
+        .map(|l| distinct.binary_search(l).map_or(0, |i| i as u32))
+        .collect()
+}
+
 /// Colour of every region: its own palette colour when there are at most 20, else a greedy
 /// colouring in label order such that regions sharing a mesh edge never share a colour.
+/// Labels are dense (`0..k`; [`render`] renumbers any others), one per face.
 #[must_use]
 pub fn region_colours(mesh: &Mesh, labels: &[u32]) -> Vec<[u8; 3]> {
     let regions = labels.iter().copied().max().map_or(0, |m| m as usize + 1);
@@ -260,14 +299,8 @@ pub fn render(
         height,
         views,
     } = *options;
-    let tile = width.checked_div(views).unwrap_or(0);
-    if views == 0 || tile < 8 || height < 8 || u64::from(width) * u64::from(height) > 1 << 26 {
-        return Err(RenderError::BadSize {
-            width,
-            height,
-            views,
-        });
-    }
+    options.check()?;
+    let tile = width / views;
     if let Some(l) = labels
         && l.len() != mesh.faces.len()
     {
@@ -276,6 +309,9 @@ pub fn render(
             found: l.len(),
         });
     }
+    // Sized by the regions present, not by the largest label a file may hold.
+    let compact = labels.map(compact_labels);
+    let labels = compact.as_deref();
     let colours = labels.map(|l| region_colours(mesh, l));
     let frame = Frame::new(mesh, tile, height);
     let tiles: Vec<Vec<[u8; 3]>> = (0..views)

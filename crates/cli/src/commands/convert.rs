@@ -2,13 +2,14 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use morphoseg_core::artifact::Bundle;
-use morphoseg_core::io::{self, Durability, MeshFormat, WriteOptions};
+use morphoseg_core::io::{self, MeshFormat, WriteOptions};
 
 use crate::Global;
 use crate::params::SegmentParams;
 use crate::pipeline::{Run, stage};
+use crate::staged::Staged;
 
 /// Arguments of `morphoseg convert`.
 #[derive(Debug, clap::Args)]
@@ -40,18 +41,30 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         .output
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("art"));
+    if is_artifact && args.seg.is_some() {
+        bail!("--seg cannot be stored in a mesh artifact");
+    }
+    let format = MeshFormat::from_extension(&args.output);
+    if !is_artifact && format.is_none() {
+        bail!(
+            "{}: unknown output extension (use .obj, .ply, .off, .stl or .art)",
+            args.output.display()
+        );
+    }
+    let mut inputs = vec![args.input.as_path()];
+    inputs.extend(args.seg.as_deref());
+    let mut staged = Staged::new(&inputs);
+    staged.mesh(Some(&args.output), args.seg.is_some())?;
     let params = SegmentParams::default();
     let warn = |w: &str| global.warn(w);
     let mut run = Run::new(&args.input, &params, None, &warn)?;
-    if is_artifact {
-        if args.seg.is_some() {
-            bail!("--seg cannot be stored in a mesh artifact");
-        }
+    // Without a mesh format the output is an artifact (checked above).
+    let Some(format) = format.filter(|_| !is_artifact) else {
         let mut bundle = Bundle::new();
         run.add_to::<stage::Load>(&mut bundle)?;
-        bundle.write(&args.output, Durability::Synced)?;
-        return Ok(());
-    }
+        staged.bytes(&args.output, &bundle.encode())?;
+        return staged.finish();
+    };
     let input = run.output::<stage::Load>()?;
     // Labels are per face of the input file; each triangle takes its face's.
     let labels = args
@@ -60,12 +73,6 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         .map(|seg| io::read_seg(seg, Some(input.provenance.input_faces as usize)))
         .transpose()?
         .map(|per_face| input.provenance.per_working_face(&per_face, u32::MAX));
-    let format = MeshFormat::from_extension(&args.output).with_context(|| {
-        format!(
-            "{}: unknown output extension (use .obj, .ply, .off, .stl or .art)",
-            args.output.display()
-        )
-    })?;
     if args.ascii && format != MeshFormat::Ply {
         global.warn("--ascii only changes PLY output");
     }
@@ -87,6 +94,6 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         face_labels: labels.as_deref().filter(|_| format != MeshFormat::Stl),
         ascii: args.ascii,
     };
-    io::write_mesh(&args.output, &input.mesh, &options)?;
-    Ok(())
+    io::write_mesh_to(staged.outputs(), &args.output, &input.mesh, &options)?;
+    staged.finish()
 }

@@ -1,17 +1,16 @@
 //! `morphoseg curvature`: per-vertex principal curvatures of a mesh.
 
-use std::io::Write;
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use morphoseg_core::artifact::CurvatureField;
-use morphoseg_core::io::write_atomically;
 use serde::Serialize;
 
 use crate::Global;
 use crate::commands::{refuse_options_of_given_stages, write_stage_artifact};
 use crate::params::{CurvatureParams, RepairParams, SegmentParams};
 use crate::pipeline::{Run, StageId, ms, stage};
+use crate::staged::Staged;
 
 /// Arguments of `morphoseg curvature`.
 #[derive(Debug, clap::Args)]
@@ -87,17 +86,20 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
         ..SegmentParams::default()
     };
     let warn = |w: &str| global.warn(w);
+    let mut staged = Staged::new(&[&args.mesh]);
+    staged.file(args.output.as_deref())?;
+    staged.text(args.export_tsv.as_deref())?;
     let mut run = Run::new(&args.mesh, &params, None, &warn)?;
     refuse_options_of_given_stages(&run, matches)?;
     let curvature = run.output::<stage::Curvature>()?;
     let started = std::time::Instant::now();
     if let Some(path) = &args.output {
-        write_stage_artifact::<stage::Curvature>(&mut run, path)?;
+        write_stage_artifact::<stage::Curvature>(&mut staged, &mut run, path)?;
     }
     if let Some(path) = &args.export_tsv {
-        write_tsv(path, &curvature.field)
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        staged.write(path, |w| write_tsv(w, &curvature.field))?;
     }
+    staged.finish()?;
     let field = &curvature.field;
     let summary = Summary {
         file: args.mesh.display().to_string(),
@@ -112,24 +114,29 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
         },
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&summary)?)?;
     } else {
-        println!(
+        crate::outln!(
             "{}: {} vertices, {} in {:.0} ms",
-            summary.file, summary.vertices, summary.method, summary.timings_ms.curvature
-        );
+            summary.file,
+            summary.vertices,
+            summary.method,
+            summary.timings_ms.curvature
+        )?;
         for (name, r) in [("kmax", &summary.kmax), ("kmin", &summary.kmin)] {
-            println!(
+            crate::outln!(
                 "  {name}: min {:.6e}  median {:.6e}  max {:.6e}",
-                r.min, r.median, r.max
-            );
+                r.min,
+                r.median,
+                r.max
+            )?;
         }
     }
     Ok(())
 }
 
-fn write_tsv(path: &std::path::Path, field: &CurvatureField) -> std::io::Result<()> {
-    write_atomically(path, |w| {
+fn write_tsv(w: &mut dyn std::io::Write, field: &CurvatureField) -> std::io::Result<()> {
+    {
         writeln!(
             w,
             "kmax\tkmin\tdir_max_x\tdir_max_y\tdir_max_z\tdir_min_x\tdir_min_y\tdir_min_z\tnormal_x\tnormal_y\tnormal_z"
@@ -145,5 +152,5 @@ fn write_tsv(path: &std::path::Path, field: &CurvatureField) -> std::io::Result<
             )?;
         }
         Ok(())
-    })
+    }
 }

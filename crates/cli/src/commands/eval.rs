@@ -82,31 +82,35 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         mean,
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&report)?)?;
         return Ok(());
     }
-    println!(
+    crate::outln!(
         "{}: {} segments against {} truth(s)",
         report.segmentation,
         report.segments,
         report.truths.len()
-    );
+    )?;
     let row = |name: &str, segments: String, m: &morphoseg_eval::Metrics| {
         let cd = m
             .cut_discrepancy
             .map_or_else(|| "–".to_owned(), |c| format!("{c:.4}"));
-        println!(
+        crate::outln!(
             "| {name} | {segments} | {:.4} | {:.4} ({:.4} / {:.4}) | {cd} | {:.4} | {:.4} |",
-            m.rand_index, m.hamming, m.hamming_rm, m.hamming_rf, m.gce, m.lce
-        );
+            m.rand_index,
+            m.hamming,
+            m.hamming_rm,
+            m.hamming_rf,
+            m.gce,
+            m.lce
+        )
     };
-    println!(
+    crate::outln!(
         "| truth | segments | Rand Index error | Hamming (Rm / Rf) | Cut Discrepancy | GCE | LCE |"
-    );
-    println!("|---|---|---|---|---|---|---|");
+    )?;
+    crate::outln!("|---|---|---|---|---|---|---|")?;
     for t in &report.truths {
-        row(&t.file, t.segments.to_string(), &t.metrics);
+        row(&t.file, t.segments.to_string(), &t.metrics)?;
     }
-    row("**mean**", String::new(), &report.mean);
-    Ok(())
+    row("**mean**", String::new(), &report.mean)
 }

@@ -1,17 +1,16 @@
 //! `morphoseg graph`: the dual graph of a mesh weighted by a curvature map.
 
-use std::io::Write;
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use morphoseg_core::artifact::DualGraph;
-use morphoseg_core::io::write_atomically;
 use serde::Serialize;
 
 use crate::Global;
 use crate::commands::{refuse_options_of_given_stages, write_stage_artifact};
 use crate::params::{CurvatureParams, GraphParams, RepairParams, SegmentParams, StageParams};
 use crate::pipeline::{Run, StageId, stage};
+use crate::staged::Staged;
 
 /// Arguments of `morphoseg graph`.
 #[derive(Debug, clap::Args)]
@@ -68,15 +67,19 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
         ..SegmentParams::default()
     };
     let warn = |w: &str| global.warn(w);
+    let mut staged = Staged::new(&[&args.input]);
+    staged.file(args.output.as_deref())?;
+    staged.text(args.export_tsv.as_deref())?;
     let mut run = Run::new(&args.input, &params, None, &warn)?;
     refuse_options_of_given_stages(&run, matches)?;
     let dual = run.output::<stage::Graph>()?;
     if let Some(path) = &args.output {
-        write_stage_artifact::<stage::Graph>(&mut run, path)?;
+        write_stage_artifact::<stage::Graph>(&mut staged, &mut run, path)?;
     }
     if let Some(path) = &args.export_tsv {
-        write_tsv(path, &dual).with_context(|| format!("cannot write {}", path.display()))?;
+        staged.write(path, |w| write_tsv(w, &dual))?;
     }
+    staged.finish()?;
     let weights = &dual.graph.weights;
     let weight_range = (!weights.is_empty()).then(|| {
         [
@@ -104,31 +107,29 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
         timings_ms,
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&summary)?)?;
     } else {
         let weights = summary.weight_range.map_or_else(
             || "no edges".to_owned(),
             |[lo, hi]| format!("weights in [{lo:.6e}, {hi:.6e}]"),
         );
-        println!(
+        crate::outln!(
             "{}: {} nodes, {} edges, {}, {weights}, {:.0} ms",
             summary.file,
             summary.vertices,
             summary.edges,
             summary.map,
             run.records[StageId::Graph.index()].ms
-        );
+        )?;
     }
     Ok(())
 }
 
-fn write_tsv(path: &std::path::Path, dual: &DualGraph) -> std::io::Result<()> {
+fn write_tsv(w: &mut dyn std::io::Write, dual: &DualGraph) -> std::io::Result<()> {
     let graph = &dual.graph;
-    write_atomically(path, |w| {
-        writeln!(w, "# u\tv\tw ({} vertices)", graph.vertex_count)?;
-        for (&[u, v], weight) in graph.edges.iter().zip(&graph.weights) {
-            writeln!(w, "{u}\t{v}\t{weight}")?;
-        }
-        Ok(())
-    })
+    writeln!(w, "# u\tv\tw ({} vertices)", graph.vertex_count)?;
+    for (&[u, v], weight) in graph.edges.iter().zip(&graph.weights) {
+        writeln!(w, "{u}\t{v}\t{weight}")?;
+    }
+    Ok(())
 }

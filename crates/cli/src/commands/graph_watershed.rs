@@ -1,12 +1,11 @@
 //! `morphoseg graph-watershed`: the whole tree + filter + watershed pipeline on any graph given
 //! as an edge list.
 
-use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use morphoseg_core::io::{read_edge_list, write_atomically};
+use morphoseg_core::io::{self, read_edge_list};
 use morphoseg_watershed::{Algorithm, watershed_cut};
 use serde::Serialize;
 
@@ -14,6 +13,7 @@ use crate::Global;
 use crate::params::{CutParams, HierarchyParams, Regions, StageParams};
 use crate::pipeline::ms;
 use crate::pipeline::table::region_count_warning;
+use crate::staged::Staged;
 
 /// Arguments of `morphoseg graph-watershed`.
 #[derive(Debug, clap::Args)]
@@ -73,9 +73,13 @@ struct Timings {
 
 pub fn run(args: &Args, global: Global) -> Result<()> {
     let started = Instant::now();
+    args.cut.check().map_err(anyhow::Error::msg)?;
+    let mut staged = Staged::new(&[&args.edges]);
+    staged.text(Some(&args.labels))?;
+    staged.text(args.report.as_deref())?;
+    staged.text(args.export_tree.as_deref())?;
     let graph = read_edge_list(&args.edges, args.vertices)?;
     let read = started.elapsed();
-    args.cut.check().map_err(anyhow::Error::msg)?;
     // Without a selection every minimum is a region: the plain watershed cut.
     let filtering = args.cut.regions.is_some() || args.cut.threshold.is_some() || args.cut.auto;
     let tree_started = Instant::now();
@@ -110,21 +114,14 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         .with_context(|| format!("{}: watershed", args.edges.display()))?;
     let cut_time = cut_started.elapsed();
     let write_started = Instant::now();
-    write_atomically(&args.labels, |w| {
-        for label in &cut.segmentation.labels {
-            writeln!(w, "{label}")?;
-        }
-        Ok(())
-    })
-    .with_context(|| format!("cannot write {}", args.labels.display()))?;
+    io::write_seg_to(staged.outputs(), &args.labels, &cut.segmentation.labels)?;
     if let (Some(path), Some(tree)) = (&args.export_tree, &tree) {
-        write_atomically(path, |w| {
+        staged.write(path, |w| {
             for (parent, altitude) in tree.tree.parents.iter().zip(&tree.tree.altitudes) {
                 writeln!(w, "{parent} {altitude}")?;
             }
             Ok(())
-        })
-        .with_context(|| format!("cannot write {}", path.display()))?;
+        })?;
     }
     let minima = tree
         .as_ref()
@@ -147,9 +144,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         },
     };
     if let Some(path) = &args.report {
-        let text = serde_json::to_string_pretty(&report)?;
-        write_atomically(path, |w| writeln!(w, "{text}"))
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        staged.line(path, &serde_json::to_string_pretty(&report)?)?;
     }
-    Ok(())
+    staged.finish()
 }

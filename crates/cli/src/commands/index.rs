@@ -14,6 +14,7 @@ use crate::Global;
 use crate::index_file::{IndexReader, describe_mesh, mesh_paths, write_index};
 use crate::params::SegmentParams;
 use crate::progress;
+use crate::staged::Staged;
 
 /// Arguments of `morphoseg index`.
 #[derive(Debug, clap::Args)]
@@ -154,8 +155,11 @@ fn add_described(
                 .map_err(|e| anyhow::anyhow!("{shown}: {e}"))
         });
         if let Err(error) = outcome {
-            // Printed even with --quiet: a skipped mesh changes the exit code.
-            eprintln!("error: {error:#}");
+            // Printed even with --quiet: a skipped mesh changes the exit code. (A single mesh's
+            // error is the command's own.)
+            if paths.len() > 1 {
+                crate::staged::eprint_line(&format!("error: {error:#}"));
+            }
             failures.push(Failure {
                 path: shown,
                 error: format!("{error:#}"),
@@ -165,36 +169,31 @@ fn add_described(
     failures
 }
 
-fn refuse_overwriting_an_input(output: &Path, inputs: &[PathBuf]) -> Result<()> {
-    let canonical = |p: &Path| std::fs::canonicalize(p).ok();
-    if let Some(out) = canonical(output)
-        && inputs.iter().any(|i| canonical(i).as_ref() == Some(&out))
-    {
-        bail!(
-            "{}: is one of the meshes to index; choose another output",
-            output.display()
-        );
-    }
-    Ok(())
+/// The outputs of an index command: `output`, which none of the meshes may be.
+fn index_output(output: &Path, meshes: &[PathBuf]) -> Result<Staged> {
+    let inputs: Vec<&Path> = meshes.iter().map(PathBuf::as_path).collect();
+    let mut staged = Staged::new(&inputs);
+    staged.file(Some(output))?;
+    Ok(staged)
 }
 
 fn report(summary: &Summary, json: bool) -> Result<()> {
     if json {
-        println!("{}", serde_json::to_string_pretty(summary)?);
+        crate::outln!("{}", serde_json::to_string_pretty(summary)?)?;
     } else {
         let failed = if summary.failed.is_empty() {
             String::new()
         } else {
             format!(", {} failed", summary.failed.len())
         };
-        println!(
+        crate::outln!(
             "{}: {} objects ({} added{failed}), {:.1} MB, {:.1} s",
             summary.index,
             summary.objects,
             summary.added,
             summary.bytes as f64 / 1e6,
             summary.seconds
-        );
+        )?;
     }
     if summary.failed.is_empty() {
         Ok(())
@@ -211,10 +210,15 @@ fn build(args: &BuildArgs, global: Global) -> Result<()> {
     let started = Instant::now();
     args.params.check().map_err(anyhow::Error::msg)?;
     let paths = mesh_paths(&args.meshes, args.list.as_deref())?;
-    refuse_overwriting_an_input(&args.output, &paths)?;
+    let mut staged = index_output(&args.output, &paths)?;
     let described = describe_all(&paths, &args.params, args.work.as_deref(), global);
     let mut builder = IndexBuilder::new(args.params.to_toml(), OBJECT_LAYOUT, REGION_LAYOUT);
     let failed = add_described(&mut builder, &paths, described);
+    if let [only] = &failed[..]
+        && paths.len() == 1
+    {
+        bail!("{}", only.error);
+    }
     if builder.is_empty() {
         bail!(
             "no mesh could be indexed ({} failed); nothing written",
@@ -222,7 +226,8 @@ fn build(args: &BuildArgs, global: Global) -> Result<()> {
         );
     }
     let objects = builder.len();
-    let bytes = write_index(&args.output, builder)?;
+    let bytes = write_index(&mut staged, &args.output, builder)?;
+    staged.finish()?;
     report(
         &Summary {
             index: args.output.display().to_string(),
@@ -241,7 +246,7 @@ fn add(args: &AddArgs, global: Global) -> Result<()> {
     let reader = IndexReader::open(&args.index)?;
     let params = reader.params()?;
     let mut paths = mesh_paths(&args.meshes, args.list.as_deref())?;
-    refuse_overwriting_an_input(&args.index, &paths)?;
+    let mut staged = index_output(&args.index, &paths)?;
     let mut builder = reader.into_builder()?;
     let before = builder.len();
     paths.retain(|p| {
@@ -254,8 +259,14 @@ fn add(args: &AddArgs, global: Global) -> Result<()> {
     });
     let described = describe_all(&paths, &params, args.work.as_deref(), global);
     let failed = add_described(&mut builder, &paths, described);
+    if let [only] = &failed[..]
+        && paths.len() == 1
+    {
+        bail!("{}", only.error);
+    }
     let objects = builder.len();
-    let bytes = write_index(&args.index, builder)?;
+    let bytes = write_index(&mut staged, &args.index, builder)?;
+    staged.finish()?;
     report(
         &Summary {
             index: args.index.display().to_string(),
@@ -308,27 +319,31 @@ fn info(args: &InfoArgs) -> Result<()> {
         pipeline: params.to_json(),
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&info)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&info)?)?;
     } else {
-        println!("index         {}", info.index);
-        println!(
+        crate::outln!("index         {}", info.index)?;
+        crate::outln!(
             "objects       {} ({} open)",
-            info.objects, info.open_objects
-        );
-        println!(
+            info.objects,
+            info.open_objects
+        )?;
+        crate::outln!(
             "regions       {} ({:.1} per object)",
-            info.regions, info.mean_regions
-        );
-        println!(
+            info.regions,
+            info.mean_regions
+        )?;
+        crate::outln!(
             "bytes         {} in all: {} object rows, {} region blocks",
-            info.file_bytes, info.object_bytes, info.region_bytes
-        );
-        println!("object bins   {}", info.object_layout);
-        println!("region bins   {}", info.region_layout);
-        println!(
+            info.file_bytes,
+            info.object_bytes,
+            info.region_bytes
+        )?;
+        crate::outln!("object bins   {}", info.object_layout)?;
+        crate::outln!("region bins   {}", info.region_layout)?;
+        crate::outln!(
             "pipeline      {}",
             crate::params::describe_value(&info.pipeline)
-        );
+        )?;
     }
     Ok(())
 }

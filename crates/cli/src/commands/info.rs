@@ -63,14 +63,14 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         }),
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&report)?)?;
     } else {
-        print_table(&report);
+        print_table(&report)?;
     }
     Ok(())
 }
 
-fn print_table(r: &Report) {
+fn print_table(r: &Report) -> Result<()> {
     let t = &r.topology;
     let source = match (r.format, r.encoding) {
         (Some(format), Some(encoding)) => format!("{format}, {}", encoding.name()),
@@ -122,6 +122,7 @@ fn print_table(r: &Report) {
     }
     let width = rows.iter().map(|(k, _)| k.len()).max().unwrap_or(0);
     for (key, value) in rows {
-        println!("{key:<width$}  {value}");
+        crate::outln!("{key:<width$}  {value}")?;
     }
+    Ok(())
 }

@@ -23,10 +23,10 @@ use std::rc::Rc;
 use anyhow::{Result, bail};
 use clap::parser::ValueSource;
 use morphoseg_core::artifact::{Bundle, MeshArtifact};
-use morphoseg_core::io::Durability;
 
 use crate::params::SegmentParams;
 use crate::pipeline::{Run, Stage, stage};
+use crate::staged::Staged;
 
 /// For an artifact input, refuses options typed for a stage the artifact already holds: they
 /// would not be used.
@@ -51,13 +51,16 @@ pub fn refuse_options_of_given_stages(run: &Run<'_>, matches: &clap::ArgMatches)
 
 /// Writes the artifact of a stage command: `S`'s output with the mesh it refers to (as loaded,
 /// and as repaired), so the next stage (and every per-face export) needs this one file.
-pub fn write_stage_artifact<S: Stage>(run: &mut Run<'_>, path: &Path) -> Result<()> {
+pub fn write_stage_artifact<S: Stage>(
+    staged: &mut Staged,
+    run: &mut Run<'_>,
+    path: &Path,
+) -> Result<()> {
     let mut bundle = Bundle::new();
     run.add_to::<stage::Load>(&mut bundle)?;
     run.add_to::<stage::Repair>(&mut bundle)?;
     run.add_to::<S>(&mut bundle)?;
-    bundle.write(path, Durability::Synced)?;
-    Ok(())
+    staged.bytes(path, &bundle.encode())
 }
 
 /// The mesh of a command's input: a mesh file, or an artifact that holds one.

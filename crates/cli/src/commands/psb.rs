@@ -231,30 +231,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         );
     }
     args.params.check().map_err(anyhow::Error::msg)?;
-    let off = args.data.join("off");
-    let mut models: Vec<u32> = std::fs::read_dir(&off)
-        .with_context(|| {
-            format!(
-                "{}: no off/ folder (expected DIR/off/<N>.off)",
-                args.data.display()
-            )
-        })?
-        .filter_map(Result::ok)
-        .filter_map(|e| {
-            let path = e.path();
-            let id: u32 = path.file_stem()?.to_str()?.parse().ok()?;
-            (path.extension()? == "off").then_some(id)
-        })
-        .filter(|id| (1..=400).contains(id) && !(261..=280).contains(id))
-        .filter(|id| args.data.join(format!("seg/Benchmark/{id}")).is_dir())
-        .collect();
-    models.sort_unstable();
-    if models.is_empty() {
-        bail!(
-            "{}: no benchmark models (DIR/off/<N>.off with DIR/seg/Benchmark/<N>/)",
-            args.data.display()
-        );
-    }
+    let models = benchmark_models(&args.data, global)?;
     let progress = crate::progress::bar(models.len() as u64, "segmenting and scoring", global);
     let results: Vec<ModelResult> = models
         .par_iter()
@@ -299,29 +276,81 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         seconds: started.elapsed().as_secs_f64(),
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&summary)?)?;
         return Ok(());
     }
-    println!(
+    crate::outln!(
         "{} models, {}, {:.1} s",
-        summary.models, summary.parameters, summary.seconds
-    );
-    println!();
-    println!("| rows | Rand Index error | Hamming (Rm / Rf) | Cut Discrepancy | GCE | LCE |");
-    println!("|---|---|---|---|---|---|");
-    println!("{}", format_row("**morphoseg**", &summary.overall.ours));
-    println!("{}", format_row("None (1 segment)", &summary.overall.none));
-    println!(
+        summary.models,
+        summary.parameters,
+        summary.seconds
+    )?;
+    crate::outln!()?;
+    crate::outln!("| rows | Rand Index error | Hamming (Rm / Rf) | Cut Discrepancy | GCE | LCE |")?;
+    crate::outln!("|---|---|---|---|---|---|")?;
+    crate::outln!("{}", format_row("**morphoseg**", &summary.overall.ours))?;
+    crate::outln!("{}", format_row("None (1 segment)", &summary.overall.none))?;
+    crate::outln!(
         "{}",
         format_row("Every (1 face each)", &summary.overall.every)
-    );
-    println!();
-    println!("| category | Rand Index error | Hamming (Rm / Rf) | Cut Discrepancy | GCE | LCE |");
-    println!("|---|---|---|---|---|---|");
+    )?;
+    crate::outln!()?;
+    crate::outln!(
+        "| category | Rand Index error | Hamming (Rm / Rf) | Cut Discrepancy | GCE | LCE |"
+    )?;
+    crate::outln!("|---|---|---|---|---|---|")?;
     for (name, rows) in &summary.categories {
-        println!("{}", format_row(name, &rows.ours));
+        crate::outln!("{}", format_row(name, &rows.ours))?;
     }
     Ok(())
+}
+
+/// The benchmark's model numbers in `data` that have both a mesh and human segmentations.
+fn benchmark_models(data: &Path, global: Global) -> Result<Vec<u32>> {
+    let off = data.join("off");
+    let mut models: Vec<u32> = std::fs::read_dir(&off)
+        .with_context(|| {
+            format!(
+                "{}: no off/ folder (expected DIR/off/<N>.off)",
+                data.display()
+            )
+        })?
+        .filter_map(Result::ok)
+        .filter_map(|e| {
+            let path = e.path();
+            let id: u32 = path.file_stem()?.to_str()?.parse().ok()?;
+            (path.extension()? == "off").then_some(id)
+        })
+        .filter(|id| (1..=400).contains(id) && !(261..=280).contains(id))
+        .filter(|id| data.join(format!("seg/Benchmark/{id}")).is_dir())
+        .collect();
+    models.sort_unstable();
+    warn_about_orphans(data, &models, global);
+    if models.is_empty() {
+        bail!(
+            "{}: no benchmark models (DIR/off/<N>.off with DIR/seg/Benchmark/<N>/)",
+            data.display()
+        );
+    }
+    Ok(models)
+}
+
+/// Warns about human segmentations (`seg/Benchmark/<N>`) whose mesh is missing.
+fn warn_about_orphans(data: &Path, models: &[u32], global: Global) {
+    let mut orphans: Vec<u32> = std::fs::read_dir(data.join("seg/Benchmark"))
+        .into_iter()
+        .flatten()
+        .filter_map(|e| e.ok()?.file_name().to_str()?.parse().ok())
+        .filter(|id| (1..=400).contains(id) && !(261..=280).contains(id))
+        .filter(|id| models.binary_search(id).is_err())
+        .collect();
+    orphans.sort_unstable();
+    if !orphans.is_empty() {
+        global.warn(&format!(
+            "{}: human segmentations without a mesh (no off/<N>.off), skipped: {orphans:?}",
+            data.join("seg/Benchmark").display()
+        ));
+    }
 }
 
 #[cfg(test)]

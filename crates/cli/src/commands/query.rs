@@ -118,12 +118,12 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         });
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&all)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&all)?)?;
     } else {
         for q in &all {
-            println!("{} ({} mode)", q.query, q.mode);
+            crate::outln!("{} ({} mode)", q.query, q.mode)?;
             for r in &q.results {
-                println!("{:>4}  {:>9.4}  {}", r.rank, r.distance, r.path);
+                crate::outln!("{:>4}  {:>9.4}  {}", r.rank, r.distance, r.path)?;
             }
         }
     }

@@ -4,11 +4,12 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use morphoseg_core::Mesh;
-use morphoseg_core::io::{self, write_atomically};
+use morphoseg_core::io;
 use morphoseg_render::{Image, RenderOptions, render};
 
 use crate::Global;
 use crate::commands::input_mesh;
+use crate::staged::Staged;
 
 /// Arguments of `morphoseg render`.
 #[derive(Debug, clap::Args)]
@@ -52,38 +53,44 @@ fn parse_size(text: &str) -> Result<(u32, u32), String> {
     Ok((parse(w)?, parse(h)?))
 }
 
-/// Renders and writes a PNG atomically.
+impl PictureOptions {
+    fn render_options(self) -> RenderOptions {
+        RenderOptions {
+            width: self.size.0,
+            height: self.size.1,
+            views: self.views,
+        }
+    }
+
+    /// Checks the size before any work.
+    pub fn check(self) -> Result<()> {
+        self.render_options().check()?;
+        Ok(())
+    }
+}
+
+/// Renders a PNG into a command's claimed outputs.
 pub fn write_picture(
+    staged: &mut Staged,
     path: &Path,
     mesh: &Mesh,
     labels: Option<&[u32]>,
     options: PictureOptions,
 ) -> Result<()> {
-    let image = render(
-        mesh,
-        labels,
-        &RenderOptions {
-            width: options.size.0,
-            height: options.size.1,
-            views: options.views,
-        },
-    )
-    .with_context(|| format!("cannot draw {}", path.display()))?;
-    write_png(path, &image)
+    let image = render(mesh, labels, &options.render_options())
+        .with_context(|| format!("cannot draw {}", path.display()))?;
+    staged.write(path, |w| write_png(w, &image))
 }
 
-fn write_png(path: &Path, image: &Image) -> Result<()> {
-    write_atomically(path, |w| {
-        let mut encoder = png::Encoder::new(w, image.width, image.height);
-        encoder.set_color(png::ColorType::Rgb);
-        encoder.set_depth(png::BitDepth::Eight);
-        let mut writer = encoder.write_header().map_err(std::io::Error::other)?;
-        writer
-            .write_image_data(&image.rgb)
-            .map_err(std::io::Error::other)?;
-        writer.finish().map_err(std::io::Error::other)
-    })
-    .with_context(|| format!("cannot write {}", path.display()))
+fn write_png(w: &mut dyn std::io::Write, image: &Image) -> std::io::Result<()> {
+    let mut encoder = png::Encoder::new(w, image.width, image.height);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header().map_err(std::io::Error::other)?;
+    writer
+        .write_image_data(&image.rgb)
+        .map_err(std::io::Error::other)?;
+    writer.finish().map_err(std::io::Error::other)
 }
 
 pub fn run(args: &Args, global: Global) -> Result<()> {
@@ -97,6 +104,11 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
             args.output.display()
         );
     }
+    args.picture.check()?;
+    let mut inputs = vec![args.mesh.as_path()];
+    inputs.extend(args.seg.as_deref());
+    let mut staged = Staged::new(&inputs);
+    staged.file(Some(&args.output))?;
     let input = input_mesh(&args.mesh, &|w| global.warn(w))?;
     // Labels are per face of the input file; each triangle takes its face's.
     let labels = args
@@ -105,5 +117,12 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         .map(|s| io::read_seg(s, Some(input.provenance.input_faces as usize)))
         .transpose()?
         .map(|per_face| input.provenance.per_working_face(&per_face, u32::MAX));
-    write_picture(&args.output, &input.mesh, labels.as_deref(), args.picture)
+    write_picture(
+        &mut staged,
+        &args.output,
+        &input.mesh,
+        labels.as_deref(),
+        args.picture,
+    )?;
+    staged.finish()
 }

@@ -1,12 +1,11 @@
 //! `morphoseg repair`: a defective mesh made a 2-manifold, with a map back to its faces.
 
-use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use morphoseg_core::artifact::Bundle;
-use morphoseg_core::io::{self, Durability, MeshFormat, WriteOptions, write_atomically};
+use morphoseg_core::io::{self, MeshFormat, WriteOptions};
 use morphoseg_core::provenance::NO_FACE;
 use morphoseg_core::topology::{self, TopologyReport};
 use morphoseg_mesh_repair::{check_manifold, surface_distances};
@@ -15,6 +14,7 @@ use serde::Serialize;
 use crate::Global;
 use crate::params::{RepairParams, SegmentParams};
 use crate::pipeline::{Run, StageId, ms, stage};
+use crate::staged::Staged;
 
 /// Arguments of `morphoseg repair`.
 #[derive(Debug, clap::Args)]
@@ -96,19 +96,16 @@ struct MeanMax {
 
 /// One line per face of `mesh`: the input face it comes from, `-1` for none.
 fn write_face_map(
-    path: &std::path::Path,
+    w: &mut dyn std::io::Write,
     mesh: &morphoseg_core::artifact::MeshArtifact,
-) -> Result<()> {
-    write_atomically(path, |w| {
-        for f in 0..mesh.mesh.faces.len() {
-            match mesh.provenance.input_of(f) {
-                NO_FACE => writeln!(w, "-1")?,
-                p => writeln!(w, "{p}")?,
-            }
+) -> std::io::Result<()> {
+    for f in 0..mesh.mesh.faces.len() {
+        match mesh.provenance.input_of(f) {
+            NO_FACE => writeln!(w, "-1")?,
+            p => writeln!(w, "{p}")?,
         }
-        Ok(())
-    })
-    .with_context(|| format!("cannot write {}", path.display()))
+    }
+    Ok(())
 }
 
 /// Distances between input and output both ways, in % of the input's diagonal.
@@ -146,6 +143,10 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         repair: args.params.clone(),
         ..SegmentParams::default()
     };
+    let mut staged = Staged::new(&[&args.input]);
+    staged.mesh(Some(&args.output), false)?;
+    staged.text(args.face_map.as_deref())?;
+    staged.text(args.report.as_deref())?;
     let warn = |w: &str| global.warn(w);
     let mut run = Run::new(&args.input, &params, None, &warn)?;
     let load = run.output::<stage::Load>()?;
@@ -157,17 +158,23 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     if is_artifact {
         let mut bundle = Bundle::new();
         bundle.add(working, run.key::<stage::Repair>()?)?;
-        bundle.write(&args.output, Durability::Synced)?;
+        staged.bytes(&args.output, &bundle.encode())?;
     } else {
-        io::write_mesh(&args.output, &working.mesh, &WriteOptions::default())?;
+        io::write_mesh_to(
+            staged.outputs(),
+            &args.output,
+            &working.mesh,
+            &WriteOptions::default(),
+        )?;
     }
     if let Some(path) = &args.face_map {
-        write_face_map(path, working)?;
+        staged.write(path, |w| write_face_map(w, working))?;
     }
     let write_ms = ms(written.elapsed());
     let check = check_manifold(&working.mesh);
     if args.report.is_none() && !args.json {
-        println!(
+        staged.finish()?;
+        crate::outln!(
             "{} → {}: {} ({}), {} faces{}",
             args.input.display(),
             args.output.display(),
@@ -179,7 +186,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
             } else {
                 ""
             }
-        );
+        )?;
         return Ok(());
     }
     let mut timings_ms = serde_json::Map::new();
@@ -209,11 +216,11 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     };
     let text = serde_json::to_string_pretty(&report)?;
     if let Some(path) = &args.report {
-        write_atomically(path, |w| writeln!(w, "{text}"))
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        staged.line(path, &text)?;
     }
+    staged.finish()?;
     if args.json {
-        println!("{text}");
+        crate::outln!("{text}")?;
     }
     Ok(())
 }

@@ -8,7 +8,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use morphoseg_core::Mesh;
 use morphoseg_core::artifact::DescriptorArtifact;
-use morphoseg_core::io::{self, WriteOptions};
+use morphoseg_core::io;
 use morphoseg_retrieval::distance::{Geometry, QueryRegions, RegionSetDistance, region_set};
 use morphoseg_retrieval::encode::{Block, quantise};
 use morphoseg_retrieval::index::{SearchParams, combine, query_block, resolve_mode};
@@ -568,9 +568,9 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         seconds: started.elapsed().as_secs_f64(),
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&report)?)?;
     } else {
-        print_report(&report);
+        print_report(&report)?;
     }
     Ok(())
 }
@@ -628,7 +628,7 @@ fn describe_fragments(
                         .map(|c| if c.is_alphanumeric() { c } else { '_' })
                         .collect();
                 let path = dir.join(format!("{name}.fragment.off"));
-                io::write_mesh(&path, &part, &WriteOptions::default())?;
+                crate::index_file::write_scratch_mesh(&path, &part)?;
                 let (d, _) = describe_mesh(&path, &args.params, work, &warn)?;
                 Ok(Some((i, d)))
             })();
@@ -742,19 +742,29 @@ fn cross_validate(collection: &mut Collection, classes: usize) -> CrossValidatio
     }
 }
 
-fn print_report(report: &Report) {
+fn print_report(report: &Report) -> Result<()> {
     let percent =
         |v: Option<f64>| v.map_or_else(|| "-".to_owned(), |v| format!("{:.1} %", 100.0 * v));
-    println!(
+    crate::outln!(
         "{} models, {} classes, {} fragments ({:.1} s)",
-        report.models, report.classes, report.fragments, report.seconds
-    );
-    println!(
+        report.models,
+        report.classes,
+        report.fragments,
+        report.seconds
+    )?;
+    crate::outln!(
         "{:<22} {:>6} {:>6} {:>6} {:>6} {:>6}  {:>12} {:>12}",
-        "", "NN", "FT", "ST", "E", "DCG", "source first", "class first"
-    );
+        "",
+        "NN",
+        "FT",
+        "ST",
+        "E",
+        "DCG",
+        "source first",
+        "class first"
+    )?;
     let line = |name: &str, r: &Row| {
-        println!(
+        crate::outln!(
             "{name:<22} {:>6.3} {:>6.3} {:>6.3} {:>6.3} {:>6.3}  {:>12} {:>12}",
             r.whole.nn,
             r.whole.ft,
@@ -763,27 +773,32 @@ fn print_report(report: &Report) {
             r.whole.dcg,
             percent(r.source_first),
             percent(r.class_first)
-        );
+        )
     };
     for (name, row) in &report.rows {
-        line(name, row);
+        line(name, row)?;
     }
     if let Some(cv) = &report.cross_validation {
-        line("fitted, in-sample", &cv.in_sample);
-        line("fitted, 5-fold held out", &cv.held_out);
-        println!(
+        line("fitted, in-sample", &cv.in_sample)?;
+        line("fitted, 5-fold held out", &cv.held_out)?;
+        crate::outln!(
             "in-sample weights (object 6, partial 6, region 6, region set, area, layout, unmatched): {:?}",
             cv.in_sample_weights
-        );
+        )?;
         for (k, (weights, _)) in cv.folds.iter().enumerate() {
-            println!("fold {k} weights: {weights:?}");
+            crate::outln!("fold {k} weights: {weights:?}")?;
         }
     }
-    println!("\nper class (combined, default weights):");
+    crate::outln!("\nper class (combined, default weights):")?;
     for (name, s) in &report.per_class {
-        println!(
+        crate::outln!(
             "{name:<22} {:>6.3} {:>6.3} {:>6.3} {:>6.3} {:>6.3}",
-            s.nn, s.ft, s.st, s.e, s.dcg
-        );
+            s.nn,
+            s.ft,
+            s.st,
+            s.e,
+            s.dcg
+        )?;
     }
+    Ok(())
 }

@@ -13,6 +13,7 @@ use crate::commands::render::PictureOptions;
 use crate::outputs::{Segmented, write_coloured};
 use crate::params::SegmentParams;
 use crate::pipeline::Run;
+use crate::staged::Staged;
 
 /// Arguments of `morphoseg run`.
 #[derive(Debug, clap::Args)]
@@ -181,6 +182,7 @@ fn stem_of(path: &Path) -> String {
 
 fn run_one(
     mesh: &Path,
+    inputs: &[&Path],
     pipeline: &Pipeline,
     params: &SegmentParams,
     output: &Path,
@@ -188,30 +190,44 @@ fn run_one(
     global: Global,
 ) -> Result<MeshOutcome> {
     let started = Instant::now();
-    let wants = |format: &str| pipeline.formats.iter().any(|f| f == format);
+    let stem = stem_of(mesh);
+    let path_of = |format: &str| {
+        pipeline
+            .formats
+            .iter()
+            .any(|f| f == format)
+            .then(|| output.join(format!("{stem}.{format}")))
+    };
+    let (seg, ply, png, json) = (
+        path_of("seg"),
+        path_of("ply"),
+        path_of("png"),
+        path_of("json"),
+    );
+    let mut staged = Staged::new(inputs);
+    staged.text(seg.as_deref())?;
+    staged.mesh(ply.as_deref(), true)?;
+    staged.file(png.as_deref())?;
+    staged.text(json.as_deref())?;
     let warn = |w: &str| global.warn(w);
     let mut run = Run::new(mesh, params, work, &warn)?;
     let result = Segmented::of(&mut run)?;
     for note in &run.notes {
         global.warn(note);
     }
-    let stem = stem_of(mesh);
     let per_input_face = result.per_input_face();
-    if wants("seg") {
-        io::write_seg(&output.join(format!("{stem}.seg")), &per_input_face)?;
+    if let Some(path) = &seg {
+        io::write_seg_to(staged.outputs(), path, &per_input_face)?;
     }
-    if wants("ply") || wants("png") {
+    if ply.is_some() || png.is_some() {
         let labels = result.per_input_triangle();
-        if wants("ply") {
-            write_coloured(
-                &output.join(format!("{stem}.ply")),
-                &result.input.mesh,
-                &labels,
-            )?;
+        if let Some(path) = &ply {
+            write_coloured(&mut staged, path, &result.input.mesh, &labels)?;
         }
-        if wants("png") {
+        if let Some(path) = &png {
             crate::commands::render::write_picture(
-                &output.join(format!("{stem}.png")),
+                &mut staged,
+                path,
                 &result.input.mesh,
                 Some(&labels),
                 PictureOptions {
@@ -228,13 +244,10 @@ fn run_one(
         cached_stages: run.reused_stages(),
         milliseconds: started.elapsed().as_secs_f64() * 1e3,
     };
-    if wants("json") {
-        let text = serde_json::to_string_pretty(&outcome)?;
-        io::write_atomically(&output.join(format!("{stem}.json")), |w| {
-            std::io::Write::write_all(w, text.as_bytes())
-        })
-        .with_context(|| format!("cannot write {stem}.json"))?;
+    if let Some(path) = &json {
+        staged.line(path, &serde_json::to_string_pretty(&outcome)?)?;
     }
+    staged.finish()?;
     Ok(outcome)
 }
 
@@ -253,13 +266,23 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     let output = base.join(&pipeline.output);
     std::fs::create_dir_all(&output)
         .with_context(|| format!("cannot create {}", output.display()))?;
+    io::remove_stale_temporaries(&output);
+    let inputs: Vec<&Path> = meshes.iter().map(PathBuf::as_path).collect();
     let work = pipeline.work.as_ref().map(|w| base.join(w));
 
     let progress = crate::progress::bar(meshes.len() as u64, "segmenting", global);
     let outcomes: Vec<(PathBuf, Result<MeshOutcome>)> = meshes
         .par_iter()
         .map(|mesh| {
-            let r = run_one(mesh, &pipeline, &params, &output, work.as_deref(), global);
+            let r = run_one(
+                mesh,
+                &inputs,
+                &pipeline,
+                &params,
+                &output,
+                work.as_deref(),
+                global,
+            );
             progress.inc(1);
             (mesh.clone(), r)
         })
@@ -281,19 +304,19 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         results,
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&summary)?)?;
     } else {
         let faces: usize = summary.results.iter().map(|r| r.faces).sum();
-        println!(
+        crate::outln!(
             "{} of {} meshes segmented ({} faces) into {} in {:.1} s",
             summary.succeeded,
             summary.meshes,
             faces,
             output.display(),
             summary.seconds
-        );
+        )?;
         for (mesh, error) in &summary.failed {
-            println!("failed: {mesh}: {error}");
+            crate::outln!("failed: {mesh}: {error}")?;
         }
     }
     if summary.failed.is_empty() {

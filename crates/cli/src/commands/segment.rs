@@ -1,18 +1,18 @@
 //! `morphoseg segment`: mesh → curvature → edge map → component tree + filter → watershed →
 //! per-face regions, with outputs people open (coloured PLY, OBJ groups, benchmark .seg, JSON).
 
-use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
-use morphoseg_core::io::{self, MeshFormat, write_atomically};
+use anyhow::{Result, bail};
+use morphoseg_core::io::{self, MeshFormat};
 use serde::Serialize;
 
 use crate::Global;
 use crate::outputs::{RegionStats, Segmented, region_stats, write_coloured};
 use crate::params::SegmentParams;
 use crate::pipeline::{Run, stage};
+use crate::staged::Staged;
 
 /// Arguments of `morphoseg segment`.
 #[derive(Debug, clap::Args)]
@@ -111,6 +111,14 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         );
     }
     args.params.check().map_err(anyhow::Error::msg)?;
+    if args.png.is_some() {
+        args.picture.check()?;
+    }
+    let mut staged = Staged::new(&[&args.mesh]);
+    staged.mesh(args.output.as_deref(), true)?;
+    staged.text(args.seg.as_deref())?;
+    staged.file(args.png.as_deref())?;
+    staged.text(args.report.as_deref())?;
     let warn = |w: &str| global.warn(w);
     let mut run = Run::new(&args.mesh, &args.params, args.work.as_deref(), &warn)?;
     let result = Segmented::of(&mut run)?;
@@ -124,15 +132,16 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     let written = Instant::now();
     let per_input_face = result.per_input_face();
     if let Some(path) = &args.seg {
-        io::write_seg(path, &per_input_face)?;
+        io::write_seg_to(staged.outputs(), path, &per_input_face)?;
     }
     if args.output.is_some() || args.png.is_some() {
         let labels = result.per_input_triangle();
         if let Some(path) = &args.output {
-            write_coloured(path, &result.input.mesh, &labels)?;
+            write_coloured(&mut staged, path, &result.input.mesh, &labels)?;
         }
         if let Some(path) = &args.png {
             crate::commands::render::write_picture(
+                &mut staged,
                 path,
                 &result.input.mesh,
                 Some(&labels),
@@ -162,9 +171,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
             timings_ms,
             region_stats: region_stats(&result, &graph),
         };
-        let text = serde_json::to_string_pretty(&report)?;
-        write_atomically(path, |w| writeln!(w, "{text}"))
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        staged.line(path, &serde_json::to_string_pretty(&report)?)?;
     }
-    Ok(())
+    staged.finish()
 }

@@ -10,6 +10,7 @@ use crate::Global;
 use crate::commands::{refuse_options_of_given_stages, write_stage_artifact};
 use crate::params::{CurvatureParams, GraphParams, HierarchyParams, RepairParams, SegmentParams};
 use crate::pipeline::{Run, StageId, stage};
+use crate::staged::Staged;
 
 /// Arguments of `morphoseg tree`.
 #[derive(Debug, clap::Args)]
@@ -64,12 +65,15 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
         ..SegmentParams::default()
     };
     let warn = |w: &str| global.warn(w);
+    let mut staged = Staged::new(&[&args.input]);
+    staged.file(args.output.as_deref())?;
     let mut run = Run::new(&args.input, &params, None, &warn)?;
     refuse_options_of_given_stages(&run, matches)?;
     let hierarchy = run.output::<stage::Hierarchy>()?;
     if let Some(path) = &args.output {
-        write_stage_artifact::<stage::Hierarchy>(&mut run, path)?;
+        write_stage_artifact::<stage::Hierarchy>(&mut staged, &mut run, path)?;
     }
+    staged.finish()?;
     let mut timings_ms = run.timings();
     timings_ms.retain(|stage, _| stage != StageId::Cut.name());
     let summary = Summary {
@@ -88,9 +92,9 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
         timings_ms,
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&summary)?)?;
     } else {
-        println!(
+        crate::outln!(
             "{}: {} minima ranked by {} ({} tree nodes, {} components), {:.0} ms",
             summary.file,
             summary.minima,
@@ -98,7 +102,7 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
             summary.tree_nodes,
             summary.components,
             run.records[StageId::Hierarchy.index()].ms
-        );
+        )?;
     }
     Ok(())
 }

@@ -13,6 +13,7 @@ use crate::params::{
     CurvatureParams, CutParams, GraphParams, HierarchyParams, RepairParams, SegmentParams,
 };
 use crate::pipeline::{Run, StageId, stage};
+use crate::staged::Staged;
 
 /// Arguments of `morphoseg watershed`.
 #[derive(Debug, clap::Args)]
@@ -71,16 +72,20 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
     };
     params.check().map_err(anyhow::Error::msg)?;
     let warn = |w: &str| global.warn(w);
+    let mut staged = Staged::new(&[&args.input]);
+    staged.file(args.output.as_deref())?;
+    staged.text(args.export_seg.as_deref())?;
     let mut run = Run::new(&args.input, &params, None, &warn)?;
     refuse_options_of_given_stages(&run, matches)?;
     let result = Segmented::of(&mut run)?;
     if let Some(path) = &args.output {
-        write_stage_artifact::<stage::Cut>(&mut run, path)?;
+        write_stage_artifact::<stage::Cut>(&mut staged, &mut run, path)?;
     }
     let per_input_face = result.per_input_face();
     if let Some(path) = &args.export_seg {
-        io::write_seg(path, &per_input_face)?;
+        io::write_seg_to(staged.outputs(), path, &per_input_face)?;
     }
+    staged.finish()?;
     let summary = Summary {
         file: args.input.display().to_string(),
         faces: per_input_face.len(),
@@ -89,15 +94,15 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
         timings_ms: run.timings(),
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&summary)?)?;
     } else {
-        println!(
+        crate::outln!(
             "{}: {} regions ({} minima before filtering), {:.0} ms",
             summary.file,
             summary.regions,
             summary.minima_before_filtering,
             run.records[StageId::Cut.index()].ms
-        );
+        )?;
     }
     Ok(())
 }

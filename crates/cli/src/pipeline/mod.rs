@@ -90,6 +90,7 @@ impl<'a> Source<'a> {
     pub fn open(path: &'a Path, warn: &'a dyn Fn(&str)) -> Result<Self> {
         let bytes =
             std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+        refuse_misnamed_artifact(path, &bytes)?;
         if artifact::is_artifact(&bytes) {
             drop(bytes);
             let file = ArtifactFile::open(path)?;
@@ -150,6 +151,8 @@ pub enum Reason {
     Changed,
     /// Its cached artifact could not be used (damaged, wrong version); see the notes.
     Damaged,
+    /// Cached artifacts that each validated did not fit together; see the notes.
+    Inconsistent,
 }
 
 /// What a run did with a stage.
@@ -189,6 +192,8 @@ impl Cache {
     fn new(dir: &Path, input: &Path) -> Result<Self> {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create the work directory {}", dir.display()))?;
+        // What a killed run left behind.
+        morphoseg_core::io::remove_stale_temporaries(dir);
         let absolute = std::path::absolute(input).unwrap_or_else(|_| input.to_path_buf());
         let path_digest = artifact::Digest::of_bytes(absolute.as_os_str().as_encoded_bytes());
         let name = input
@@ -261,6 +266,27 @@ pub struct Run<'a> {
     pub records: [Record; STAGES],
     /// Problems with cached artifacts, which were therefore recomputed.
     pub notes: Vec<String>,
+    /// False after [`Run::recompute_without_cache`]: the work directory is written, not read.
+    reads_cache: bool,
+}
+
+/// A file named `.art` must be an artifact (rather than be tried as a mesh of no format).
+pub fn refuse_misnamed_artifact(path: &Path, bytes: &[u8]) -> Result<()> {
+    let named_artifact = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("art"));
+    if named_artifact && !artifact::is_artifact(bytes) {
+        bail!(
+            "{}: not a morphoseg artifact ({})",
+            path.display(),
+            if bytes.is_empty() {
+                "the file is empty".to_owned()
+            } else {
+                format!("{} bytes without the artifact signature", bytes.len())
+            }
+        );
+    }
+    Ok(())
 }
 
 impl<'a> Run<'a> {
@@ -272,6 +298,7 @@ impl<'a> Run<'a> {
         warn: &'a dyn Fn(&str),
     ) -> Result<Self> {
         let started = Instant::now();
+        params.check().map_err(anyhow::Error::msg)?;
         let source = Source::open(path, warn)?;
         let cache = work.map(|dir| Cache::new(dir, path)).transpose()?;
         let mut run = Self {
@@ -282,6 +309,7 @@ impl<'a> Run<'a> {
             outputs: std::array::from_fn(|_| None),
             records: std::array::from_fn(|_| Record::default()),
             notes: Vec::new(),
+            reads_cache: true,
         };
         run.records[StageId::Load.index()].ms = ms(started.elapsed());
         Ok(run)
@@ -345,7 +373,11 @@ impl<'a> Run<'a> {
             (file.read::<S::Output>()?.1, Status::Given)
         } else {
             let key = self.key::<S>()?;
-            let cached = self.cache.as_ref().map(|c| c.load::<S::Output>(S::ID, key));
+            let cached = self
+                .cache
+                .as_ref()
+                .map(|c| c.load::<S::Output>(S::ID, key))
+                .filter(|_| self.reads_cache);
             match cached {
                 Some(Ok(value)) => (value, Status::Cached),
                 cached => {
@@ -356,6 +388,7 @@ impl<'a> Run<'a> {
                             }
                             reason
                         }
+                        _ if !self.reads_cache => Reason::Inconsistent,
                         _ => Reason::NoCache,
                     };
                     let parents = S::Parents::outputs(self)?;
@@ -378,6 +411,27 @@ impl<'a> Run<'a> {
         let value = Rc::new(value);
         self.outputs[i] = Some(Rc::clone(&value) as Rc<dyn Any>);
         Ok(value)
+    }
+
+    /// Whether any stage came from the work directory.
+    pub fn used_cache(&self) -> bool {
+        self.records.iter().any(|r| r.status == Status::Cached)
+    }
+
+    /// Forgets what the work directory gave: cached artifacts that each validated but do not
+    /// fit together (`problem`) are recomputed (and stored again) instead of failing every
+    /// later run.
+    pub fn recompute_without_cache(&mut self, problem: &str) {
+        self.notes.push(format!(
+            "{problem} (cached artifacts); recomputed without the cache"
+        ));
+        self.reads_cache = false;
+        for (i, record) in self.records.iter_mut().enumerate() {
+            if record.status != Status::Given {
+                *record = Record::default();
+                self.outputs[i] = None;
+            }
+        }
     }
 
     /// `S`'s output if this run already has it (never computes or reads anything).

@@ -203,7 +203,7 @@ fn damaged_indexes_and_failed_builds_are_one_line_errors() {
     assert_eq!(out.status.code(), Some(1));
     // The index may not replace one of its meshes.
     let out = morphoseg(&["index", "build", s(&paths[0]), "-o", s(&paths[0])]);
-    one_line_error(&out, "is one of the meshes");
+    one_line_error(&out, "is also an input of this command");
     assert!(paths[0].exists());
 }
 

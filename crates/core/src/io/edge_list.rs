@@ -1,6 +1,7 @@
 //! Edge lists: one `u v w` edge per line (0-based vertex ids, a finite weight), separated by
-//! spaces or tabs; `#` starts a comment; blank lines are skipped. The input of
-//! `morphoseg graph-watershed` and the output of `morphoseg graph --export-tsv`.
+//! spaces or tabs; `#` starts a comment; blank lines are skipped. A first comment line that
+//! ends in `(N vertices)` gives the vertex count (isolated vertices included), as
+//! `morphoseg graph --export-tsv` writes it. The input of `morphoseg graph-watershed`.
 
 use std::path::{Path, PathBuf};
 
@@ -33,6 +34,28 @@ pub enum EdgeListErrorKind {
         /// What is wrong.
         reason: String,
     },
+    /// A vertex id too large for any graph here (ids are 32-bit).
+    #[error("line {line}: vertex id {vertex} is too large (ids are below 4294967295)")]
+    VertexIdTooLarge {
+        /// Line number.
+        line: usize,
+        /// The id.
+        vertex: u64,
+    },
+    /// More vertices than the edges can back: isolated vertices beyond a margin would only
+    /// allocate memory for labels nobody asked for.
+    #[error(
+        "{vertex_count} vertices for {edges} edges: at most 2 × edges + {ISOLATED_MARGIN} vertices \
+         ({what})"
+    )]
+    TooManyVertices {
+        /// The count asked for.
+        vertex_count: u64,
+        /// Edges read.
+        edges: usize,
+        /// Where the count came from.
+        what: &'static str,
+    },
     /// A vertex id is not below the vertex count.
     #[error("line {line}: vertex {vertex} is not below the vertex count {vertex_count}")]
     VertexOutOfRange {
@@ -61,12 +84,30 @@ pub enum EdgeListErrorKind {
     },
 }
 
-/// Parses an edge list; `vertex_count` is the number of vertices, or one more than the
-/// largest id when `None`. Parallel edges are kept; edge ids are line order.
+/// Isolated vertices allowed beyond the two ends of every edge.
+pub const ISOLATED_MARGIN: u64 = 1 << 20;
+
+/// The vertex count of a header comment `# … (N vertices)`.
+fn header_vertex_count(text: &[u8]) -> Option<u64> {
+    let first = text.split(|&b| b == b'\n').next()?;
+    let line = std::str::from_utf8(first).ok()?.trim_end();
+    let inner = line.strip_prefix('#')?.strip_suffix(" vertices)")?;
+    inner.rsplit('(').next()?.trim().parse().ok()
+}
+
+/// Parses an edge list; `vertex_count` is the number of vertices, else the header's, else one
+/// more than the largest id. Parallel edges are kept; edge ids are line order. The count is at
+/// most 2 × edges + [`ISOLATED_MARGIN`], so memory stays bounded by the file.
 pub fn parse_edge_list(
     text: &[u8],
     vertex_count: Option<u32>,
 ) -> Result<EdgeWeightedGraph, EdgeListErrorKind> {
+    let header = header_vertex_count(text);
+    let (given, what) = match (vertex_count, header) {
+        (Some(n), _) => (Some(u64::from(n)), "--vertices"),
+        (None, Some(n)) => (Some(n), "the header's count"),
+        (None, None) => (None, "the largest vertex id + 1"),
+    };
     let mut edges = Vec::new();
     let mut weights = Vec::new();
     for (index, raw) in text.split(|&b| b == b'\n').enumerate() {
@@ -91,7 +132,15 @@ pub fn parse_edge_list(
             let value: u64 = field
                 .parse()
                 .map_err(|_| malformed(format!("`{field}` is not a vertex id")))?;
-            let limit = u64::from(vertex_count.unwrap_or(u32::MAX));
+            let Some(limit) = given else {
+                if value >= u64::from(u32::MAX) {
+                    return Err(EdgeListErrorKind::VertexIdTooLarge {
+                        line,
+                        vertex: value,
+                    });
+                }
+                return Ok(value as u32);
+            };
             if value >= limit {
                 return Err(EdgeListErrorKind::VertexOutOfRange {
                     line,
@@ -114,13 +163,22 @@ pub fn parse_edge_list(
         edges.push([u, v]);
         weights.push(weight);
     }
-    let vertex_count = match vertex_count {
+    let vertex_count = match given {
         Some(n) => n,
         None => match edges.iter().flatten().max() {
-            Some(&max) => max + 1,
+            Some(&max) => u64::from(max) + 1,
             None => return Err(EdgeListErrorKind::Empty),
         },
     };
+    if vertex_count > 2 * edges.len() as u64 + ISOLATED_MARGIN || vertex_count > u64::from(u32::MAX)
+    {
+        return Err(EdgeListErrorKind::TooManyVertices {
+            vertex_count,
+            edges: edges.len(),
+            what,
+        });
+    }
+    let vertex_count = vertex_count as u32;
     EdgeWeightedGraph::from_edges(vertex_count, edges, weights).map_err(|e| {
         EdgeListErrorKind::Malformed {
             line: 0,
@@ -154,6 +212,36 @@ mod tests {
         assert_eq!(g.edges, vec![[0, 1], [1, 2], [0, 1]]);
         assert_eq!(g.weights, vec![0.5, -3.0, 2000.0]);
         assert_eq!(parse_edge_list(b"", Some(4)).unwrap().vertex_count, 4);
+    }
+
+    #[test]
+    fn the_header_count_keeps_isolated_vertices_and_counts_are_bounded() {
+        let g = parse_edge_list(b"# u\tv\tw (4 vertices)\n0 1 0.5\n", None).unwrap();
+        assert_eq!(g.vertex_count, 4);
+        assert_eq!(
+            parse_edge_list(b"# (4 vertices)\n0 1 1\n", Some(2))
+                .unwrap()
+                .vertex_count,
+            2,
+            "--vertices wins over the header"
+        );
+        assert!(matches!(
+            parse_edge_list(b"0 4000000000 1\n", None),
+            Err(EdgeListErrorKind::TooManyVertices { edges: 1, .. })
+        ));
+        assert!(matches!(
+            parse_edge_list(b"", Some(3_000_000_000)),
+            Err(EdgeListErrorKind::TooManyVertices { edges: 0, .. })
+        ));
+        let huge = parse_edge_list(b"0 4294967296 1\n", None).unwrap_err();
+        assert_eq!(
+            huge,
+            EdgeListErrorKind::VertexIdTooLarge {
+                line: 1,
+                vertex: 4_294_967_296
+            }
+        );
+        assert!(!huge.to_string().contains("count"), "{huge}");
     }
 
     #[test]

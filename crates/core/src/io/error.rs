@@ -79,9 +79,9 @@ pub enum FormatError {
         at: Location,
     },
     /// A face refers to a vertex that does not exist (negative, zero in OBJ, or too large).
-    #[error("face {face}{}: vertex index {index} out of range (the file has {vertex_count} vertices)", at.map(|a| format!(" ({a})")).unwrap_or_default())]
+    #[error("face {}{}: vertex index {index} out of range (the file has {vertex_count} vertices)", face + 1, at.map(|a| format!(" ({a})")).unwrap_or_default())]
     IndexOutOfRange {
-        /// Face (polygon) number in the file.
+        /// Face (polygon) number in the file, 0-based (messages count from 1).
         face: usize,
         /// The index as written in the file.
         index: i64,
@@ -91,7 +91,7 @@ pub enum FormatError {
         at: Option<Location>,
     },
     /// A face with fewer than three vertices.
-    #[error("face {face} ({at}): {count} vertices, a face needs at least 3")]
+    #[error("face {} ({at}): {count} vertices, a face needs at least 3", face + 1)]
     TooFewVertices {
         /// Face (polygon) number.
         face: usize,
@@ -134,6 +134,14 @@ pub enum FormatError {
     /// More vertices than 32-bit indices can address.
     #[error("{0} vertices: more than 32-bit indices can address")]
     TooManyVertices(u64),
+    /// The reader found neither vertices nor faces: not a mesh of this format.
+    #[error("no vertices and no faces in this {format} file: {found}")]
+    NoMesh {
+        /// The format it was read as.
+        format: &'static str,
+        /// What the file holds instead, in words.
+        found: String,
+    },
 }
 
 impl FormatError {

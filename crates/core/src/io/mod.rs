@@ -14,6 +14,7 @@ pub mod edge_list;
 mod error;
 mod obj;
 mod off;
+pub mod outputs;
 pub mod palette;
 mod ply;
 mod seg;
@@ -21,7 +22,7 @@ mod stl;
 mod text;
 
 use std::fs::{self, File};
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -29,7 +30,8 @@ use serde::Serialize;
 
 pub use edge_list::{EdgeListError, EdgeListErrorKind, parse_edge_list, read_edge_list};
 pub use error::{FormatError, FormatResult, Location, MeshIoError};
-pub use seg::{parse_seg, read_seg, write_seg};
+pub use outputs::{OutputError, Outputs, remove_stale_temporaries};
+pub use seg::{parse_seg, read_seg, write_seg, write_seg_to};
 
 use crate::Mesh;
 
@@ -58,6 +60,28 @@ impl MeshFormat {
             "off" => Some(Self::Off),
             "stl" => Some(Self::Stl),
             _ => None,
+        }
+    }
+
+    /// The format a file's signature names, when it has one: the PLY magic line, an OFF
+    /// header keyword, a binary STL whose size matches its triangle count, or an ASCII STL's
+    /// `solid … facet`. OBJ has no signature.
+    #[must_use]
+    pub fn signature(bytes: &[u8]) -> Option<Self> {
+        let head = &bytes[..bytes.len().min(1024)];
+        let trimmed = head.trim_ascii_start();
+        if head.starts_with(b"ply\n") || head.starts_with(b"ply\r") {
+            Some(Self::Ply)
+        } else if stl::looks_like_binary(bytes)
+            || (trimmed.starts_with(b"solid")
+                && head.windows(5).any(|w| w == b"facet")
+                && !head.contains(&0))
+        {
+            Some(Self::Stl)
+        } else if off::looks_like_off(trimmed) {
+            Some(Self::Off)
+        } else {
+            None
         }
     }
 
@@ -211,7 +235,25 @@ pub fn parse_mesh_file(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, MeshIoEr
             })?;
         return parse_mesh(&inner, format).map_err(|e| e.at_path(path));
     }
-    let format = MeshFormat::from_extension(path)
+    let by_extension = MeshFormat::from_extension(path);
+    // Content over extension: a PLY renamed `.obj` is read as the PLY it is, with a warning.
+    let misnamed = by_extension
+        .zip(MeshFormat::signature(bytes))
+        .filter(|(named, found)| named != found);
+    if let Some((named, found)) = misnamed {
+        let mut loaded = parse_mesh(bytes, found).map_err(|e| e.at_path(path))?;
+        loaded.warnings.insert(
+            0,
+            format!(
+                "the content is {} although the extension says {}: read as {}",
+                found.name().to_uppercase(),
+                named.name().to_uppercase(),
+                found.name().to_uppercase()
+            ),
+        );
+        return Ok(loaded);
+    }
+    let format = by_extension
         .or_else(|| MeshFormat::sniff(bytes))
         .ok_or_else(|| {
             let reason = if bytes.is_empty() {
@@ -238,8 +280,39 @@ pub fn parse_mesh(bytes: &[u8], format: MeshFormat) -> FormatResult<LoadedMesh> 
         MeshFormat::Off => off::parse(bytes),
         MeshFormat::Stl => stl::parse(bytes),
     }?;
+    if loaded.mesh.positions.is_empty() && loaded.mesh.faces.is_empty() {
+        return Err(FormatError::NoMesh {
+            format: format.name(),
+            found: describe_content(bytes),
+        });
+    }
     debug_assert!(loaded.mesh.validate().is_ok());
     Ok(loaded)
+}
+
+/// What a file that is not a mesh holds, in words: binary data, or text and its first line.
+fn describe_content(bytes: &[u8]) -> String {
+    let head = &bytes[..bytes.len().min(1024)];
+    let is_text = !head.contains(&0)
+        && match std::str::from_utf8(head) {
+            Ok(_) => true,
+            // A multi-byte character cut at the end of the sample is still text.
+            Err(e) => e.error_len().is_none(),
+        };
+    if !is_text {
+        return format!("{} bytes of binary data", bytes.len());
+    }
+    let first = String::from_utf8_lossy(head)
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty())
+        .map(|l| l.chars().take(48).collect::<String>())
+        .unwrap_or_default();
+    if first.is_empty() {
+        "only blank lines".to_string()
+    } else {
+        format!("text starting with {first:?}")
+    }
 }
 
 /// PLY only: parse with the general `ply-rs-bw` reader instead of the binary fast path
@@ -264,10 +337,41 @@ pub struct WriteOptions<'a> {
     pub ascii: bool,
 }
 
+/// The files a mesh output at `path` writes: the mesh, and for a labelled OBJ its `.mtl`.
+#[must_use]
+pub fn mesh_output_paths(path: &Path, labelled: bool) -> Vec<PathBuf> {
+    let mut paths = vec![path.to_path_buf()];
+    if labelled && MeshFormat::from_extension(path) == Some(MeshFormat::Obj) {
+        paths.push(path.with_extension("mtl"));
+    }
+    paths
+}
+
 /// Writes a mesh in the format its extension names, atomically.
 ///
 /// OBJ with labels also writes a `.mtl` beside it (same stem).
 pub fn write_mesh(path: &Path, mesh: &Mesh, options: &WriteOptions<'_>) -> Result<(), MeshIoError> {
+    let mut outputs = Outputs::new(&[]);
+    for p in mesh_output_paths(path, options.face_labels.is_some()) {
+        outputs
+            .claim(&p, false)
+            .map_err(|e| FormatError::Io(e.to_string()).at_path(&p))?;
+    }
+    write_mesh_to(&mut outputs, path, mesh, options)?;
+    outputs
+        .commit()
+        .map(drop)
+        .map_err(|e| FormatError::Io(e.to_string()).at_path(path))
+}
+
+/// [`write_mesh`] into a command's outputs, where `path` (and the `.mtl` of a labelled OBJ:
+/// [`mesh_output_paths`]) were claimed.
+pub fn write_mesh_to(
+    outputs: &mut Outputs,
+    path: &Path,
+    mesh: &Mesh,
+    options: &WriteOptions<'_>,
+) -> Result<(), MeshIoError> {
     let format = MeshFormat::from_extension(path).ok_or_else(|| {
         FormatError::UnknownFormat(format!("cannot write extension {:?}", extension_of(path)))
             .at_path(path)
@@ -282,28 +386,35 @@ pub fn write_mesh(path: &Path, mesh: &Mesh, options: &WriteOptions<'_>) -> Resul
         ))
         .at_path(path));
     }
-    let result = match format {
-        MeshFormat::Ply => write_atomically(path, |w| ply::write(w, mesh, options)),
-        MeshFormat::Off => write_atomically(path, |w| off::write(w, mesh, options.face_labels)),
-        MeshFormat::Stl => write_atomically(path, |w| stl::write(w, mesh)),
+    let failed = |e: OutputError| FormatError::Io(e.to_string()).at_path(path);
+    match format {
+        MeshFormat::Ply => outputs.write(path, |mut w| ply::write(&mut w, mesh, options)),
+        MeshFormat::Off => {
+            outputs.write(path, |mut w| off::write(&mut w, mesh, options.face_labels))
+        }
+        MeshFormat::Stl => {
+            stl::check_range(mesh).map_err(|e| e.at_path(path))?;
+            outputs.write(path, |mut w| stl::write(&mut w, mesh))
+        }
         MeshFormat::Obj => {
             let mtl = options
                 .face_labels
                 .map(|labels| (path.with_extension("mtl"), labels));
             if let Some((mtl_path, labels)) = &mtl {
-                write_atomically(mtl_path, |w| obj::write_mtl(w, labels))
-                    .map_err(|e| FormatError::from(e).at_path(mtl_path))?;
+                outputs
+                    .write(mtl_path, |mut w| obj::write_mtl(&mut w, labels))
+                    .map_err(failed)?;
             }
             let mtl_name = mtl
                 .as_ref()
                 .and_then(|(p, _)| p.file_name())
                 .map(|n| n.to_string_lossy().into_owned());
-            write_atomically(path, |w| {
-                obj::write(w, mesh, options.face_labels, mtl_name.as_deref())
+            outputs.write(path, |mut w| {
+                obj::write(&mut w, mesh, options.face_labels, mtl_name.as_deref())
             })
         }
-    };
-    result.map_err(|e| FormatError::from(e).at_path(path))
+    }
+    .map_err(failed)
 }
 
 /// Whether an atomic write waits for the data to reach the disk before the rename.
@@ -352,16 +463,16 @@ fn with_temporary(
     result
 }
 
-/// Writes a file through a temporary sibling and a rename, so readers see either the old file
-/// or the complete new one, never a partial write.
+/// Writes one file as a command's only output ([`Outputs`]): through a temporary sibling and a
+/// rename (a symbolic link's target is replaced, a device or FIFO written in place), so readers
+/// see either the old file or the complete new one.
 pub fn write_atomically(
     path: &Path,
-    write: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> std::io::Result<()> {
-    with_temporary(path, |temp| {
-        let mut writer = BufWriter::with_capacity(1 << 20, File::create(temp)?);
-        write(&mut writer)?;
-        writer.flush()?;
-        writer.get_ref().sync_data()
-    })
+    let mut outputs = Outputs::new(&[]);
+    let failed = |e: OutputError| std::io::Error::other(e.to_string());
+    outputs.claim(path, false).map_err(failed)?;
+    outputs.write(path, write).map_err(failed)?;
+    outputs.commit().map(drop).map_err(failed)
 }

@@ -44,7 +44,29 @@ pub(super) fn parse(bytes: &[u8]) -> FormatResult<LoadedMesh> {
     if let Some((number, line)) = pending {
         parse_line(strip_comment(&line), number, &mut builder, &mut polygon)?;
     }
-    builder.finish(MeshFormat::Obj, Encoding::Ascii)
+    match builder.finish(MeshFormat::Obj, Encoding::Ascii) {
+        // A forward reference past the last vertex: name it as written, with its line.
+        Err(FormatError::IndexOutOfRange {
+            face,
+            index,
+            vertex_count,
+            at: None,
+        }) => Err(FormatError::IndexOutOfRange {
+            face,
+            index: index + 1,
+            vertex_count,
+            at: line_of_polygon(bytes, face).map(Location::Line),
+        }),
+        result => result,
+    }
+}
+
+/// The line of the `face`-th (0-based) `f` statement.
+fn line_of_polygon(bytes: &[u8], face: usize) -> Option<usize> {
+    lines(bytes)
+        .filter(|(_, line)| tokens(strip_comment(line)).next() == Some(b"f"))
+        .nth(face)
+        .map(|(number, _)| number)
 }
 
 fn parse_line(

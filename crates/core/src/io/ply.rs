@@ -610,6 +610,47 @@ fn list_values(p: &Property) -> Option<Vec<i64>> {
     })
 }
 
+/// ply-rs-bw's error in the file's terms: the line, its text and the element the header says
+/// it is (without the parser's grammar), else its message on one line.
+fn parser_error(header: &Header, message: &str) -> FormatError {
+    let line = message.split_once("Line ").and_then(|(_, rest)| {
+        let digits: String = rest.chars().take_while(char::is_ascii_digit).collect();
+        digits.parse::<usize>().ok()
+    });
+    let text = message.split_once("String: '").map(|(_, rest)| {
+        let end = rest
+            .find(" Error:")
+            .or_else(|| rest.find('\''))
+            .unwrap_or(rest.len());
+        rest[..end].trim().chars().take(60).collect::<String>()
+    });
+    match (line, text) {
+        (Some(line), Some(text)) => {
+            let mut first = header.line_count + 1;
+            let mut element = None;
+            for e in &header.elements {
+                if (first as u64..first as u64 + e.count).contains(&(line as u64)) {
+                    element = Some(e);
+                    break;
+                }
+                first += e.count as usize;
+            }
+            let expected = element.map_or_else(
+                || "a line of the body".to_owned(),
+                |e| {
+                    let names: Vec<&str> = e.properties.iter().map(|p| p.name.as_str()).collect();
+                    format!("a `{}` element ({})", e.name, names.join(" "))
+                },
+            );
+            syntax(
+                line,
+                format!("`{text}` is not {expected}: expected one number per property"),
+            )
+        }
+        _ => FormatError::Parser(one_line(message)),
+    }
+}
+
 /// ply-rs-bw's messages nest the failing line over several lines; an error is one line here.
 fn one_line(message: &str) -> String {
     let mut parts: Vec<&str> = Vec::new();
@@ -637,7 +678,7 @@ fn parse_with_ply_rs_bw(bytes: &[u8], header: &Header) -> FormatResult<LoadedMes
     vertex_element(header)?;
     let ply = Parser::<DefaultElement>::new()
         .read_ply(&mut &bytes[..])
-        .map_err(|e| FormatError::Parser(one_line(&e.to_string())))?;
+        .map_err(|e| parser_error(header, &e.to_string()))?;
     let vertices = ply.payload.get("vertex").map_or(&[][..], Vec::as_slice);
     let faces = ply.payload.get("face").map_or(&[][..], Vec::as_slice);
     let strips = ply.payload.get("tristrips").map_or(&[][..], Vec::as_slice);

@@ -1,11 +1,10 @@
 //! The Princeton Segmentation Benchmark's `.seg`: one segment id per face per line, in the face
 //! order of the mesh, no header.
 
-use std::io::Write;
 use std::path::Path;
 
-use super::text::{lines, parse_count, strip_comment, tokens};
-use super::{FormatError, FormatResult, Location, MeshIoError, write_atomically};
+use super::text::{lines, parse_i64, strip_comment, tokens};
+use super::{FormatError, FormatResult, Location, MeshIoError};
 
 /// Parses `.seg` text into one label per line (blank lines are skipped).
 pub fn parse_seg(bytes: &[u8]) -> FormatResult<Vec<u32>> {
@@ -19,7 +18,13 @@ pub fn parse_seg(bytes: &[u8]) -> FormatResult<Vec<u32>> {
                 message: "expected one label per line".into(),
             });
         }
-        let value = parse_count(token, n)?;
+        let value = parse_i64(token, n)?;
+        if value < 0 {
+            return Err(FormatError::Syntax {
+                at: Location::Line(n),
+                message: format!("label {value} is negative (labels are 0 or more)"),
+            });
+        }
         let label = u32::try_from(value)
             .ok()
             .filter(|&l| l != u32::MAX)
@@ -52,11 +57,27 @@ pub fn read_seg(path: &Path, face_count: Option<usize>) -> Result<Vec<u32>, Mesh
 
 /// Writes one label per line, atomically.
 pub fn write_seg(path: &Path, labels: &[u32]) -> Result<(), MeshIoError> {
-    write_atomically(path, |w| {
-        for label in labels {
-            writeln!(w, "{label}")?;
-        }
-        Ok(())
-    })
-    .map_err(|e| FormatError::from(e).at_path(path))
+    let mut outputs = super::Outputs::new(&[]);
+    let failed = |e: super::OutputError| FormatError::Io(e.to_string()).at_path(path);
+    outputs.claim(path, false).map_err(failed)?;
+    write_seg_to(&mut outputs, path, labels)?;
+    outputs.commit().map(drop).map_err(failed)
+}
+
+/// [`write_seg`] into a command's outputs, where `path` was claimed (`-`: standard output).
+pub fn write_seg_to(
+    outputs: &mut super::Outputs,
+    path: &Path,
+    labels: &[u32],
+) -> Result<(), MeshIoError> {
+    outputs
+        .write(path, |w| {
+            let mut text = String::with_capacity(labels.len() * 4);
+            for label in labels {
+                text.push_str(&label.to_string());
+                text.push('\n');
+            }
+            w.write_all(text.as_bytes())
+        })
+        .map_err(|e| FormatError::Io(e.to_string()).at_path(path))
 }

@@ -168,6 +168,22 @@ fn parse_ascii(bytes: &[u8]) -> FormatResult<LoadedMesh> {
     welder.finish(Encoding::Ascii)
 }
 
+/// Refuses a mesh with a coordinate that a 32-bit float (all STL stores) cannot hold.
+pub(super) fn check_range(mesh: &Mesh) -> FormatResult<()> {
+    for (v, p) in mesh.positions.iter().enumerate() {
+        if let Some(&x) = p
+            .iter()
+            .find(|x| x.is_nan() || x.abs() > f64::from(f32::MAX))
+        {
+            return Err(FormatError::Unsupported(format!(
+                "vertex {}: coordinate {x:e} does not fit the 32-bit floats STL stores (write .ply, .obj or .off)",
+                v + 1
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Writes binary STL with per-face unit normals (positions rounded to `f32`, as STL requires).
 pub(super) fn write(w: &mut impl Write, mesh: &Mesh) -> std::io::Result<()> {
     let mut header = [b' '; HEADER_BYTES];

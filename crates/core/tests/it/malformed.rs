@@ -50,7 +50,7 @@ const CASES: &[Case] = &[
     }),
     (
         "ply_nan.ply",
-        |e| matches!(e, FormatError::Parser(m) if m.contains("Line 12")),
+        |e| matches!(e, FormatError::Syntax { at: io::Location::Line(12), message } if message.contains("`vertex` element")),
     ),
     ("ply_inf_binary.ply", |e| {
         matches!(e, FormatError::NonFiniteCoordinate { vertex: 3, .. })
@@ -63,7 +63,7 @@ const CASES: &[Case] = &[
     }),
     (
         "ply_bad_number.ply",
-        |e| matches!(e, FormatError::Parser(m) if m.contains("Line 12")),
+        |e| matches!(e, FormatError::Syntax { at: io::Location::Line(12), message } if message.contains("`vertex` element")),
     ),
     ("ply_negative_list_length.ply", |e| {
         matches!(e, FormatError::Syntax { .. })
@@ -92,8 +92,16 @@ const CASES: &[Case] = &[
     ("off_binary.off", |e| {
         matches!(e, FormatError::Unsupported(_))
     }),
+    // A forward reference: the index as written (1-based) and its line.
     ("obj_index_out_of_range.obj", |e| {
-        matches!(e, FormatError::IndexOutOfRange { index: 3, .. })
+        matches!(
+            e,
+            FormatError::IndexOutOfRange {
+                index: 4,
+                at: Some(io::Location::Line(4)),
+                ..
+            }
+        )
     }),
     ("obj_zero_index.obj", |e| {
         matches!(e, FormatError::IndexOutOfRange { index: 0, .. })

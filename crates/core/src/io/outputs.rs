@@ -1,0 +1,445 @@
+//! The outputs of one command, checked before any work and put in place together.
+//!
+//! [`Outputs::claim`] checks a path when the command starts: not one of its inputs, not
+//! another of its outputs, in a folder that exists and can be written. [`Outputs::write`]
+//! writes to a temporary sibling of the final file (of a symbolic link's target: the link
+//! stays). [`Outputs::commit`] renames every temporary into place once all were written; a
+//! command that fails before that leaves every earlier file as it was (dropping the set removes
+//! the temporaries). An existing device or FIFO (`/dev/null`, a named pipe) is written in place
+//! at the commit instead, and `-` stands for standard output where the caller allows it: its
+//! bytes are returned by the commit for the caller to print.
+
+use std::fs::{self, File, OpenOptions};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Why an output cannot be written.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum OutputError {
+    /// The output is one of the command's inputs.
+    #[error("{}: is also an input of this command; choose another output", .0.display())]
+    IsInput(PathBuf),
+    /// Two outputs of one command on the same file.
+    #[error("{}: given for two outputs of this command", .0.display())]
+    Duplicate(PathBuf),
+    /// `-` where only a file will do.
+    #[error("-: standard output is only for text outputs (.seg, JSON)")]
+    NoStdout,
+    /// The folder does not exist.
+    #[error("{}: folder {} does not exist", .0.display(), .1.display())]
+    NoFolder(PathBuf, PathBuf),
+    /// The path is a folder.
+    #[error("{}: is a folder", .0.display())]
+    IsFolder(PathBuf),
+    /// The operating system refused.
+    #[error("{}: cannot write: {}", .0.display(), .1)]
+    Io(PathBuf, String),
+    /// Written to a path that was not claimed (a bug in the caller).
+    #[error("{}: not claimed as an output", .0.display())]
+    NotClaimed(PathBuf),
+}
+
+#[derive(Debug)]
+enum Target {
+    /// A regular file (new or replaced) at this resolved path.
+    File(PathBuf),
+    /// An existing device, FIFO or socket: written in place at the commit.
+    Special(PathBuf),
+    /// Standard output.
+    Stdout,
+}
+
+#[derive(Debug)]
+struct Claim {
+    /// As the user gave it (for messages and lookups).
+    given: PathBuf,
+    target: Target,
+    temp: Option<PathBuf>,
+    bytes: Option<Vec<u8>>,
+}
+
+/// The outputs of one command.
+#[derive(Debug, Default)]
+pub struct Outputs {
+    inputs: Vec<PathBuf>,
+    claims: Vec<Claim>,
+}
+
+fn temporary_sibling(path: &Path) -> PathBuf {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let name = path
+        .file_name()
+        .map_or_else(|| "out".into(), |n| n.to_string_lossy());
+    path.with_file_name(format!(
+        ".{name}.tmp-{}-{}",
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    ))
+}
+
+/// The file a write to `path` lands in: a symbolic link's target (relative to the link's
+/// folder), else `path` itself, made absolute.
+fn resolve(path: &Path) -> PathBuf {
+    let mut current = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    for _ in 0..32 {
+        match fs::read_link(&current) {
+            Ok(target) => {
+                current = match current.parent() {
+                    Some(folder) if target.is_relative() => folder.join(target),
+                    _ => target,
+                };
+            }
+            Err(_) => break,
+        }
+    }
+    current
+}
+
+/// The same file, compared by resolved path (and by identity when both exist).
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (fs::canonicalize(a), fs::canonicalize(b)) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+impl Outputs {
+    /// Outputs of a command that reads `inputs`.
+    #[must_use]
+    pub fn new(inputs: &[&Path]) -> Self {
+        Self {
+            inputs: inputs.iter().map(|p| resolve(p)).collect(),
+            claims: Vec::new(),
+        }
+    }
+
+    /// Checks `path` as an output and reserves it (`-`: standard output, when
+    /// `allow_stdout`).
+    pub fn claim(&mut self, path: &Path, allow_stdout: bool) -> Result<(), OutputError> {
+        if path == Path::new("-") {
+            if !allow_stdout {
+                return Err(OutputError::NoStdout);
+            }
+            if self
+                .claims
+                .iter()
+                .any(|c| matches!(c.target, Target::Stdout))
+            {
+                return Err(OutputError::Duplicate(path.to_path_buf()));
+            }
+            self.claims.push(Claim {
+                given: path.to_path_buf(),
+                target: Target::Stdout,
+                temp: None,
+                bytes: None,
+            });
+            return Ok(());
+        }
+        let resolved = resolve(path);
+        if self.inputs.iter().any(|i| same_file(i, &resolved)) {
+            return Err(OutputError::IsInput(path.to_path_buf()));
+        }
+        let taken = self.claims.iter().any(|c| match &c.target {
+            Target::File(p) | Target::Special(p) => same_file(p, &resolved),
+            Target::Stdout => false,
+        });
+        if taken {
+            return Err(OutputError::Duplicate(path.to_path_buf()));
+        }
+        let io = |e: std::io::Error| OutputError::Io(path.to_path_buf(), e.to_string());
+        let target = match fs::metadata(&resolved) {
+            Ok(m) if m.is_dir() => return Err(OutputError::IsFolder(path.to_path_buf())),
+            Ok(m) if !m.is_file() => {
+                // A device or FIFO, written in place at the commit (not opened now: a FIFO
+                // without a reader would block).
+                if m.permissions().readonly() {
+                    return Err(OutputError::Io(path.to_path_buf(), "read-only".into()));
+                }
+                Target::Special(resolved)
+            }
+            _ => {
+                let folder = resolved
+                    .parent()
+                    .filter(|p| !p.as_os_str().is_empty())
+                    .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+                if !folder.is_dir() {
+                    let shown = path
+                        .parent()
+                        .filter(|p| !p.as_os_str().is_empty())
+                        .map_or_else(|| folder.clone(), Path::to_path_buf);
+                    return Err(OutputError::NoFolder(path.to_path_buf(), shown));
+                }
+                // The folder must take a new file: try one.
+                let probe = temporary_sibling(&resolved);
+                File::create(&probe).map_err(io)?;
+                let _removed = fs::remove_file(&probe);
+                Target::File(resolved)
+            }
+        };
+        self.claims.push(Claim {
+            given: path.to_path_buf(),
+            target,
+            temp: None,
+            bytes: None,
+        });
+        Ok(())
+    }
+
+    /// True when `path` was claimed.
+    #[must_use]
+    pub fn is_claimed(&self, path: &Path) -> bool {
+        self.claims.iter().any(|c| c.given == path)
+    }
+
+    /// Writes the claimed output `path` (to its temporary, or to memory for standard output and
+    /// special files).
+    pub fn write(
+        &mut self,
+        path: &Path,
+        write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    ) -> Result<(), OutputError> {
+        let claim = self
+            .claims
+            .iter_mut()
+            .find(|c| c.given == path)
+            .ok_or_else(|| OutputError::NotClaimed(path.to_path_buf()))?;
+        let io = |e: std::io::Error| OutputError::Io(path.to_path_buf(), e.to_string());
+        match &claim.target {
+            Target::File(final_path) => {
+                let temp = claim
+                    .temp
+                    .take()
+                    .unwrap_or_else(|| temporary_sibling(final_path));
+                let result = (|| {
+                    let mut writer = BufWriter::with_capacity(1 << 20, File::create(&temp)?);
+                    write(&mut writer)?;
+                    writer.flush()?;
+                    writer.get_ref().sync_data()
+                })();
+                if let Err(e) = result {
+                    let _removed = fs::remove_file(&temp);
+                    return Err(io(e));
+                }
+                claim.temp = Some(temp);
+            }
+            Target::Special(_) | Target::Stdout => {
+                let mut bytes = Vec::new();
+                write(&mut bytes).map_err(io)?;
+                claim.bytes = Some(bytes);
+            }
+        }
+        Ok(())
+    }
+
+    /// Puts every written output in place; returns what goes to standard output (empty when
+    /// nothing does). Claimed outputs that were never written are left alone.
+    pub fn commit(mut self) -> Result<Vec<u8>, OutputError> {
+        let mut stdout = Vec::new();
+        // Devices and FIFOs first: a write to them can fail (a full device) and cannot be
+        // undone, while the renames after them practically cannot fail.
+        self.claims
+            .sort_by_key(|c| !matches!(c.target, Target::Special(_)));
+        for claim in &mut self.claims {
+            let io = |e: std::io::Error| OutputError::Io(claim.given.clone(), e.to_string());
+            match &claim.target {
+                Target::File(final_path) => {
+                    if let Some(temp) = claim.temp.take() {
+                        fs::rename(&temp, final_path).map_err(|e| {
+                            let _removed = fs::remove_file(&temp);
+                            io(e)
+                        })?;
+                    }
+                }
+                Target::Special(path) => {
+                    if let Some(bytes) = claim.bytes.take() {
+                        let mut file = OpenOptions::new().write(true).open(path).map_err(io)?;
+                        file.write_all(&bytes)
+                            .and_then(|()| file.flush())
+                            .map_err(io)?;
+                    }
+                }
+                Target::Stdout => stdout.extend(claim.bytes.take().unwrap_or_default()),
+            }
+        }
+        Ok(stdout)
+    }
+}
+
+impl Drop for Outputs {
+    fn drop(&mut self) {
+        for claim in &self.claims {
+            if let Some(temp) = &claim.temp {
+                let _removed = fs::remove_file(temp);
+            }
+        }
+    }
+}
+
+/// Removes this program's temporaries (`.NAME.tmp-PID-N`) left in `folder` by a process that
+/// no longer runs (on systems without `/proc`, those older than a day); returns how many.
+#[allow(clippy::must_use_candidate)] // best effort: callers need not look
+pub fn remove_stale_temporaries(folder: &Path) -> usize {
+    let Ok(entries) = fs::read_dir(folder) else {
+        return 0;
+    };
+    let proc_known = Path::new("/proc/self").exists();
+    let mut removed = 0;
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(name) = name.to_str() else { continue };
+        let Some(pid) = stale_pid(name) else { continue };
+        let running = if proc_known {
+            Path::new("/proc").join(pid.to_string()).exists()
+        } else {
+            entry
+                .metadata()
+                .and_then(|m| m.modified())
+                .ok()
+                .and_then(|t| t.elapsed().ok())
+                .is_none_or(|age| age.as_secs() < 86_400)
+        };
+        if pid != std::process::id() && !running && fs::remove_file(entry.path()).is_ok() {
+            removed += 1;
+        }
+    }
+    removed
+}
+
+/// The process id in a temporary's name `.NAME.tmp-PID-N`.
+fn stale_pid(name: &str) -> Option<u32> {
+    let rest = name.strip_prefix('.')?;
+    let at = rest.rfind(".tmp-")?;
+    let mut parts = rest[at + 5..].split('-');
+    let pid = parts.next()?.parse().ok()?;
+    parts.next()?.parse::<u64>().ok()?;
+    parts.next().is_none().then_some(pid)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn outputs_appear_together_and_failures_leave_files_alone() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("a.txt"), dir.path().join("b.txt"));
+        fs::write(&a, "old a").unwrap();
+        let mut out = Outputs::new(&[]);
+        out.claim(&a, false).unwrap();
+        out.claim(&b, false).unwrap();
+        out.write(&a, |w| w.write_all(b"new a")).unwrap();
+        assert_eq!(fs::read_to_string(&a).unwrap(), "old a");
+        drop(out); // a failure before the commit
+        assert_eq!(fs::read_to_string(&a).unwrap(), "old a");
+        assert!(!b.exists());
+        assert_eq!(
+            fs::read_dir(dir.path()).unwrap().count(),
+            1,
+            "no temporaries left"
+        );
+
+        let mut out = Outputs::new(&[]);
+        out.claim(&a, false).unwrap();
+        out.claim(&b, false).unwrap();
+        out.write(&a, |w| w.write_all(b"new a")).unwrap();
+        out.write(&b, |w| w.write_all(b"new b")).unwrap();
+        assert!(out.commit().unwrap().is_empty());
+        assert_eq!(fs::read_to_string(&a).unwrap(), "new a");
+        assert_eq!(fs::read_to_string(&b).unwrap(), "new b");
+    }
+
+    #[test]
+    fn claims_refuse_inputs_duplicates_and_missing_folders() {
+        let dir = tempfile::tempdir().unwrap();
+        let input = dir.path().join("in.off");
+        fs::write(&input, "OFF").unwrap();
+        let mut out = Outputs::new(&[&input]);
+        assert!(matches!(
+            out.claim(&input, false),
+            Err(OutputError::IsInput(_))
+        ));
+        let dotted = dir.path().join(".").join("in.off");
+        assert!(matches!(
+            out.claim(&dotted, false),
+            Err(OutputError::IsInput(_))
+        ));
+        let x = dir.path().join("x.seg");
+        out.claim(&x, false).unwrap();
+        assert!(matches!(
+            out.claim(&x, false),
+            Err(OutputError::Duplicate(_))
+        ));
+        assert!(matches!(
+            out.claim(&dir.path().join("no/such/x.seg"), false),
+            Err(OutputError::NoFolder(..))
+        ));
+        assert!(matches!(
+            out.claim(dir.path(), false),
+            Err(OutputError::IsFolder(_))
+        ));
+        assert_eq!(out.claim(Path::new("-"), false), Err(OutputError::NoStdout));
+        out.claim(Path::new("-"), true).unwrap();
+        out.write(Path::new("-"), |w| w.write_all(b"labels"))
+            .unwrap();
+        assert_eq!(out.commit().unwrap(), b"labels");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_link_keeps_pointing_at_its_replaced_target_and_devices_are_written_in_place() {
+        use std::os::unix::fs::FileTypeExt;
+
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("target.seg");
+        let link = dir.path().join("link.seg");
+        fs::write(&target, "old").unwrap();
+        std::os::unix::fs::symlink("target.seg", &link).unwrap();
+        let mut out = Outputs::new(&[]);
+        out.claim(&link, false).unwrap();
+        out.claim(Path::new("/dev/null"), false).unwrap();
+        out.write(&link, |w| w.write_all(b"new")).unwrap();
+        out.write(Path::new("/dev/null"), |w| w.write_all(b"gone"))
+            .unwrap();
+        out.commit().unwrap();
+        assert!(
+            fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(fs::read_to_string(&target).unwrap(), "new");
+        assert!(
+            fs::metadata("/dev/null")
+                .unwrap()
+                .file_type()
+                .is_char_device()
+        );
+        // A device that refuses the bytes fails the commit.
+        if Path::new("/dev/full").exists() {
+            let mut out = Outputs::new(&[]);
+            out.claim(Path::new("/dev/full"), false).unwrap();
+            out.write(Path::new("/dev/full"), |w| w.write_all(b"x"))
+                .unwrap();
+            assert!(matches!(out.commit(), Err(OutputError::Io(..))));
+        }
+    }
+
+    #[test]
+    fn stale_temporaries_of_finished_processes_are_removed() {
+        assert_eq!(stale_pid(".a.art.tmp-123-4"), Some(123));
+        assert_eq!(stale_pid(".a.tmp-x-4"), None);
+        assert_eq!(stale_pid("a.art"), None);
+        let dir = tempfile::tempdir().unwrap();
+        // Process ids wrap far below this: no such process runs.
+        let stale = dir.path().join(".m.seg.art.tmp-4000000000-7");
+        fs::write(&stale, "partial").unwrap();
+        let mine = dir
+            .path()
+            .join(format!(".n.art.tmp-{}-1", std::process::id()));
+        fs::write(&mine, "in progress").unwrap();
+        fs::write(dir.path().join("keep.art"), "kept").unwrap();
+        assert_eq!(remove_stale_temporaries(dir.path()), 1);
+        assert!(!stale.exists() && mine.exists());
+    }
+}
