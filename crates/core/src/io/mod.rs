@@ -351,17 +351,25 @@ pub fn mesh_output_paths(path: &Path, labelled: bool) -> Vec<PathBuf> {
 ///
 /// OBJ with labels also writes a `.mtl` beside it (same stem).
 pub fn write_mesh(path: &Path, mesh: &Mesh, options: &WriteOptions<'_>) -> Result<(), MeshIoError> {
+    write_alone(
+        &mesh_output_paths(path, options.face_labels.is_some()),
+        |outputs| write_mesh_to(outputs, path, mesh, options),
+    )
+}
+
+/// Claims `paths` as the only outputs, stages them with `write` and puts them in place.
+pub(crate) fn write_alone(
+    paths: &[PathBuf],
+    write: impl FnOnce(&mut Outputs) -> Result<(), MeshIoError>,
+) -> Result<(), MeshIoError> {
+    let failed = |p: &Path, e: OutputError| FormatError::Io(e.to_string()).at_path(p);
     let mut outputs = Outputs::new(&[]);
-    for p in mesh_output_paths(path, options.face_labels.is_some()) {
-        outputs
-            .claim(&p, false)
-            .map_err(|e| FormatError::Io(e.to_string()).at_path(&p))?;
+    for p in paths {
+        outputs.claim(p, false).map_err(|e| failed(p, e))?;
     }
-    write_mesh_to(&mut outputs, path, mesh, options)?;
-    outputs
-        .commit()
-        .map(drop)
-        .map_err(|e| FormatError::Io(e.to_string()).at_path(path))
+    write(&mut outputs)?;
+    let first = paths.first().map_or(Path::new(""), PathBuf::as_path);
+    outputs.commit().map(drop).map_err(|e| failed(first, e))
 }
 
 /// [`write_mesh`] into a command's outputs, where `path` (and the `.mtl` of a labelled OBJ:

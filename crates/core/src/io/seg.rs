@@ -57,11 +57,9 @@ pub fn read_seg(path: &Path, face_count: Option<usize>) -> Result<Vec<u32>, Mesh
 
 /// Writes one label per line, atomically.
 pub fn write_seg(path: &Path, labels: &[u32]) -> Result<(), MeshIoError> {
-    let mut outputs = super::Outputs::new(&[]);
-    let failed = |e: super::OutputError| FormatError::Io(e.to_string()).at_path(path);
-    outputs.claim(path, false).map_err(failed)?;
-    write_seg_to(&mut outputs, path, labels)?;
-    outputs.commit().map(drop).map_err(failed)
+    super::write_alone(&[path.to_path_buf()], |outputs| {
+        write_seg_to(outputs, path, labels)
+    })
 }
 
 /// [`write_seg`] into a command's outputs, where `path` was claimed (`-`: standard output).
