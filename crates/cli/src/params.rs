@@ -439,6 +439,65 @@ impl StageParams for GraphParams {
     }
 }
 
+checked_number! {
+    /// Rays per face of the shape diameter.
+    SdfRays(u32, wide i64) = 16;
+    |v| (1..=256).contains(&v), "an integer from 1 to 256"
+}
+
+checked_number! {
+    /// Opening angle of the shape diameter's cone, degrees.
+    SdfCone(f64, wide f64) = 120.0;
+    |v| v.is_finite() && v > 0.0 && v < 180.0, "a number of degrees above 0 and below 180"
+}
+
+checked_number! {
+    /// Faces that cast rays.
+    SdfSamples(u32, wide i64) = 2000;
+    |v| (0..=u32::MAX as i64).contains(&v), "0 (every face) or a positive integer below 2^32"
+}
+
+checked_number! {
+    /// Faces of the proxy large meshes are probed against.
+    SdfProxy(u32, wide i64) = 50_000;
+    |v| (0..=u32::MAX as i64).contains(&v), "0 (never a proxy) or a positive integer below 2^32"
+}
+
+/// Thickness stage (the Shape Diameter Function): computed only when a term uses it.
+#[derive(Clone, Debug, Default, PartialEq, clap::Args, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+#[allow(clippy::struct_field_names)] // keys are flat across stages: `sdf_rays`, not `rays`
+pub struct ThicknessParams {
+    /// Shape diameter: rays cast inwards from each face (1–256).
+    #[arg(long, value_name = "N", default_value_t)]
+    pub sdf_rays: SdfRays,
+    /// Shape diameter: full opening angle of the cone of rays, in degrees.
+    #[arg(long, value_name = "DEG", default_value_t)]
+    pub sdf_cone: SdfCone,
+    /// Shape diameter: at most this many faces cast rays, spread over the mesh (0: every
+    /// face).
+    #[arg(long, value_name = "N", default_value_t)]
+    pub sdf_samples: SdfSamples,
+    /// Shape diameter: a mesh with more faces is probed against a vertex-clustered proxy of
+    /// about this many faces, so the cost does not grow with the tessellation (0: never).
+    #[arg(long, value_name = "N", default_value_t)]
+    pub sdf_proxy: SdfProxy,
+}
+
+impl ThicknessParams {
+    /// The thickness crate's parameters.
+    pub fn stage(&self) -> morphoseg_thickness::ThicknessParams {
+        morphoseg_thickness::ThicknessParams {
+            rays: self.sdf_rays.get(),
+            cone_degrees: self.sdf_cone.get(),
+            samples: self.sdf_samples.get(),
+            proxy_faces: self.sdf_proxy.get(),
+        }
+    }
+}
+
+impl StageParams for ThicknessParams {}
+
 /// `--attribute` values.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -469,6 +528,18 @@ impl fmt::Display for AttributeName {
     }
 }
 
+checked_number! {
+    /// Weight of the thickness contrast between merging basins.
+    MergeThickness(f64, wide f64) = 2.0;
+    |v| v.is_finite() && (0.0..=100.0).contains(&v), "a number from 0 to 100"
+}
+
+/// The default of `--merge-thickness` where segmentations feed retrieval (`index build`,
+/// `retrieval-eval`): 0, the segmentation the retrieval weights were fitted on.
+pub fn retrieval_default(arg: clap::Arg) -> clap::Arg {
+    arg.default_value("0")
+}
+
 /// Component-tree stage.
 #[derive(Clone, Debug, Default, PartialEq, clap::Args, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -476,6 +547,12 @@ pub struct HierarchyParams {
     /// What ranks the minima.
     #[arg(long, value_enum, default_value_t)]
     pub attribute: AttributeName,
+    /// Thickness contrast: where two basins merge, the one that goes extinct counts
+    /// 1 + C·|Δ mean ln thickness| times more, so a thin part joining a thick one (a leg, a
+    /// handle, a fin) outranks a split of one part (0 turns it off, and the thickness stage
+    /// with it).
+    #[arg(long, value_name = "C", default_value_t)]
+    pub merge_thickness: MergeThickness,
 }
 
 impl StageParams for HierarchyParams {}
@@ -667,6 +744,8 @@ pub struct SegmentParams {
     #[command(flatten)]
     pub graph: GraphParams,
     #[command(flatten)]
+    pub thickness: ThicknessParams,
+    #[command(flatten)]
     pub hierarchy: HierarchyParams,
     #[command(flatten)]
     pub cut: CutParams,
@@ -713,10 +792,18 @@ impl SegmentParams {
         merge(serde_json::to_value(self.repair.effective()).unwrap_or_default());
         merge(serde_json::to_value(self.curvature.effective()).unwrap_or_default());
         merge(serde_json::to_value(self.graph.effective()).unwrap_or_default());
+        if self.needs_thickness() {
+            merge(serde_json::to_value(self.thickness.effective()).unwrap_or_default());
+        }
         merge(serde_json::to_value(self.hierarchy.effective()).unwrap_or_default());
         merge(serde_json::to_value(self.cut.effective()).unwrap_or_default());
         merge(serde_json::to_value(self.describe.effective()).unwrap_or_default());
         serde_json::Value::Object(all)
+    }
+
+    /// Whether a term reads the thickness stage (else it is never computed).
+    pub fn needs_thickness(&self) -> bool {
+        self.hierarchy.merge_thickness.get() != 0.0
     }
 
     /// Every stage's cross-option rules.
@@ -725,6 +812,7 @@ impl SegmentParams {
         self.repair.check()?;
         self.curvature.check()?;
         self.graph.check()?;
+        self.thickness.check()?;
         self.hierarchy.check()?;
         self.cut.check()?;
         self.describe.check()
@@ -742,6 +830,7 @@ impl SegmentParams {
             repair: take_stage(&mut remaining, &table_span)?,
             curvature: take_stage(&mut remaining, &table_span)?,
             graph: take_stage(&mut remaining, &table_span)?,
+            thickness: take_stage(&mut remaining, &table_span)?,
             hierarchy: take_stage(&mut remaining, &table_span)?,
             cut: take_stage(&mut remaining, &table_span)?,
             describe: take_stage(&mut remaining, &table_span)?,
@@ -772,6 +861,7 @@ impl SegmentParams {
             field_names::<RepairParams>(),
             field_names::<CurvatureParams>(),
             field_names::<GraphParams>(),
+            field_names::<ThicknessParams>(),
             field_names::<HierarchyParams>(),
             field_names::<CutParams>(),
             field_names::<DescribeParams>(),
@@ -945,7 +1035,8 @@ mod tests {
         assert_eq!(
             describe_value(&params.to_json()),
             "repair=auto resolution=256 directions=3 closing=0 taubin=10 weld=0.0 fill_holes=0.0 \
-             method=quadric rings=5 map=hinv smooth=1 dihedral=0.0 attribute=area regions=7 \
+             method=quadric rings=5 map=hinv smooth=1 dihedral=0.0 sdf_rays=16 sdf_cone=120.0 \
+             sdf_samples=2000 sdf_proxy=50000 attribute=area merge_thickness=2.0 regions=7 \
              auto_fraction=0.05"
         );
         assert_eq!(table("").unwrap(), SegmentParams::default());

@@ -99,6 +99,55 @@ pub fn minima(tree: &ComponentTree) -> Vec<u32> {
         .collect()
 }
 
+/// How the minima of a tree are ranked: an attribute and an optional region-level contrast.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ranking<'a> {
+    /// The attribute.
+    pub attribute: Attribute,
+    /// Per-vertex values (e.g. log thickness; NaN where unknown) and a weight `c`: where two
+    /// branches meet, the one that goes extinct gets its value multiplied by
+    /// `1 + c·|mean(loser) − mean(winner)|` (area-weighted means of the known values over each
+    /// branch; no factor when either has none), so a part that differs from what it joins
+    /// survives longer. `None` or `c = 0`: no contrast.
+    pub contrast: Option<(&'a [f64], f64)>,
+}
+
+impl Ranking<'_> {
+    /// Plain ranking by `attribute`.
+    #[must_use]
+    pub fn by(attribute: Attribute) -> Self {
+        Self {
+            attribute,
+            contrast: None,
+        }
+    }
+}
+
+/// The area-weighted mean of `values` over the leaves below every node, NaN values (unknown)
+/// left out; NaN where no leaf below has a value. Leaves weigh their area (1 without areas;
+/// leaves of zero area count as a tiny weight, so a branch of them still has a mean).
+fn branch_means(tree: &ComponentTree, vertex_areas: Option<&[f64]>, values: &[f64]) -> Vec<f64> {
+    let leaves = tree.leaf_count as usize;
+    let mut sums = vec![0.0; tree.len()];
+    let mut weights = vec![0.0; tree.len()];
+    for leaf in 0..leaves {
+        if !values[leaf].is_nan() {
+            let weight = vertex_areas.map_or(1.0, |a| a[leaf]).max(f64::MIN_POSITIVE);
+            sums[leaf] = values[leaf] * weight;
+            weights[leaf] = weight;
+        }
+    }
+    for node in 0..tree.len().saturating_sub(1) {
+        let parent = tree.parents[node] as usize;
+        sums[parent] += sums[node];
+        weights[parent] += weights[node];
+    }
+    sums.iter()
+        .zip(&weights)
+        .map(|(s, w)| if *w > 0.0 { s / w } else { f64::NAN })
+        .collect()
+}
+
 /// Extinction value of every minimum of [`minima`] (same order) for `attribute`.
 ///
 /// Where branches meet at a node, the most significant one continues (largest area or
@@ -112,11 +161,22 @@ pub fn extinction_values(
     vertex_areas: Option<&[f64]>,
     attribute: Attribute,
 ) -> (Vec<u32>, Vec<f64>) {
+    ranked_extinction_values(tree, vertex_areas, &Ranking::by(attribute))
+}
+
+/// [`extinction_values`] with the refinements of a [`Ranking`].
+#[must_use]
+pub fn ranked_extinction_values(
+    tree: &ComponentTree,
+    vertex_areas: Option<&[f64]>,
+    ranking: &Ranking<'_>,
+) -> (Vec<u32>, Vec<f64>) {
     let minima = minima(tree);
     let n = tree.len();
     if n == 0 {
         return (minima, Vec::new());
     }
+    let attribute = ranking.attribute;
     let (strength, deepest) = match attribute {
         Attribute::Area => (area(tree, vertex_areas), Vec::new()),
         Attribute::Volume => (volume(tree, &area(tree, vertex_areas)), Vec::new()),
@@ -134,6 +194,10 @@ pub fn extinction_values(
     }
     let mut extinction = vec![f64::INFINITY; minima.len()];
     let mut strongest_child = vec![u32::MAX; n];
+    let contrast = ranking
+        .contrast
+        .filter(|&(_, weight)| weight != 0.0)
+        .map(|(values, weight)| (branch_means(tree, vertex_areas, values), weight));
     for node in 0..n - 1 {
         if strongest_child[node] != u32::MAX {
             carried[node] = carried[strongest_child[node] as usize];
@@ -157,9 +221,16 @@ pub fn extinction_values(
         extinction[carried[loser] as usize] = if parent_level == f64::INFINITY {
             f64::INFINITY
         } else {
-            match attribute {
+            let value = match attribute {
                 Attribute::Area | Attribute::Volume => strength[loser],
                 Attribute::Depth => parent_level - deepest[loser],
+            };
+            match &contrast {
+                // Unknown on either side (NaN): no contrast.
+                Some((means, weight)) if !(means[loser] - means[winner]).is_nan() => {
+                    value * (1.0 + weight * (means[loser] - means[winner]).abs())
+                }
+                _ => value,
             }
         };
     }

@@ -9,9 +9,9 @@ use morphoseg_core::artifact::HierarchyArtifact;
 use morphoseg_core::graph::{EdgeWeightedGraph, sortable_bits};
 use morphoseg_core::tree::ComponentTree;
 
-use crate::attributes::extinction_values;
+use crate::attributes::{Ranking, ranked_extinction_values};
 use crate::bpt::{BinaryPartitionTree, NO_EDGE};
-use crate::{Attribute, Selection, TreeParams};
+use crate::{Selection, TreeParams};
 
 /// A component tree with its ranked minima and the filtered map.
 #[derive(Clone, Debug, PartialEq)]
@@ -52,9 +52,9 @@ pub(crate) fn rank_minima(
     tree: ComponentTree,
     node_of_bpt: &[u32],
     vertex_areas: Option<&[f64]>,
-    attribute: Attribute,
+    ranking: &Ranking<'_>,
 ) -> (HierarchyArtifact, Vec<u32>) {
-    let (minima, extinction) = extinction_values(&tree, vertex_areas, attribute);
+    let (minima, extinction) = ranked_extinction_values(&tree, vertex_areas, ranking);
     // Sort packed (descending extinction, node) keys: unique, so the order is total.
     let mut ranked: Vec<(u64, u32, u32)> = minima
         .iter()
@@ -79,7 +79,7 @@ pub(crate) fn rank_minima(
             .map(|&(_, _, i)| extinction[i as usize])
             .collect(),
         tree,
-        attribute: attribute.name().to_owned(),
+        attribute: ranking.attribute.name().to_owned(),
         components: bpt.components,
         forest_edges: forest
             .iter()
@@ -165,7 +165,7 @@ pub fn filter_minima(
         tree,
         node_of_bpt,
         vertex_areas,
-        params.attribute,
+        &Ranking::by(params.attribute),
     );
     let selected = select(&hierarchy, params.selection);
     let mut filtered_weights = vec![f64::INFINITY; graph.edges.len()];

@@ -16,7 +16,7 @@ mod attributes;
 mod bpt;
 mod filter;
 
-pub use attributes::{area, extinction_values, height, volume};
+pub use attributes::{Ranking, area, extinction_values, height, ranked_extinction_values, volume};
 pub use bpt::{BinaryPartitionTree, binary_partition_tree, canonical_tree};
 pub use filter::{FilteredTree, Selected, filter_minima, kept, select};
 
@@ -97,6 +97,9 @@ pub enum TreeError {
         /// Its area.
         area: f64,
     },
+    /// A ranking refinement is out of range.
+    #[error("{0}")]
+    InvalidRanking(String),
     /// A threshold is NaN.
     #[error("the attribute threshold must be a number")]
     InvalidThreshold,
@@ -128,17 +131,31 @@ pub fn component_tree(
 }
 
 /// The selection-independent part of [`component_tree`]: the tree, its minima ranked by
-/// `attribute` and the spanning forest, as the `core` artifact type, ready for [`select`].
+/// `ranking` and the spanning forest, as the `core` artifact type, ready for [`select`].
 pub fn hierarchy(
     graph: &EdgeWeightedGraph,
     vertex_areas: Option<&[f64]>,
-    attribute: Attribute,
+    ranking: &Ranking<'_>,
 ) -> Result<HierarchyArtifact, TreeError> {
     check_areas(graph, vertex_areas)?;
+    if let Some((values, weight)) = ranking.contrast {
+        if values.len() != graph.vertex_count as usize {
+            return Err(TreeError::InvalidRanking(format!(
+                "{} contrast values for {} vertices",
+                values.len(),
+                graph.vertex_count
+            )));
+        }
+        if !(weight.is_finite() && weight >= 0.0) || values.iter().any(|v| v.is_infinite()) {
+            return Err(TreeError::InvalidRanking(
+                "contrast values must be finite or NaN (unknown), the weight finite and ≥ 0".into(),
+            ));
+        }
+    }
     let bpt = binary_partition_tree(graph);
     let (tree, node_of_bpt) = canonical_tree(&bpt);
     let (hierarchy, _) =
-        filter::rank_minima(graph, &bpt, tree, &node_of_bpt, vertex_areas, attribute);
+        filter::rank_minima(graph, &bpt, tree, &node_of_bpt, vertex_areas, ranking);
     debug_assert!(morphoseg_core::artifact::Artifact::validate(&hierarchy).is_ok());
     Ok(hierarchy)
 }

@@ -161,7 +161,7 @@ proptest! {
         let attribute = Attribute::ALL[attribute];
         let full = component_tree(&g, None, &TreeParams { attribute, selection: Selection::Regions(n) }).unwrap();
         let whole = watershed_cut(&g, &full.filtered_weights, Algorithm::SpanningForest).unwrap();
-        let hierarchy = morphoseg_comptree::hierarchy(&g, None, attribute).unwrap();
+        let hierarchy = morphoseg_comptree::hierarchy(&g, None, &morphoseg_comptree::Ranking::by(attribute)).unwrap();
         let selected = morphoseg_comptree::select(&hierarchy, Selection::Regions(n));
         prop_assert_eq!(selected.kept, full.kept);
         let forest = hierarchy.forest_graph(selected.forest_weights).unwrap();

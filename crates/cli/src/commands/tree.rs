@@ -8,7 +8,9 @@ use serde::Serialize;
 
 use crate::Global;
 use crate::commands::{refuse_options_of_given_stages, write_stage_artifact};
-use crate::params::{CurvatureParams, GraphParams, HierarchyParams, RepairParams, SegmentParams};
+use crate::params::{
+    CurvatureParams, GraphParams, HierarchyParams, RepairParams, SegmentParams, ThicknessParams,
+};
 use crate::pipeline::{Run, StageId, stage};
 use crate::staged::Staged;
 
@@ -33,6 +35,8 @@ pub struct Args {
     curvature: CurvatureParams,
     #[command(flatten)]
     graph: GraphParams,
+    #[command(flatten)]
+    thickness: ThicknessParams,
     #[command(flatten)]
     hierarchy: HierarchyParams,
     /// Write the tree artifact (with its mesh) here.
@@ -61,6 +65,7 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
         repair: args.repair.clone(),
         curvature: args.curvature.clone(),
         graph: args.graph.clone(),
+        thickness: args.thickness.clone(),
         hierarchy: args.hierarchy.clone(),
         ..SegmentParams::default()
     };

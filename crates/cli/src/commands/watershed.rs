@@ -11,6 +11,7 @@ use crate::commands::{refuse_options_of_given_stages, write_stage_artifact};
 use crate::outputs::Segmented;
 use crate::params::{
     CurvatureParams, CutParams, GraphParams, HierarchyParams, RepairParams, SegmentParams,
+    ThicknessParams,
 };
 use crate::pipeline::{Run, StageId, stage};
 use crate::staged::Staged;
@@ -33,6 +34,8 @@ pub struct Args {
     curvature: CurvatureParams,
     #[command(flatten)]
     graph: GraphParams,
+    #[command(flatten)]
+    thickness: ThicknessParams,
     #[command(flatten)]
     hierarchy: HierarchyParams,
     #[command(flatten)]
@@ -66,6 +69,7 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
         repair: args.repair.clone(),
         curvature: args.curvature.clone(),
         graph: args.graph.clone(),
+        thickness: args.thickness.clone(),
         hierarchy: args.hierarchy.clone(),
         cut: args.cut.clone(),
         ..SegmentParams::default()

@@ -31,8 +31,8 @@ pub trait Stage: 'static {
     const ID: StageId;
     /// Its parameter struct.
     type Params: StageParams;
-    /// Its artifact.
-    type Output: Artifact + 'static;
+    /// Its artifact (the default value stands in for it when the stage is off).
+    type Output: Artifact + Default + 'static;
     /// The stages whose outputs it reads, as a tuple of row types.
     type Parents: Parents;
     /// Its parameters among all of them.
@@ -159,7 +159,7 @@ pub enum Reason {
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case", tag = "status", content = "reason")]
 pub enum Status {
-    /// Not needed for the requested outputs: not even read.
+    /// Not needed for the requested outputs, or its term is off: not even read.
     #[default]
     Unused,
     /// Taken from the input artifact.
@@ -337,6 +337,8 @@ impl<'a> Run<'a> {
         }
         let key = if let Some(key) = self.source.given(S::Output::KIND) {
             key
+        } else if !table::needed(S::ID, self.params) {
+            CacheKey::derive(&[], &format!("morphoseg {} off", S::ID.name()))
         } else {
             let text = format!(
                 "morphoseg {} v{} {}",
@@ -364,7 +366,9 @@ impl<'a> Run<'a> {
                 .map_err(|_| anyhow!("stage {} stored another type", S::ID.name()));
         }
         let started = Instant::now();
-        let (value, status) = if self.source.given(S::Output::KIND).is_some() {
+        let (value, status) = if !table::needed(S::ID, self.params) {
+            (S::Output::default(), Status::Unused)
+        } else if self.source.given(S::Output::KIND).is_some() {
             let file = self
                 .source
                 .artifact
@@ -503,6 +507,7 @@ mod tests {
             run.key::<stage::Repair>().unwrap(),
             run.key::<stage::Curvature>().unwrap(),
             run.key::<stage::Graph>().unwrap(),
+            run.key::<stage::Thickness>().unwrap(),
             run.key::<stage::Hierarchy>().unwrap(),
             run.key::<stage::Cut>().unwrap(),
             run.key::<stage::Describe>().unwrap(),
@@ -577,10 +582,21 @@ mod tests {
                 },
             ),
             (
+                StageId::Thickness,
+                SegmentParams {
+                    thickness: crate::params::ThicknessParams {
+                        sdf_rays: 8.try_into().unwrap(),
+                        ..crate::params::ThicknessParams::default()
+                    },
+                    ..base.clone()
+                },
+            ),
+            (
                 StageId::Hierarchy,
                 SegmentParams {
                     hierarchy: crate::params::HierarchyParams {
                         attribute: AttributeName::Area,
+                        ..crate::params::HierarchyParams::default()
                     },
                     ..base.clone()
                 },
@@ -614,5 +630,46 @@ mod tests {
         .unwrap();
         let keys = all_keys(&mesh, &base);
         assert!(keys.iter().zip(&base_keys).all(|(a, b)| a != b));
+    }
+
+    #[test]
+    fn the_thickness_stage_is_off_without_the_contrast() {
+        let dir = tempfile::tempdir().unwrap();
+        let mesh = dir.path().join("tet.obj");
+        std::fs::write(
+            &mesh,
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+        )
+        .unwrap();
+        let base = SegmentParams::default();
+        let base_keys = all_keys(&mesh, &base);
+        // Its parameters change no key, and it is never computed.
+        let off = SegmentParams {
+            hierarchy: crate::params::HierarchyParams {
+                merge_thickness: 0.0.try_into().unwrap(),
+                ..crate::params::HierarchyParams::default()
+            },
+            ..base.clone()
+        };
+        let off_rays = SegmentParams {
+            thickness: crate::params::ThicknessParams {
+                sdf_rays: 8.try_into().unwrap(),
+                ..crate::params::ThicknessParams::default()
+            },
+            ..off.clone()
+        };
+        assert_eq!(all_keys(&mesh, &off), all_keys(&mesh, &off_rays));
+        assert_ne!(
+            all_keys(&mesh, &off)[StageId::Thickness.index()],
+            base_keys[StageId::Thickness.index()]
+        );
+        let warn = |_: &str| {};
+        let mut run = Run::new(&mesh, &off, None, &warn).unwrap();
+        assert!(run.output::<stage::Thickness>().unwrap().faces.is_empty());
+        run.output::<stage::Cut>().unwrap();
+        assert_eq!(
+            run.records[StageId::Thickness.index()].status,
+            Status::Unused
+        );
     }
 }

@@ -13,14 +13,14 @@ use std::rc::Rc;
 use anyhow::{Context, Result};
 use morphoseg_core::artifact::{
     Artifact, ArtifactKind, CurvatureArtifact, DescriptorArtifact, DualGraph, HierarchyArtifact,
-    MeshArtifact, RepairArtifact, SegmentationArtifact,
+    MeshArtifact, RepairArtifact, SegmentationArtifact, ThicknessArtifact,
 };
 use morphoseg_watershed::{Algorithm, watershed_cut};
 
 use super::{Parents, Source, Stage};
 use crate::params::{
     CurvatureParams, CutParams, DescribeParams, GraphParams, HierarchyParams, LoadParams, Regions,
-    RepairMode, RepairParams, SegmentParams, StageParams, field_names,
+    RepairMode, RepairParams, SegmentParams, StageParams, ThicknessParams, field_names,
 };
 
 macro_rules! stage_table {
@@ -116,9 +116,19 @@ stage_table! {
     Repair:    "repair",    "repair", 1, [Load],                    repair: RepairParams,       RepairArtifact,       repair;
     Curvature: "curvature", "curv",   1, [Load, Repair],            curvature: CurvatureParams, CurvatureArtifact,    curvature;
     Graph:     "graph",     "graph",  1, [Load, Repair, Curvature], graph: GraphParams,         DualGraph,            graph;
-    Hierarchy: "tree",      "hier",   1, [Graph],                   hierarchy: HierarchyParams, HierarchyArtifact,    hierarchy;
+    Thickness: "thickness", "sdf",    1, [Load, Repair],            thickness: ThicknessParams, ThicknessArtifact,    thickness;
+    Hierarchy: "tree",      "hier",   2, [Graph, Thickness],        hierarchy: HierarchyParams, HierarchyArtifact,    hierarchy;
     Cut:       "watershed", "seg",    1, [Hierarchy],               cut: CutParams,             SegmentationArtifact, cut;
     Describe:  "describe",  "desc",   1, [Load, Repair, Curvature, Cut], describe: DescribeParams, DescriptorArtifact, describe;
+}
+
+/// Whether stage `id` is needed with `params`: a stage that only feeds an optional term is
+/// off (its output is the empty artifact, its key a constant) while that term is off.
+pub fn needed(id: StageId, params: &SegmentParams) -> bool {
+    match id {
+        StageId::Thickness => params.needs_thickness(),
+        _ => true,
+    }
 }
 
 fn in_file(path: &Path, what: &str) -> String {
@@ -221,17 +231,34 @@ fn graph(
         .with_context(|| in_file(source.path, "dual graph"))
 }
 
+/// The shape diameter at a sample of faces, when a term reads it.
+fn thickness(
+    source: &Source<'_>,
+    (load, repair): &(Rc<MeshArtifact>, Rc<RepairArtifact>),
+    params: &ThicknessParams,
+) -> Result<ThicknessArtifact> {
+    let mesh = repair.working(load);
+    morphoseg_thickness::shape_diameter(&mesh.mesh, &params.stage())
+        .with_context(|| in_file(source.path, "thickness"))
+}
+
 fn hierarchy(
     source: &Source<'_>,
-    (graph,): &(Rc<DualGraph>,),
+    (graph, thickness): &(Rc<DualGraph>, Rc<ThicknessArtifact>),
     params: &HierarchyParams,
 ) -> Result<HierarchyArtifact> {
-    morphoseg_comptree::hierarchy(
-        &graph.graph,
-        Some(&graph.face_areas),
-        params.attribute.attribute(),
-    )
-    .with_context(|| in_file(source.path, "component tree"))
+    let weight = params.merge_thickness.get();
+    let log_thickness = if weight == 0.0 {
+        Vec::new()
+    } else {
+        thickness.log_diameter_per_face()
+    };
+    let ranking = morphoseg_comptree::Ranking {
+        attribute: params.attribute.attribute(),
+        contrast: (weight != 0.0).then_some((log_thickness.as_slice(), weight)),
+    };
+    morphoseg_comptree::hierarchy(&graph.graph, Some(&graph.face_areas), &ranking)
+        .with_context(|| in_file(source.path, "component tree"))
 }
 
 /// Keeps the requested minima and cuts the watershed of F′ on the spanning forest (the edges

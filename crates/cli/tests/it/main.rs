@@ -681,10 +681,36 @@ fn segment_writes_every_output_and_caches_its_stages() {
     let report: serde_json::Value = read_json(path("r2.json"));
     assert_eq!(
         report["cached_stages"],
-        serde_json::json!(["load", "repair", "curvature", "graph", "tree", "watershed"])
+        serde_json::json!([
+            "load",
+            "repair",
+            "curvature",
+            "graph",
+            "thickness",
+            "tree",
+            "watershed"
+        ])
     );
     assert_eq!(report["stages"]["watershed"]["status"], "cached");
     assert_eq!(std::fs::read_to_string(path("again.seg")).unwrap(), seg);
+}
+
+#[test]
+fn a_new_region_count_or_contrast_reuses_what_it_can() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    let mesh = path("torus.obj");
+    std::fs::write(&mesh, morphoseg_core_torus_obj()).unwrap();
+    succeeded(&morphoseg(&[
+        "segment",
+        &mesh,
+        "--regions",
+        "3",
+        "--report",
+        &path("r0.json"),
+        "--work",
+        &path("work"),
+    ]));
     // Another region count.
     let fewer = morphoseg(&[
         "segment",
@@ -702,13 +728,33 @@ fn segment_writes_every_output_and_caches_its_stages() {
     // watershed run again.
     assert_eq!(
         report["cached_stages"],
-        serde_json::json!(["load", "repair", "curvature", "graph", "tree"])
+        serde_json::json!(["load", "repair", "curvature", "graph", "thickness", "tree"])
     );
     assert_eq!(
         report["stages"]["watershed"],
         serde_json::json!({"status": "computed", "reason": "changed", "ms": report["stages"]["watershed"]["ms"]})
     );
     assert_eq!(report["regions"], 2);
+    // Another contrast weight: the thickness is reused, the tree recomputed; other rays: the
+    // thickness too, never the curvature or the graph.
+    let rerun = |extra: &[&str], report: &str| {
+        let mut args = vec!["segment", &mesh, "--report", report, "--work"];
+        let work = path("work");
+        args.push(&work);
+        args.extend_from_slice(extra);
+        succeeded(&morphoseg(&args));
+        read_json(report)
+    };
+    let report = rerun(&["--merge-thickness", "1"], &path("r4.json"));
+    assert_eq!(report["stages"]["thickness"]["status"], "cached");
+    assert_eq!(report["stages"]["tree"]["reason"], "changed");
+    let report = rerun(&["--sdf-rays", "8"], &path("r5.json"));
+    assert_eq!(report["stages"]["graph"]["status"], "cached");
+    assert_eq!(report["stages"]["thickness"]["reason"], "changed");
+    assert_eq!(report["stages"]["tree"]["reason"], "changed");
+    // Without the contrast the thickness stage is off: not computed, not read.
+    let report = rerun(&["--merge-thickness", "0"], &path("r6.json"));
+    assert_eq!(report["stages"]["thickness"]["status"], "unused");
 }
 
 #[test]

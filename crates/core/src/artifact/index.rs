@@ -13,9 +13,11 @@
 use super::{Artifact, ArtifactKind, DescriptorLayout, Digest};
 use crate::InvariantError;
 
-/// Version of the index content (rows, blocks, quantisation); an index of another version
-/// is refused with a request to rebuild it.
-pub const INDEX_VERSION: u32 = 1;
+/// Version of the index content (rows, blocks, quantisation, and what the stored segment
+/// parameters mean); an index of another version is refused with a request to rebuild it.
+/// 2: the segment parameters gained the thickness contrast, on by default, which a version-1
+/// index's parameter text (written without it) would now read as on.
+pub const INDEX_VERSION: u32 = 2;
 
 /// One indexed object.
 #[derive(Clone, Debug, Default, PartialEq, wincode::SchemaWrite, wincode::SchemaRead)]

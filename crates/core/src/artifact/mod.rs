@@ -38,6 +38,7 @@ pub mod index;
 mod mesh;
 mod repair;
 mod segmentation;
+mod thickness;
 
 use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
@@ -49,6 +50,7 @@ pub use hierarchy::HierarchyArtifact;
 pub use mesh::MeshArtifact;
 pub use repair::RepairArtifact;
 pub use segmentation::SegmentationArtifact;
+pub use thickness::ThicknessArtifact;
 
 use crate::InvariantError;
 
@@ -95,10 +97,12 @@ pub enum ArtifactKind {
     IndexObjects = 10,
     /// A retrieval index's region blocks ([`index::IndexRegions`]).
     IndexRegions = 11,
+    /// Local thickness per face ([`ThicknessArtifact`]).
+    Thickness = 12,
 }
 
 impl ArtifactKind {
-    const ALL: [Self; 10] = [
+    const ALL: [Self; 11] = [
         Self::Mesh,
         Self::Curvature,
         Self::Graph,
@@ -109,6 +113,7 @@ impl ArtifactKind {
         Self::IndexCatalog,
         Self::IndexObjects,
         Self::IndexRegions,
+        Self::Thickness,
     ];
 
     fn from_u32(value: u32) -> Option<Self> {
@@ -129,6 +134,7 @@ impl ArtifactKind {
             Self::IndexCatalog => "index catalogue",
             Self::IndexObjects => "index object table",
             Self::IndexRegions => "index region table",
+            Self::Thickness => "thickness",
         }
     }
 }

@@ -1,0 +1,288 @@
+//! Local thickness of a triangle mesh: the Shape Diameter Function (Shapira, Shamir, Cohen-Or
+//! 2008) at a sample of faces.
+//!
+//! From the centroid of each sampled face a cone of rays is cast inwards (around the inward
+//! normal); a ray counts when the first face it meets faces away from it (the ray left the
+//! solid there). The face's diameter is the mean of its rays' lengths within one standard
+//! deviation of their median; a face whose rays all escape or first enter another part (an
+//! open sheet, an inner shell) has none. Consumers average the samples over regions (the
+//! component tree's thickness contrast), so a sample of faces spread over the mesh suffices
+//! and the cost does not grow with the face count.
+//!
+//! A mesh with more faces than [`ThicknessParams::proxy_faces`] is probed against a proxy of
+//! about that many faces (vertex clustering on a uniform grid); hits nearer than two grid cells
+//! are ignored there, since the proxy lies within a cell of the surface.
+//!
+//! Computed at an exact power-of-two unit scale and reported in the mesh's units. Ray casting
+//! goes through `core::spatial` (the `bvh` crate). A pure function of a mesh and parameters:
+//! no IO, no other stage crate.
+
+use morphoseg_core::Mesh;
+use morphoseg_core::artifact::ThicknessArtifact;
+use morphoseg_core::mesh::{cross, dot, normalize, sub};
+use morphoseg_core::spatial::FaceIndex;
+use rayon::prelude::*;
+
+/// Parameters of [`shape_diameter`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ThicknessParams {
+    /// Rays per sampled face.
+    pub rays: u32,
+    /// Full opening angle of the cone, in degrees (CGAL's default: 120).
+    pub cone_degrees: f64,
+    /// At most this many faces are sampled, evenly spread over the face order. 0: every face.
+    pub samples: u32,
+    /// Meshes with more faces are probed against a vertex-clustered proxy of about this many
+    /// faces. 0: always the mesh itself.
+    pub proxy_faces: u32,
+}
+
+impl Default for ThicknessParams {
+    fn default() -> Self {
+        Self {
+            rays: 16,
+            cone_degrees: 120.0,
+            samples: 2000,
+            proxy_faces: 50_000,
+        }
+    }
+}
+
+/// Why the thickness cannot be computed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ThicknessError {
+    /// The mesh breaks a structural invariant.
+    #[error("invalid mesh: {0}")]
+    InvalidMesh(#[from] morphoseg_core::InvariantError),
+    /// Parameters outside their range.
+    #[error("{0}")]
+    InvalidParams(String),
+}
+
+/// The shape diameter at a sample of the faces of `mesh`.
+pub fn shape_diameter(
+    mesh: &Mesh,
+    params: &ThicknessParams,
+) -> Result<ThicknessArtifact, ThicknessError> {
+    mesh.validate()?;
+    if params.rays == 0 || !(params.cone_degrees > 0.0 && params.cone_degrees < 180.0) {
+        return Err(ThicknessError::InvalidParams(format!(
+            "{} rays in a cone of {}°: need at least one ray and an angle in (0, 180)",
+            params.rays, params.cone_degrees
+        )));
+    }
+    let faces = mesh.faces.len();
+    let (unit, scale) = mesh.normalised();
+    let unit = &*unit;
+    let outward = if signed_volume(unit) < 0.0 { -1.0 } else { 1.0 };
+    let samples = sample_faces(faces, params.samples);
+    let cone = cone_directions(params.rays, params.cone_degrees.to_radians() / 2.0);
+    let target = if params.proxy_faces > 0 && faces > params.proxy_faces as usize {
+        let (proxy, cell) = proxy(unit, params.proxy_faces as usize);
+        Target::new(&proxy, outward, 2.0 * cell, false)
+    } else {
+        Target::new(unit, outward, 0.0, true)
+    };
+    let measured: Vec<(u32, f64)> = samples
+        .par_iter()
+        .with_min_len(16)
+        .filter_map(|&f| {
+            let normal = face_normal(unit, f as usize, outward);
+            target
+                .measure(unit, normal, &cone, f)
+                .map(|d| (f, d / scale))
+        })
+        .collect();
+    let artifact = ThicknessArtifact {
+        faces: measured.iter().map(|&(f, _)| f).collect(),
+        diameter: measured.iter().map(|&(_, d)| d).collect(),
+        face_count: faces as u32,
+    };
+    debug_assert!(morphoseg_core::artifact::Artifact::validate(&artifact).is_ok());
+    Ok(artifact)
+}
+
+/// The unit normal of face `f`, times `outward` (±1); NaN for a degenerate face.
+fn face_normal(mesh: &Mesh, f: usize, outward: f64) -> [f64; 3] {
+    let [a, b, c] = mesh.triangle(f);
+    normalize(cross(sub(b, a), sub(c, a))).map(|x| x * outward)
+}
+
+/// Six times the signed volume the faces enclose (positive when they face outwards).
+fn signed_volume(mesh: &Mesh) -> f64 {
+    (0..mesh.faces.len())
+        .into_par_iter()
+        .with_min_len(1 << 14)
+        .map(|f| {
+            let [a, b, c] = mesh.triangle(f);
+            dot(a, cross(b, c))
+        })
+        .sum()
+}
+
+/// `max` face indices spread evenly over `0..faces` (all of them when `max` is 0 or enough).
+fn sample_faces(faces: usize, max: u32) -> Vec<u32> {
+    let max = max as usize;
+    if max == 0 || faces <= max {
+        return (0..faces as u32).collect();
+    }
+    (0..max).map(|i| (i * faces / max) as u32).collect()
+}
+
+/// Unit directions in a cone of half-angle `half_angle` around +z, evenly spread over its
+/// solid angle (a golden-angle spiral), the first nearest the axis.
+fn cone_directions(rays: u32, half_angle: f64) -> Vec<[f64; 3]> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let drop = 1.0 - half_angle.cos();
+    (0..rays)
+        .map(|i| {
+            let i = f64::from(i);
+            let z = 1.0 - (i + 0.5) / f64::from(rays) * drop;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            [r * (i * golden).cos(), r * (i * golden).sin(), z]
+        })
+        .collect()
+}
+
+/// An orthonormal pair completing the unit vector `n` (Duff et al. 2017), so that a cone
+/// around `n` has the same layout on every face.
+fn basis(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+    let sign = 1f64.copysign(n[2]);
+    let a = -1.0 / (sign + n[2]);
+    let b = n[0] * n[1] * a;
+    (
+        [1.0 + sign * n[0] * n[0] * a, sign * b, -sign * n[0]],
+        [b, sign + n[1] * n[1] * a, -n[1]],
+    )
+}
+
+/// A coarse stand-in for a large mesh and its grid cell: vertices clustered on a uniform grid,
+/// each cluster at its vertices' mean, faces kept when their three corners fall in three
+/// clusters (Rossignac and Borrel's vertex clustering). Windings are kept, so the proxy faces
+/// the same way as the mesh.
+fn proxy(mesh: &Mesh, faces: usize) -> (Mesh, f64) {
+    let area: f64 = (0..mesh.faces.len())
+        .into_par_iter()
+        .with_min_len(1 << 14)
+        .map(|f| mesh.face_area(f))
+        .sum();
+    // A closed surface on a grid of cell h has about area / h² clusters and twice as many
+    // faces.
+    let cell = (2.0 * area / faces as f64).sqrt().max(f64::MIN_POSITIVE);
+    let mut keyed: Vec<([i64; 3], u32)> = mesh
+        .positions
+        .par_iter()
+        .enumerate()
+        .map(|(v, p)| (p.map(|x| (x / cell).floor() as i64), v as u32))
+        .collect();
+    keyed.par_sort_unstable();
+    let mut cluster = vec![0u32; mesh.positions.len()];
+    let mut positions: Vec<[f64; 3]> = Vec::new();
+    let mut start = 0;
+    while start < keyed.len() {
+        let end = start + keyed[start..].partition_point(|(k, _)| *k == keyed[start].0);
+        let mut sum = [0.0; 3];
+        for &(_, v) in &keyed[start..end] {
+            cluster[v as usize] = positions.len() as u32;
+            let p = mesh.positions[v as usize];
+            for i in 0..3 {
+                sum[i] += p[i];
+            }
+        }
+        let count = (end - start) as f64;
+        positions.push(sum.map(|s| s / count));
+        start = end;
+    }
+    let faces = mesh
+        .faces
+        .iter()
+        .map(|t| t.map(|v| cluster[v as usize]))
+        .filter(|[a, b, c]| a != b && b != c && a != c)
+        .collect();
+    // Clusters that lost every face stay as unreferenced vertices: harmless for rays.
+    (Mesh { positions, faces }, cell)
+}
+
+/// What the rays are cast against: the mesh itself or its proxy.
+struct Target {
+    index: FaceIndex,
+    /// Outward unit normal of each target face.
+    normals: Vec<[f64; 3]>,
+    /// Hits nearer than this are ignored.
+    nearest: f64,
+    /// Whether the target faces are the mesh's (a ray then ignores its own face).
+    own_faces: bool,
+}
+
+impl Target {
+    fn new(mesh: &Mesh, outward: f64, nearest: f64, own_faces: bool) -> Self {
+        let normals = (0..mesh.faces.len())
+            .into_par_iter()
+            .with_min_len(1 << 12)
+            .map(|f| face_normal(mesh, f, outward))
+            .collect();
+        Self {
+            index: FaceIndex::new(mesh),
+            normals,
+            nearest: nearest.max(1e-9),
+            own_faces,
+        }
+    }
+
+    /// The robust mean length of face `f`'s rays that leave the solid, `None` when none does.
+    fn measure(&self, mesh: &Mesh, normal: [f64; 3], cone: &[[f64; 3]], f: u32) -> Option<f64> {
+        if normal.iter().any(|c| !c.is_finite()) {
+            return None; // a degenerate face has no inside
+        }
+        // Corners summed in vertex order, so that the winding does not change the origin.
+        let mut corners = mesh.faces[f as usize];
+        corners.sort_unstable();
+        let [a, b, c] = corners.map(|v| mesh.positions[v as usize]);
+        let origin = std::array::from_fn(|i| (a[i] + b[i] + c[i]) / 3.0);
+        let axis = normal.map(|x| -x);
+        let (u, v) = basis(axis);
+        let mut lengths = Vec::with_capacity(cone.len());
+        for &[x, y, z] in cone {
+            let direction = std::array::from_fn(|i| u[i] * x + v[i] * y + axis[i] * z);
+            let own = self.own_faces;
+            if let Some((hit, t)) =
+                self.index
+                    .first_hit(origin, direction, (self.nearest, f64::INFINITY), |g, _| {
+                        !own || g != f
+                    })
+                && dot(self.normals[hit as usize], direction) > 0.0
+            {
+                lengths.push(t);
+            }
+        }
+        robust_mean(&mut lengths)
+    }
+}
+
+/// The mean of the values within one standard deviation of their median.
+fn robust_mean(values: &mut [f64]) -> Option<f64> {
+    if values.is_empty() {
+        return None;
+    }
+    values.sort_unstable_by(f64::total_cmp);
+    let n = values.len();
+    let median = if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    };
+    let mean = values.iter().sum::<f64>() / n as f64;
+    let deviation = (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+    let (sum, count) = values
+        .iter()
+        .filter(|v| (*v - median).abs() <= deviation)
+        .fold((0.0, 0usize), |(s, c), v| (s + v, c + 1));
+    Some(if count == 0 {
+        median
+    } else {
+        sum / count as f64
+    })
+}
+
+#[cfg(test)]
+mod tests;
