@@ -11,6 +11,10 @@ curvatures scaled by sqrt(area / 4 pi) (numpy), Higra `watershed_hierarchy_by_vo
 areas, and the exact-k cut (binary tree, merge-rank threshold).
 
     tools/.venv/bin/python tools/bench_segment.py --morphoseg target/release/morphoseg
+
+`--versus "OPTIONS"` instead times `segment` with the defaults against `segment OPTIONS` (e.g.
+the old defaults), alternating, `--repeat` times each, and prints both medians and their
+difference: what a change of defaults costs, measured in one run.
 """
 
 from __future__ import annotations
@@ -76,12 +80,38 @@ def reference_pipeline(v, f, k):
     return stages, len(np.unique(labels))
 
 
+def versus(args) -> int:
+    v, f = bumpy_sphere(args.subdivisions)
+    print(f"mesh: {len(f)} faces, {len(v)} vertices (bumpy icosphere {args.subdivisions})")
+    runs = {"defaults": [], args.versus: []}
+    with tempfile.TemporaryDirectory() as tmp:
+        mesh = os.path.join(tmp, "bumpy.ply")
+        write_ply(mesh, v, f)
+        for _ in range(args.repeat):
+            for label, extra in (("defaults", []), (args.versus, args.versus.split())):
+                seconds, rss = timed([args.morphoseg, "--quiet", "segment", mesh, "--regions", "20",
+                                      "--seg", os.path.join(tmp, "o.seg"), *extra])
+                runs[label].append((seconds, rss))
+    medians = {}
+    for label, times in runs.items():
+        seconds = sorted(t for t, _ in times)
+        medians[label] = seconds[len(seconds) // 2]
+        print(f"segment {label}: median {medians[label]:.2f} s (min {seconds[0]:.2f}, max {seconds[-1]:.2f}), "
+              f"peak RSS {max(r for _, r in times):.0f} MiB, {len(seconds)} runs")
+    print(f"defaults minus `{args.versus}`: {medians['defaults'] - medians[args.versus]:+.2f} s")
+    return 0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--morphoseg", default="target/release/morphoseg")
     parser.add_argument("--subdivisions", type=int, default=8)
     parser.add_argument("--skip-reference", action="store_true")
+    parser.add_argument("--versus", metavar="OPTIONS", help="time the defaults against these segment options")
+    parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args()
+    if args.versus is not None:
+        return versus(args)
     v, f = bumpy_sphere(args.subdivisions)
     print(f"mesh: {len(f)} faces, {len(v)} vertices (bumpy icosphere {args.subdivisions})")
     with tempfile.TemporaryDirectory() as tmp:

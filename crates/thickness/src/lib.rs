@@ -22,6 +22,7 @@ use morphoseg_core::artifact::ThicknessArtifact;
 use morphoseg_core::mesh::{cross, dot, normalize, sub};
 use morphoseg_core::spatial::FaceIndex;
 use rayon::prelude::*;
+use rustc_hash::FxHashMap;
 
 /// Parameters of [`shape_diameter`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -166,33 +167,35 @@ fn proxy(mesh: &Mesh, faces: usize) -> (Mesh, f64) {
         .with_min_len(1 << 14)
         .map(|f| mesh.face_area(f))
         .sum();
-    // A closed surface on a grid of cell h has about area / h² clusters and twice as many
-    // faces.
-    let cell = (2.0 * area / faces as f64).sqrt().max(f64::MIN_POSITIVE);
-    let mut keyed: Vec<([i64; 3], u32)> = mesh
+    // A closed surface meets about 1.5 · area / h² cells of a grid of cell h (the mean of
+    // |nx| + |ny| + |nz| over directions), and has twice as many faces as vertices.
+    let cell = (3.0 * area / faces as f64).sqrt().max(f64::MIN_POSITIVE);
+    // Clusters numbered in vertex order: deterministic whatever the hash order.
+    let mut clusters: FxHashMap<[i64; 3], u32> =
+        FxHashMap::with_capacity_and_hasher(faces, rustc_hash::FxBuildHasher);
+    let mut sums: Vec<[f64; 4]> = Vec::with_capacity(faces);
+    let cluster: Vec<u32> = mesh
         .positions
-        .par_iter()
-        .enumerate()
-        .map(|(v, p)| (p.map(|x| (x / cell).floor() as i64), v as u32))
-        .collect();
-    keyed.par_sort_unstable();
-    let mut cluster = vec![0u32; mesh.positions.len()];
-    let mut positions: Vec<[f64; 3]> = Vec::new();
-    let mut start = 0;
-    while start < keyed.len() {
-        let end = start + keyed[start..].partition_point(|(k, _)| *k == keyed[start].0);
-        let mut sum = [0.0; 3];
-        for &(_, v) in &keyed[start..end] {
-            cluster[v as usize] = positions.len() as u32;
-            let p = mesh.positions[v as usize];
-            for i in 0..3 {
-                sum[i] += p[i];
+        .iter()
+        .map(|p| {
+            let key = p.map(|x| (x / cell).floor() as i64);
+            let next = sums.len() as u32;
+            let c = *clusters.entry(key).or_insert(next);
+            if c == next {
+                sums.push([0.0; 4]);
             }
-        }
-        let count = (end - start) as f64;
-        positions.push(sum.map(|s| s / count));
-        start = end;
-    }
+            let s = &mut sums[c as usize];
+            for i in 0..3 {
+                s[i] += p[i];
+            }
+            s[3] += 1.0;
+            c
+        })
+        .collect();
+    let positions = sums
+        .iter()
+        .map(|s| [s[0] / s[3], s[1] / s[3], s[2] / s[3]])
+        .collect();
     let faces = mesh
         .faces
         .iter()
