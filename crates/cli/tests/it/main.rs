@@ -1252,3 +1252,55 @@ fn repair_refuses_what_it_cannot_repair() {
         assert!(!Path::new(&path("out.ply")).exists(), "no partial output");
     }
 }
+
+#[test]
+fn the_quick_start_figure_comes_apart_into_its_four_parts() {
+    // README's quick start: body, head and two thin arms, each joined to the body along a
+    // concave crease (scripts/make-figure-mesh.py).
+    let mesh_path = testdata("meshes/figure.obj");
+    let dir = tempfile::tempdir().unwrap();
+    let seg = dir.path().join("figure.seg");
+    succeeded(&morphoseg(&[
+        "segment",
+        mesh_path.to_str().unwrap(),
+        "--regions",
+        "4",
+        "--seg",
+        seg.to_str().unwrap(),
+    ]));
+    let labels: Vec<u32> = std::fs::read_to_string(&seg)
+        .unwrap()
+        .lines()
+        .map(|l| l.parse().unwrap())
+        .collect();
+    let mesh = morphoseg_core::io::read_mesh(&mesh_path).unwrap().mesh;
+    // The part of each face, from where its centroid lies; faces within about 0.15 of a
+    // crease may go either way.
+    let part = |f: usize| {
+        let t = mesh.triangle(f);
+        let c: [f64; 3] = std::array::from_fn(|i| (t[0][i] + t[1][i] + t[2][i]) / 3.0);
+        if c[0] > 1.1 {
+            Some(0) // right arm
+        } else if c[0] < -1.1 {
+            Some(1) // left arm
+        } else if c[2] > 1.05 {
+            Some(2) // head (the crease circle is at z = 0.91)
+        } else if c[0].abs() < 0.8 && c[2] < 0.75 {
+            Some(3) // body
+        } else {
+            None
+        }
+    };
+    let mut label_of_part = [None; 4];
+    for (f, &label) in labels.iter().enumerate() {
+        let Some(p) = part(f) else {
+            continue;
+        };
+        let expected = *label_of_part[p].get_or_insert(label);
+        assert_eq!(label, expected, "face {f} of part {p}");
+    }
+    let mut distinct: Vec<u32> = label_of_part.iter().map(|l| l.unwrap()).collect();
+    distinct.sort_unstable();
+    distinct.dedup();
+    assert_eq!(distinct.len(), 4, "{label_of_part:?}");
+}
