@@ -6,15 +6,13 @@ higher (guides/segmentation-cues.md). For every configuration (a list of `morpho
 options) this runs `psb --json` once, then reports each configuration's mean RI on all 38
 (in sample), on A and on B, and the cross-validated RI: the configuration best on A scored on
 B, the one best on B scored on A, the mean of the two held-out scores. A configuration file
-has one configuration per line (options as on the command line, optionally after
-`NAME=value` environment settings; `#` starts a comment).
+has one configuration per line (options as on the command line; `#` starts a comment).
 
     python3 scripts/psb-cv.py configs.txt --morphoseg target/release/morphoseg
 """
 
 import argparse
 import json
-import os
 import shlex
 import subprocess
 import sys
@@ -25,13 +23,8 @@ METRICS = ["rand_index", "hamming", "gce", "cut_discrepancy"]
 
 
 def score(binary, data, options):
-    env = dict(os.environ)
-    while options and "=" in options[0] and not options[0].startswith("-"):
-        name, value = options[0].split("=", 1)
-        env[name] = value
-        options = options[1:]
     out = subprocess.run([binary, "--quiet", "psb", "--data", data, "--json", *options],
-                         check=True, capture_output=True, text=True, env=env)
+                         check=True, capture_output=True, text=True)
     models = json.loads(out.stdout)["per_model"]
     ids = {m["model"] for m in models}
     if ids != FOLD_A | FOLD_B:

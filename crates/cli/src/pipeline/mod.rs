@@ -517,6 +517,17 @@ mod tests {
         keys
     }
 
+    /// A tetrahedron as an OBJ file in `dir`.
+    fn tetrahedron_file(dir: &Path) -> PathBuf {
+        let mesh = dir.join("tet.obj");
+        std::fs::write(
+            &mesh,
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+        )
+        .unwrap();
+        mesh
+    }
+
     /// `id` and every stage that reads it, directly or not.
     fn with_descendants(id: StageId) -> Vec<StageId> {
         let mut out = vec![id];
@@ -542,12 +553,7 @@ mod tests {
     #[test]
     fn a_parameter_changes_the_keys_of_its_stage_and_descendants_only() {
         let dir = tempfile::tempdir().unwrap();
-        let mesh = dir.path().join("tet.obj");
-        std::fs::write(
-            &mesh,
-            "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
-        )
-        .unwrap();
+        let mesh = tetrahedron_file(dir.path());
         let base = SegmentParams::default();
         let base_keys = all_keys(&mesh, &base);
         let variations = [
@@ -635,12 +641,7 @@ mod tests {
     #[test]
     fn the_thickness_stage_is_off_without_the_contrast() {
         let dir = tempfile::tempdir().unwrap();
-        let mesh = dir.path().join("tet.obj");
-        std::fs::write(
-            &mesh,
-            "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
-        )
-        .unwrap();
+        let mesh = tetrahedron_file(dir.path());
         let base = SegmentParams::default();
         let base_keys = all_keys(&mesh, &base);
         // Its parameters change no key, and it is never computed.
