@@ -5,11 +5,10 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
-use morphoseg_core::artifact::index::{INDEX_VERSION, IndexCatalog, IndexObjects, IndexRegions};
-use morphoseg_core::artifact::{
-    ArtifactError, ArtifactFile, ArtifactKind, Bundle, CacheKey, DescriptorArtifact,
-};
+use morphoseg_artifact::{ArtifactError, ArtifactFile, ArtifactKind, Bundle, CacheKey, NO_STAGE};
+use morphoseg_mesh::descriptors::Descriptors;
 use morphoseg_retrieval::IndexBuilder;
+use morphoseg_retrieval::sections::{INDEX_VERSION, IndexCatalog, IndexObjects, IndexRegions};
 
 use crate::params::SegmentParams;
 use crate::pipeline::{Run, stage};
@@ -26,7 +25,7 @@ pub struct IndexReader {
 }
 
 /// The one-line reason an index cannot be used, with its path.
-fn index_error(path: &Path, error: &morphoseg_core::artifact::ArtifactFileError) -> anyhow::Error {
+fn index_error(path: &Path, error: &morphoseg_artifact::ArtifactFileError) -> anyhow::Error {
     match &error.kind {
         ArtifactError::VersionMismatch { found, expected } => anyhow!(
             "{}: an index of artifact format version {found}, this build reads version {expected}: \
@@ -57,12 +56,14 @@ impl IndexReader {
                 path.display()
             );
         }
-        let (_, catalog) = file
-            .read::<IndexCatalog>()
-            .map_err(|e| index_error(path, &e))?;
-        let (_, objects) = file
-            .read::<IndexObjects>()
-            .map_err(|e| index_error(path, &e))?;
+        let catalog: IndexCatalog = read_section(&mut file, ArtifactKind::IndexCatalog, path)?;
+        catalog
+            .validate()
+            .map_err(|e| anyhow!("{}: invalid index catalogue: {e}", path.display()))?;
+        let objects: IndexObjects = read_section(&mut file, ArtifactKind::IndexObjects, path)?;
+        objects
+            .validate()
+            .map_err(|e| anyhow!("{}: invalid index object table: {e}", path.display()))?;
         morphoseg_retrieval::index::check_sections(&catalog, &objects)
             .map_err(|e| anyhow!("{}: {e}", path.display()))?;
         let blocks: u64 = catalog.entries.iter().map(|e| u64::from(e.block_len)).sum();
@@ -99,14 +100,20 @@ impl IndexReader {
     /// Reads the region table too, for an index that is going to be extended.
     pub fn into_builder(mut self) -> Result<IndexBuilder> {
         let path = self.blocks.file.path().to_path_buf();
-        let (_, regions) = self
-            .blocks
-            .file
-            .read::<IndexRegions>()
-            .map_err(|e| index_error(&path, &e))?;
+        let regions: IndexRegions =
+            read_section(&mut self.blocks.file, ArtifactKind::IndexRegions, &path)?;
         IndexBuilder::from_sections(self.catalog, self.objects, regions)
             .map_err(|e| anyhow!("{}: {e}", path.display()))
     }
+}
+
+/// One whole section of an index, checked against its checksum and decoded.
+fn read_section<T: morphoseg_artifact::Payload>(
+    file: &mut ArtifactFile,
+    kind: ArtifactKind,
+    path: &Path,
+) -> Result<T> {
+    file.read_payload(kind).map_err(|e| index_error(path, &e))
 }
 
 /// The region table of an open index, read block by block.
@@ -137,9 +144,9 @@ pub fn write_index(staged: &mut Staged, path: &Path, builder: IndexBuilder) -> R
     let (catalog, objects, regions) = builder.finish();
     let mut bundle = Bundle::new();
     let key = CacheKey::default();
-    bundle.add(&catalog, key)?;
-    bundle.add(&objects, key)?;
-    bundle.add(&regions, key)?;
+    bundle.add_payload(ArtifactKind::IndexCatalog, NO_STAGE, &catalog, key)?;
+    bundle.add_payload(ArtifactKind::IndexObjects, NO_STAGE, &objects, key)?;
+    bundle.add_payload(ArtifactKind::IndexRegions, NO_STAGE, &regions, key)?;
     let bytes = bundle.encode();
     staged.bytes(path, &bytes)?;
     Ok(bytes.len() as u64)
@@ -147,8 +154,8 @@ pub fn write_index(staged: &mut Staged, path: &Path, builder: IndexBuilder) -> R
 
 /// Writes a mesh a command makes for itself and reads back (a fragment to describe), not a
 /// user output: it needs no claim, only an atomic write.
-pub fn write_scratch_mesh(path: &Path, mesh: &morphoseg_core::Mesh) -> Result<()> {
-    morphoseg_core::io::write_mesh(path, mesh, &morphoseg_core::io::WriteOptions::default())?;
+pub fn write_scratch_mesh(path: &Path, mesh: &morphoseg_mesh::Mesh) -> Result<()> {
+    morphoseg_io::write_mesh(path, mesh, &morphoseg_io::WriteOptions::default())?;
     Ok(())
 }
 
@@ -158,7 +165,7 @@ pub fn describe_mesh(
     params: &SegmentParams,
     work: Option<&Path>,
     warn: &dyn Fn(&str),
-) -> Result<(DescriptorArtifact, [u8; 32])> {
+) -> Result<(Descriptors, [u8; 32])> {
     let mut run = Run::new(path, params, work, warn)?;
     let source = run.key::<stage::Load>()?.input.0;
     let descriptors = run.output::<stage::Describe>()?;

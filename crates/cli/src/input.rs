@@ -5,8 +5,8 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use morphoseg_core::artifact::{self, MeshArtifact};
-use morphoseg_core::io::{self, Encoding, MeshFormat};
+use morphoseg_artifact::MeshArtifact;
+use morphoseg_io::{Encoding, MeshFormat};
 
 /// A mesh and where it came from.
 pub struct Input {
@@ -27,8 +27,8 @@ pub fn load_mesh(path: &Path, warn: impl Fn(&str)) -> Result<Input> {
     let read_time = started.elapsed();
     let started = Instant::now();
     crate::pipeline::refuse_misnamed_artifact(path, &bytes)?;
-    if artifact::is_artifact(&bytes) {
-        let (_, mesh) = artifact::decode::<MeshArtifact>(&bytes)
+    if morphoseg_artifact::is_artifact(&bytes) {
+        let (_, mesh) = morphoseg_artifact::decode::<MeshArtifact>(&bytes)
             .with_context(|| format!("{}: not a usable mesh artifact", path.display()))?;
         return Ok(Input {
             mesh,
@@ -37,12 +37,12 @@ pub fn load_mesh(path: &Path, warn: impl Fn(&str)) -> Result<Input> {
             parse_time: started.elapsed(),
         });
     }
-    let mut loaded = io::parse_mesh_file(path, &bytes)?;
+    let mut loaded = morphoseg_io::parse_mesh_file(path, &bytes)?;
     for warning in std::mem::take(&mut loaded.warnings) {
         warn(&format!("{}: {warning}", path.display()));
     }
     let source = Some((loaded.format, loaded.encoding));
-    let mesh = loaded.into_artifact();
+    let mesh = MeshArtifact::from(loaded);
     Ok(Input {
         mesh,
         source,

@@ -6,10 +6,11 @@ use std::path::Path;
 use std::rc::Rc;
 
 use anyhow::{Result, bail};
-use morphoseg_core::artifact::{DualGraph, MeshArtifact, RepairArtifact, SegmentationArtifact};
-use morphoseg_core::io::{self, WriteOptions};
-use morphoseg_core::mesh::{norm, sub};
-use morphoseg_core::topology::EdgeTable;
+use morphoseg_artifact::{MeshArtifact, RepairArtifact, SegmentationArtifact};
+use morphoseg_io::WriteOptions;
+use morphoseg_mesh::graph::DualGraph;
+use morphoseg_mesh::mesh::{norm, sub};
+use morphoseg_mesh::topology::EdgeTable;
 use serde::Serialize;
 
 use crate::pipeline::{Run, stage};
@@ -85,14 +86,17 @@ impl Segmented {
 pub fn write_coloured(
     staged: &mut Staged,
     path: &Path,
-    mesh: &morphoseg_core::Mesh,
+    mesh: &morphoseg_mesh::Mesh,
     labels: &[u32],
 ) -> Result<()> {
     let options = WriteOptions {
-        face_labels: Some(labels),
+        face_labels: Some(morphoseg_io::FaceLabels {
+            labels,
+            colour: &morphoseg_render::palette::label_colour,
+        }),
         ascii: false,
     };
-    io::write_mesh_to(staged.outputs(), path, mesh, &options)?;
+    morphoseg_io::write_mesh_to(staged.outputs(), path, mesh, &options)?;
     Ok(())
 }
 

@@ -10,7 +10,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use morphoseg_core::maps::CurvatureMap;
+use morphoseg_graph::maps::CurvatureMap;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 

@@ -8,7 +8,7 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::{Result, anyhow};
-use morphoseg_core::io::{Outputs, mesh_output_paths};
+use morphoseg_io::{Outputs, mesh_output_paths};
 
 /// The outputs of one command.
 pub struct Staged {

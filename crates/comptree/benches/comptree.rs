@@ -3,7 +3,7 @@
 //! edges for the growth rate. `cargo bench -p morphoseg-comptree`.
 
 use morphoseg_comptree::{Attribute, Selection, TreeParams, component_tree};
-use morphoseg_core::shapes;
+use morphoseg_test_support::shapes;
 
 fn main() {
     divan::main();
@@ -54,5 +54,5 @@ fn stages_icosphere_faces_1310720(bencher: divan::Bencher<'_, '_>, stage: &str) 
 #[divan::bench(sample_count = 5)]
 fn edge_sort_edges_1966080(bencher: divan::Bencher<'_, '_>) {
     let graph = shapes::benchmark_dual_graph(8, 0.1, 12345);
-    bencher.bench(|| morphoseg_core::graph::sorted_edge_order(divan::black_box(&graph.weights)));
+    bencher.bench(|| morphoseg_mesh::graph::sorted_edge_order(divan::black_box(&graph.weights)));
 }

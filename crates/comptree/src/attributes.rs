@@ -4,7 +4,7 @@
 //! `attribute_extinction_value`), so that ranking minima by them reproduces
 //! `watershed_hierarchy_by_area / _by_volume / _by_dynamics`.
 
-use morphoseg_core::tree::ComponentTree;
+use morphoseg_mesh::tree::ComponentTree;
 
 use crate::Attribute;
 

@@ -1,7 +1,7 @@
 //! The binary partition tree by altitude ordering (Kruskal) and its canonical form.
 
-use morphoseg_core::graph::{EdgeWeightedGraph, sorted_edge_order};
-use morphoseg_core::tree::ComponentTree;
+use morphoseg_mesh::graph::{EdgeWeightedGraph, sorted_edge_order};
+use morphoseg_mesh::tree::ComponentTree;
 use rayon::prelude::*;
 
 /// Marks "no edge" in [`BinaryPartitionTree::building_edge`] (the extra root of a

@@ -1,13 +1,13 @@
 //! Keeping the most significant minima and the filtered map F′.
 //!
 //! Split in two so that a driver can cache the expensive, selection-independent part: the
-//! `core` [`HierarchyArtifact`] (the tree, its ranked minima and the minimum spanning forest)
+//! `core` [`Hierarchy`] (the tree, its ranked minima and the minimum spanning forest)
 //! depends on the graph and the attribute only; [`select`] applies a [`Selection`] and gives F′
 //! on the forest in a few linear passes.
 
-use morphoseg_core::artifact::HierarchyArtifact;
-use morphoseg_core::graph::{EdgeWeightedGraph, sortable_bits};
-use morphoseg_core::tree::ComponentTree;
+use morphoseg_mesh::graph::{EdgeWeightedGraph, sortable_bits};
+use morphoseg_mesh::tree::ComponentTree;
+use morphoseg_mesh::tree::Hierarchy;
 
 use crate::attributes::{Ranking, ranked_extinction_values};
 use crate::bpt::{BinaryPartitionTree, NO_EDGE};
@@ -36,7 +36,7 @@ pub struct FilteredTree {
 pub struct Selected {
     /// How many of `minima` (a prefix) are kept.
     pub kept: u32,
-    /// F′ on each forest edge (in [`HierarchyArtifact::forest_edges`] order).
+    /// F′ on each forest edge (in [`Hierarchy::forest_edges`] order).
     pub forest_weights: Vec<f64>,
 }
 
@@ -53,7 +53,7 @@ pub(crate) fn rank_minima(
     node_of_bpt: &[u32],
     vertex_areas: Option<&[f64]>,
     ranking: &Ranking<'_>,
-) -> (HierarchyArtifact, Vec<u32>) {
+) -> (Hierarchy, Vec<u32>) {
     let (minima, extinction) = ranked_extinction_values(&tree, vertex_areas, ranking);
     // Sort packed (descending extinction, node) keys: unique, so the order is total.
     let mut ranked: Vec<(u64, u32, u32)> = minima
@@ -72,7 +72,7 @@ pub(crate) fn rank_minima(
         .map(|(i, &e)| (e, node_of_bpt[leaves + i]))
         .collect();
     forest.sort_unstable();
-    let hierarchy = HierarchyArtifact {
+    let hierarchy = Hierarchy {
         minima: ranked.iter().map(|&(_, m, _)| m).collect(),
         extinction: ranked
             .iter()
@@ -92,7 +92,7 @@ pub(crate) fn rank_minima(
 
 /// How many minima `selection` keeps (at least one per connected component).
 #[must_use]
-pub fn kept(hierarchy: &HierarchyArtifact, selection: Selection) -> usize {
+pub fn kept(hierarchy: &Hierarchy, selection: Selection) -> usize {
     let extinction = &hierarchy.extinction;
     let never_extinct = extinction.iter().filter(|e| **e == f64::INFINITY).count();
     match selection {
@@ -119,7 +119,7 @@ pub fn kept(hierarchy: &HierarchyArtifact, selection: Selection) -> usize {
 /// kept minimum lies below it, and a removed node takes the level of its nearest surviving
 /// ancestor.
 #[must_use]
-pub fn select(hierarchy: &HierarchyArtifact, selection: Selection) -> Selected {
+pub fn select(hierarchy: &Hierarchy, selection: Selection) -> Selected {
     let kept = kept(hierarchy, selection);
     let tree = &hierarchy.tree;
     let n = tree.len();

@@ -20,8 +20,8 @@ pub use attributes::{Ranking, area, extinction_values, height, ranked_extinction
 pub use bpt::{BinaryPartitionTree, binary_partition_tree, canonical_tree};
 pub use filter::{FilteredTree, Selected, filter_minima, kept, select};
 
-use morphoseg_core::artifact::HierarchyArtifact;
-use morphoseg_core::graph::EdgeWeightedGraph;
+use morphoseg_mesh::graph::EdgeWeightedGraph;
+use morphoseg_mesh::tree::Hierarchy;
 
 /// What ranks the minima.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -80,7 +80,7 @@ pub struct TreeParams {
 pub enum TreeError {
     /// The graph breaks an invariant.
     #[error("invalid graph: {0}")]
-    InvalidGraph(#[from] morphoseg_core::InvariantError),
+    InvalidGraph(#[from] morphoseg_mesh::InvariantError),
     /// Vertex areas do not match the graph.
     #[error("{found} vertex areas for {expected} vertices")]
     AreaMismatch {
@@ -136,7 +136,7 @@ pub fn hierarchy(
     graph: &EdgeWeightedGraph,
     vertex_areas: Option<&[f64]>,
     ranking: &Ranking<'_>,
-) -> Result<HierarchyArtifact, TreeError> {
+) -> Result<Hierarchy, TreeError> {
     check_areas(graph, vertex_areas)?;
     if let Some((values, weight)) = ranking.contrast {
         if values.len() != graph.vertex_count as usize {
@@ -156,7 +156,7 @@ pub fn hierarchy(
     let (tree, node_of_bpt) = canonical_tree(&bpt);
     let (hierarchy, _) =
         filter::rank_minima(graph, &bpt, tree, &node_of_bpt, vertex_areas, ranking);
-    debug_assert!(morphoseg_core::artifact::Artifact::validate(&hierarchy).is_ok());
+    debug_assert!(hierarchy.validate().is_ok());
     Ok(hierarchy)
 }
 

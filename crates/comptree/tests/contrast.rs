@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used)]
 
 use morphoseg_comptree::{Attribute, Ranking, Selection, hierarchy, select};
-use morphoseg_core::graph::EdgeWeightedGraph;
+use morphoseg_mesh::graph::EdgeWeightedGraph;
 
 /// Three basins on a path of six unit-area vertices: A = {0, 1} at level 1, B = {2, 3} at
 /// level 2, C = {4, 5} at level 1, separated by passes at 4 (A–B) and 6 (AB–C).

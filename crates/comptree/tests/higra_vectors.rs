@@ -6,8 +6,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use morphoseg_comptree::{Attribute, binary_partition_tree, canonical_tree, extinction_values};
-use morphoseg_core::graph::EdgeWeightedGraph;
-use morphoseg_core::tree::ComponentTree;
+use morphoseg_mesh::graph::EdgeWeightedGraph;
+use morphoseg_mesh::tree::ComponentTree;
 
 fn graph(vertices: u32, sources: &[u32], targets: &[u32], weights: &[f64]) -> EdgeWeightedGraph {
     let edges = sources.iter().zip(targets).map(|(&a, &b)| [a, b]).collect();

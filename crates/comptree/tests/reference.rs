@@ -8,8 +8,8 @@
 use std::collections::BTreeSet;
 
 use morphoseg_comptree::{binary_partition_tree, canonical_tree};
-use morphoseg_core::graph::EdgeWeightedGraph;
-use morphoseg_core::union_find::UnionFind;
+use morphoseg_mesh::graph::EdgeWeightedGraph;
+use morphoseg_mesh::union_find::UnionFind;
 use proptest::prelude::*;
 
 /// Leaf sets of every internal node (the +∞ root of a disconnected graph excluded).

@@ -5,8 +5,8 @@
 // A benchmark whose input cannot be prepared should stop loudly.
 #![allow(clippy::unwrap_used)]
 
-use morphoseg_core::shapes;
 use morphoseg_curvature::{CurvatureParams, compute_curvature};
+use morphoseg_test_support::shapes;
 
 fn main() {
     divan::main();

@@ -11,8 +11,8 @@
 mod methods;
 mod neighbourhood;
 
-use morphoseg_core::Mesh;
-pub use morphoseg_core::artifact::CurvatureField;
+use morphoseg_mesh::Mesh;
+pub use morphoseg_mesh::curvature::CurvatureField;
 
 /// How curvature is estimated.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -61,7 +61,7 @@ pub struct CurvatureParams {
 pub enum CurvatureError {
     /// The mesh breaks a structural invariant (index out of range, non-finite position).
     #[error("invalid mesh: {0}")]
-    InvalidMesh(#[from] morphoseg_core::InvariantError),
+    InvalidMesh(#[from] morphoseg_mesh::InvariantError),
 }
 
 /// Principal curvatures of every vertex.

@@ -1,8 +1,8 @@
 //! Vertex neighbourhoods shared by the estimators: corners per vertex, one-ring neighbours,
 //! n-ring search, and Max-weighted vertex normals.
 
-use morphoseg_core::Mesh;
-use morphoseg_core::mesh::{add, cross, dot, normalize, scale, sub};
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::mesh::{add, cross, dot, normalize, scale, sub};
 use rayon::prelude::*;
 
 type Vec3 = [f64; 3];

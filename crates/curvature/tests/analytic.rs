@@ -4,8 +4,10 @@
 // Test helpers unwrap: a failure there is a failed test, not a crash on user data.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use morphoseg_core::{Mesh, shapes};
+use morphoseg_mesh::Mesh;
+
 use morphoseg_curvature::{CurvatureField, CurvatureParams, compute_curvature, vertex_areas};
+use morphoseg_test_support::shapes;
 
 fn curvature(mesh: &Mesh) -> CurvatureField {
     compute_curvature(mesh, &CurvatureParams::default()).unwrap()

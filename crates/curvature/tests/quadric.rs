@@ -4,11 +4,12 @@
 // Test helpers unwrap: a failure there is a failed test, not a crash on user data.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use morphoseg_core::mesh::{add, norm, scale, sub};
-use morphoseg_core::{Mesh, shapes};
 use morphoseg_curvature::{
     CurvatureField, CurvatureMethod, CurvatureParams, DEFAULT_QUADRIC_RINGS, compute_curvature,
 };
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::mesh::{add, norm, scale, sub};
+use morphoseg_test_support::shapes;
 
 fn quadric(mesh: &Mesh, rings: u32) -> CurvatureField {
     let params = CurvatureParams {

@@ -9,9 +9,12 @@
 use std::f64::consts::TAU;
 use std::sync::OnceLock;
 
-use morphoseg_core::artifact::{CurvatureField, DescriptorArtifact};
-use morphoseg_core::{Mesh, shapes};
+use morphoseg_mesh::curvature::CurvatureField;
+
 use morphoseg_descriptors::{Params, describe};
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::descriptors::Descriptors;
+use morphoseg_test_support::shapes;
 
 fn main() {
     divan::main();
@@ -53,7 +56,7 @@ fn input() -> &'static (Mesh, CurvatureField, Vec<u32>) {
 
 /// 30,000 faces, 12 regions.
 #[divan::bench(sample_count = 20)]
-fn describe_30k_faces_12_regions() -> DescriptorArtifact {
+fn describe_30k_faces_12_regions() -> Descriptors {
     let (mesh, field, labels) = input();
     describe(mesh, field, labels, REGIONS, &Params::default()).unwrap()
 }

@@ -1,7 +1,7 @@
 //! A surface's own frame: area-weighted centroid, continuous-PCA axes (Vranić), mean cord.
 
-use morphoseg_core::artifact::Frame;
-use morphoseg_core::mesh::{cross, dot, norm, sub};
+use morphoseg_mesh::descriptors::Frame;
+use morphoseg_mesh::mesh::{cross, dot, norm, sub};
 use nalgebra::{Matrix3, SymmetricEigen};
 
 use crate::Faces;

@@ -1,8 +1,10 @@
 //! The histograms of one surface (the whole object or one region) in its frame.
 
-use morphoseg_core::artifact::{CurvatureField, DescriptorLayout, Frame, Part};
-use morphoseg_core::mesh::{dot, norm, sub};
-use morphoseg_core::sphere::SphereCells;
+use morphoseg_mesh::curvature::CurvatureField;
+
+use morphoseg_mesh::descriptors::{DescriptorLayout, Frame, Part};
+use morphoseg_mesh::mesh::{dot, norm, sub};
+use morphoseg_mesh::sphere::SphereCells;
 
 use crate::Faces;
 

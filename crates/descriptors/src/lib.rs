@@ -10,7 +10,7 @@
 //!   axis signs do not matter) and of its length over the mean cord;
 //! - **EGI** (Horn): area per normal direction on the cells of a subdivided icosahedron, in the
 //!   frame's axes (comparisons take the best of the four proper axis flips, which permute the
-//!   cells: [`morphoseg_core::sphere`]);
+//!   cells: [`morphoseg_mesh::sphere`]);
 //! - **shape index** (Koenderink & van Doorn) `S = (2/π)·atan2(k1 + k2, k1 − k2)` from the
 //!   curvature stage's field, +1 on a convex cap; points whose curvedness times the mean
 //!   cord is below [`Params::flat_curvedness`] go to a separate flat bin;
@@ -26,12 +26,11 @@
 mod frame;
 mod histograms;
 
-use morphoseg_core::Mesh;
-use morphoseg_core::artifact::{
-    CurvatureField, DescriptorArtifact, DescriptorLayout, RegionDescriptor,
-};
-use morphoseg_core::sphere::SphereCells;
-use morphoseg_core::topology::EdgeTable;
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::curvature::CurvatureField;
+use morphoseg_mesh::descriptors::{DescriptorLayout, Descriptors, RegionDescriptor};
+use morphoseg_mesh::sphere::SphereCells;
+use morphoseg_mesh::topology::EdgeTable;
 use rayon::prelude::*;
 
 use frame::surface_frame;
@@ -125,7 +124,7 @@ pub(crate) struct Faces<'a> {
 
 impl<'a> Faces<'a> {
     fn new(mesh: &'a Mesh) -> Self {
-        use morphoseg_core::mesh::{cross, norm, sub};
+        use morphoseg_mesh::mesh::{cross, norm, sub};
         let n = mesh.faces.len();
         let (mut area, mut centre, mut normal) = (
             Vec::with_capacity(n),
@@ -161,7 +160,7 @@ pub fn describe(
     labels: &[u32],
     region_count: u32,
     params: &Params,
-) -> Result<DescriptorArtifact, DescribeError> {
+) -> Result<Descriptors, DescribeError> {
     check_inputs(mesh, curvature, labels, region_count, params)?;
     let faces = Faces::new(mesh);
     let total_area: f64 = faces.area.iter().sum();
@@ -223,7 +222,7 @@ pub fn describe(
         region.area_fraction /= described_area;
     }
     let (adjacency, boundary_fraction) = adjacency_and_boundary(mesh, labels, &mut regions);
-    Ok(DescriptorArtifact {
+    Ok(Descriptors {
         object_layout: params.object,
         region_layout: params.region,
         frame,

@@ -1,10 +1,11 @@
 //! Hand-checked surfaces: a sphere, a plane, an asymmetric lump moved, turned and scaled.
 
-use morphoseg_core::Mesh;
-use morphoseg_core::artifact::{Artifact, CurvatureField, Part};
-use morphoseg_core::shapes::icosphere;
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::curvature::CurvatureField;
+use morphoseg_mesh::descriptors::Part;
+use morphoseg_test_support::shapes::icosphere;
 
-use morphoseg_core::sphere::SphereCells;
+use morphoseg_mesh::sphere::SphereCells;
 
 use super::*;
 
@@ -186,7 +187,7 @@ fn the_frame_is_right_handed_and_sorted_by_spread() {
     )
     .unwrap();
     let [e1, e2, e3] = d.frame.axes;
-    let det = morphoseg_core::mesh::dot(morphoseg_core::mesh::cross(e1, e2), e3);
+    let det = morphoseg_mesh::mesh::dot(morphoseg_mesh::mesh::cross(e1, e2), e3);
     assert!((det - 1.0).abs() < 1e-9);
     assert!(d.frame.spread[0] >= d.frame.spread[1] && d.frame.spread[1] >= d.frame.spread[2]);
     // The long axis of the stretched sphere is x.

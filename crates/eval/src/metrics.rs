@@ -3,11 +3,11 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use morphoseg_core::Mesh;
-use morphoseg_core::graph::sortable_bits;
-use morphoseg_core::mesh::{norm, sub};
-use morphoseg_core::topology::EdgeTable;
-use morphoseg_core::union_find::UnionFind;
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::graph::sortable_bits;
+use morphoseg_mesh::mesh::{norm, sub};
+use morphoseg_mesh::topology::EdgeTable;
+use morphoseg_mesh::union_find::UnionFind;
 use rustc_hash::FxHashMap;
 use serde::Serialize;
 

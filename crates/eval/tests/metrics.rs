@@ -7,8 +7,8 @@
 
 use std::path::PathBuf;
 
-use morphoseg_core::Mesh;
 use morphoseg_eval::{Metrics, compare, evaluate, mean_metrics};
+use morphoseg_mesh::Mesh;
 
 /// A unit square split into 4 triangles around its centre, faces 0..4 counter-clockwise from
 /// the bottom: areas all 1/4.
@@ -123,7 +123,7 @@ fn reference_metrics_of_the_psb_subset() {
     let models = reference.as_object().unwrap();
     assert_eq!(models.len(), 38);
     for (model, rows) in models {
-        let mesh = morphoseg_core::io::read_mesh(&psb.join(format!("data/off/{model}.off")))
+        let mesh = morphoseg_io::read_mesh(&psb.join(format!("data/off/{model}.off")))
             .unwrap()
             .mesh;
         let faces = mesh.faces.len();
@@ -135,7 +135,7 @@ fn reference_metrics_of_the_psb_subset() {
                 .map(|p| {
                     (
                         p.display().to_string(),
-                        morphoseg_core::io::read_seg(&p, Some(faces)).unwrap(),
+                        morphoseg_io::read_seg(&p, Some(faces)).unwrap(),
                     )
                 })
                 .collect();

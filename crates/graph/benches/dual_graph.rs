@@ -5,9 +5,9 @@
 // A benchmark whose input cannot be prepared should stop loudly.
 #![allow(clippy::unwrap_used)]
 
-use morphoseg_core::shapes;
 use morphoseg_curvature::{CurvatureParams, compute_curvature};
 use morphoseg_graph::{GraphParams, dual_graph};
+use morphoseg_test_support::shapes;
 
 fn main() {
     divan::main();

@@ -8,13 +8,17 @@
 //! with `L` the mesh's characteristic length (so weights do not change when the mesh is scaled).
 //!
 //! A pure function of a mesh, a curvature field and parameters: no IO, no other stage crate
-//! (the curvature field is the `core` artifact type, whoever computed it).
+//! (the curvature field is the model's type, whoever computed it). The curvature maps ([`maps`])
+//! live here: the edge map is this stage's choice.
 
-use morphoseg_core::Mesh;
-use morphoseg_core::artifact::{Artifact, CurvatureField, DualGraph};
-use morphoseg_core::graph::EdgeWeightedGraph;
-use morphoseg_core::maps::{CurvatureMap, characteristic_length_of_area};
-use morphoseg_core::topology::EdgeTable;
+pub mod maps;
+
+use crate::maps::{CurvatureMap, characteristic_length_of_area};
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::curvature::CurvatureField;
+use morphoseg_mesh::graph::DualGraph;
+use morphoseg_mesh::graph::EdgeWeightedGraph;
+use morphoseg_mesh::topology::EdgeTable;
 use rayon::prelude::*;
 
 /// Parameters of [`dual_graph`].
@@ -35,7 +39,7 @@ pub struct GraphParams {
 pub enum DualGraphError {
     /// The mesh breaks a structural invariant.
     #[error("invalid mesh: {0}")]
-    InvalidMesh(#[from] morphoseg_core::InvariantError),
+    InvalidMesh(#[from] morphoseg_mesh::InvariantError),
     /// The curvature field is not the mesh's.
     #[error("curvature field has {found} vertices, the mesh {expected}")]
     FieldMismatch {
@@ -86,7 +90,7 @@ fn smooth(table: &EdgeTable, kmax: &[f64], kmin: &[f64], passes: u32) -> (Vec<f6
 /// `1 − cos θ` for the dihedral fold θ between faces `f` and `g` when they form a valley (each
 /// lies above the other's plane along its normal), 0 when convex or flat or degenerate.
 fn concavity(mesh: &Mesh, f: u32, g: u32) -> f64 {
-    use morphoseg_core::mesh::{cross, dot, normalize, sub};
+    use morphoseg_mesh::mesh::{cross, dot, normalize, sub};
     let normal = |face: u32| {
         let t = mesh.triangle(face as usize);
         normalize(cross(sub(t[1], t[0]), sub(t[2], t[0])))
@@ -191,7 +195,7 @@ pub fn dual_graph(
         .collect();
     let face_count = u32::try_from(mesh.faces.len()).unwrap_or(u32::MAX);
     let graph = EdgeWeightedGraph::from_edges(face_count, edges, weights)
-        .map_err(|e| morphoseg_core::InvariantError::Other(e.to_string()))?;
+        .map_err(|e| morphoseg_mesh::InvariantError::Other(e.to_string()))?;
     let dual = DualGraph {
         graph,
         mesh_edges,

@@ -4,11 +4,12 @@
 // Test helpers unwrap: a failure there is a failed test, not a crash on user data.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use morphoseg_core::artifact::CurvatureField;
-use morphoseg_core::maps::CurvatureMap;
-use morphoseg_core::{Mesh, shapes};
 use morphoseg_curvature::{CurvatureMethod, CurvatureParams, compute_curvature};
+use morphoseg_graph::maps::CurvatureMap;
 use morphoseg_graph::{DualGraphError, GraphParams, dual_graph};
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::curvature::CurvatureField;
+use morphoseg_test_support::shapes;
 
 fn field(mesh: &Mesh) -> CurvatureField {
     compute_curvature(mesh, &CurvatureParams::default()).unwrap()
@@ -125,7 +126,7 @@ fn sphere_weights_are_the_map_of_unit_curvature() {
         },
     )
     .unwrap();
-    let length = morphoseg_core::maps::characteristic_length(&mesh);
+    let length = morphoseg_graph::maps::characteristic_length(&mesh);
     let expected = CurvatureMap::InverseMean.apply(length, length);
     assert!(
         dual.graph

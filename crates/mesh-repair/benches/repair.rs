@@ -7,8 +7,10 @@
 
 use std::sync::OnceLock;
 
-use morphoseg_core::{Mesh, shapes};
+use morphoseg_mesh::Mesh;
+
 use morphoseg_mesh_repair::{VoxelParams, decimate, voxel};
+use morphoseg_test_support::shapes;
 
 fn main() {
     divan::main();

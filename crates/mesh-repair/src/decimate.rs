@@ -8,8 +8,8 @@
 //! touch a boundary, or turn a surviving face by more than [`MAX_NORMAL_TURN`] or make it
 //! degenerate. Only edges are contracted, never unconnected pairs, so components never merge.
 
-use morphoseg_core::Mesh;
-use morphoseg_core::mesh::{add, cross, dot, norm, scale, sub};
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::mesh::{add, cross, dot, norm, scale, sub};
 use rayon::prelude::*;
 
 /// Largest angle a face's normal may turn in one collapse (cosine of ≈ 78°).
@@ -365,7 +365,7 @@ impl HalfEdges {
                     }
                 });
                 let distance = |q: [f64; 3]| {
-                    let c = morphoseg_core::spatial::closest_point_on_triangle(q, corners);
+                    let c = morphoseg_mesh::spatial::closest_point_on_triangle(q, corners);
                     norm(sub(q, c))
                 };
                 du = du.min(distance(pu));
@@ -558,7 +558,7 @@ impl HalfEdges {
 mod tests {
     use super::*;
     use crate::check_manifold;
-    use morphoseg_core::shapes;
+    use morphoseg_test_support::shapes;
 
     #[test]
     fn a_sphere_decimates_to_the_target_and_stays_a_closed_manifold() {

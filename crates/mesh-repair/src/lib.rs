@@ -26,8 +26,8 @@ pub use local::LocalParams;
 pub use manifold::{ManifoldCheck, check_manifold};
 pub use voxel::{Directions, VoxelParams};
 
-use morphoseg_core::Mesh;
-use morphoseg_core::provenance::FaceProvenance;
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::provenance::FaceProvenance;
 
 /// How to repair.
 #[derive(Clone, Debug, PartialEq)]
@@ -104,7 +104,7 @@ impl RepairReport {
 pub enum RepairError {
     /// The mesh breaks a structural invariant (index out of range, NaN or infinite coordinate).
     #[error("invalid mesh: {0}")]
-    InvalidMesh(#[from] morphoseg_core::InvariantError),
+    InvalidMesh(#[from] morphoseg_mesh::InvariantError),
     /// Nothing to repair: vertices only (a point cloud), or nothing at all.
     #[error("{0} vertices and no faces: a point cloud, not a surface")]
     NoFaces(usize),
@@ -172,9 +172,9 @@ fn auto_at_unit_scale(
     voxel_params: &VoxelParams,
 ) -> Result<(Repaired, String), RepairError> {
     let repaired = local::repair(mesh, local_params)?;
-    let after = morphoseg_core::topology::analyze(&repaired.mesh);
+    let after = morphoseg_mesh::topology::analyze(&repaired.mesh);
     let welded = weld::clean(mesh, local_params.weld_tolerance);
-    let before = morphoseg_core::topology::analyze(&welded.mesh).components;
+    let before = morphoseg_mesh::topology::analyze(&welded.mesh).components;
     let reason = if after.nonmanifold_edges > 0 || after.nonmanifold_vertices > 0 {
         Some(format!(
             "the local repair left {} non-manifold edges and {} vertices",
@@ -224,7 +224,7 @@ pub struct Distances {
 /// Sampled one-sided distances both ways between `a` and `b` (both with faces).
 #[must_use]
 pub fn surface_distances(a: &Mesh, b: &Mesh) -> Distances {
-    use morphoseg_core::spatial::FaceIndex;
+    use morphoseg_mesh::spatial::FaceIndex;
     let samples = |m: &Mesh| -> Vec<[f64; 3]> {
         let mut points: Vec<[f64; 3]> = m
             .faces

@@ -11,12 +11,12 @@
 //!
 //! Every output face is one input face, in input order, or a fill face that maps to none.
 
-use morphoseg_core::Mesh;
-use morphoseg_core::mesh::{cross, dot, norm, normalize, sub};
-use morphoseg_core::provenance::{FaceProvenance, NO_FACE};
-use morphoseg_core::spatial::FaceIndex;
-use morphoseg_core::topology::{EdgeTable, NO_EDGE};
-use morphoseg_core::union_find::UnionFind;
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::mesh::{cross, dot, norm, normalize, sub};
+use morphoseg_mesh::provenance::{FaceProvenance, NO_FACE};
+use morphoseg_mesh::spatial::FaceIndex;
+use morphoseg_mesh::topology::{EdgeTable, NO_EDGE};
+use morphoseg_mesh::union_find::UnionFind;
 
 use crate::manifold::component_volumes;
 use crate::weld::{Cleaned, clean};
@@ -214,7 +214,7 @@ fn pair_around_edge(
             let f = faces[s as usize / 3];
             let c = f[(s as usize % 3 + 2) % 3];
             let w = sub(positions[c as usize], pa);
-            let w = sub(w, morphoseg_core::mesh::scale(axis, dot(w, axis)));
+            let w = sub(w, morphoseg_mesh::mesh::scale(axis, dot(w, axis)));
             let angle = dot(w, binormal).atan2(dot(w, reference));
             let [p, q, r] = f.map(|v| positions[v as usize]);
             let normal = cross(sub(q, p), sub(r, p));
@@ -483,7 +483,7 @@ fn compact(mesh: &Mesh) -> Mesh {
 mod tests {
     use super::*;
     use crate::check_manifold;
-    use morphoseg_core::shapes;
+    use morphoseg_test_support::shapes;
 
     fn local(mesh: &Mesh) -> Repaired {
         repair(mesh, &LocalParams::default()).unwrap()
@@ -589,7 +589,7 @@ mod tests {
         // By index every edge has two faces and every vertex one fan; by position the two
         // cubes still touch along the edge, as they do in the input.
         assert_eq!(check.topology.boundary_edges, 0, "{check:?}");
-        let by_index = morphoseg_core::topology::analyze(&out.mesh);
+        let by_index = morphoseg_mesh::topology::analyze(&out.mesh);
         assert!(
             by_index.closed && by_index.manifold && by_index.oriented,
             "{by_index:?}"
@@ -610,7 +610,7 @@ mod tests {
         let out = local(&m);
         assert_eq!(out.report.duplicate_faces, 1);
         assert_eq!(out.report.nonmanifold_edges, 3);
-        let t = morphoseg_core::topology::analyze(&out.mesh);
+        let t = morphoseg_mesh::topology::analyze(&out.mesh);
         assert!(t.manifold && t.oriented, "{t:?}");
         assert_eq!(t.components, 2);
         assert_eq!(t.boundary_edges, 3);

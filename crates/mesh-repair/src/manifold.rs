@@ -2,10 +2,11 @@
 //! fan of faces per vertex, positive volume per closed component. Checked after welding
 //! coincident positions, so two copies of a point count as one (position-manifold).
 
-use morphoseg_core::Mesh;
-use morphoseg_core::mesh::{cross, dot, sub};
-use morphoseg_core::topology::{self, TopologyReport};
-use morphoseg_core::union_find::UnionFind;
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::mesh::{cross, dot, sub};
+use morphoseg_mesh::topology;
+use morphoseg_mesh::topology::TopologyReport;
+use morphoseg_mesh::union_find::UnionFind;
 
 use crate::weld::weld;
 
@@ -88,7 +89,7 @@ pub fn component_volumes(mesh: &Mesh) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use morphoseg_core::shapes;
+    use morphoseg_test_support::shapes;
 
     #[test]
     fn a_tetrahedron_is_a_closed_manifold_and_its_inside_out_twin_is_not() {

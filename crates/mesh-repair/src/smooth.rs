@@ -1,7 +1,7 @@
 //! Taubin λ|μ smoothing: a shrinking Laplacian step then an inflating one, repeated, which
 //! removes the staircase of a voxel surface without shrinking it.
 
-use morphoseg_core::Mesh;
+use morphoseg_mesh::Mesh;
 use rayon::prelude::*;
 
 /// Taubin's pass-band parameters (MeshLab's defaults): λ = 0.5, μ = −0.53.
@@ -89,7 +89,7 @@ fn vertex_neighbours(mesh: &Mesh) -> (Vec<u32>, Vec<u32>) {
 mod tests {
     use super::*;
     use crate::manifold::component_volumes;
-    use morphoseg_core::shapes;
+    use morphoseg_test_support::shapes;
 
     #[test]
     fn taubin_smooths_noise_without_shrinking() {

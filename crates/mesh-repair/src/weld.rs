@@ -1,8 +1,8 @@
 //! Welding coincident vertices, and telling degenerate and duplicate faces: the clean-up both
 //! methods start with.
 
-use morphoseg_core::Mesh;
-use morphoseg_core::topology::DEGENERATE_AREA_FRACTION;
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::topology::DEGENERATE_AREA_FRACTION;
 use rustc_hash::FxHashMap;
 
 /// A mesh after welding and dropping degenerate and duplicate faces.

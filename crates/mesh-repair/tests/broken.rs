@@ -5,9 +5,8 @@
 
 use std::path::PathBuf;
 
-use morphoseg_core::Mesh;
-use morphoseg_core::io;
-use morphoseg_core::topology::analyze;
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::topology::analyze;
 use morphoseg_mesh_repair::{LocalParams, VoxelParams, auto, check_manifold, local, voxel};
 
 fn shared(relative: &str) -> Option<PathBuf> {
@@ -43,7 +42,7 @@ fn load(relative: &str) -> Option<Mesh> {
         eprintln!("skipping: shared test data not found");
         return None;
     };
-    Some(io::read_mesh(&path).unwrap().mesh)
+    Some(morphoseg_io::read_mesh(&path).unwrap().mesh)
 }
 
 #[test]

@@ -8,10 +8,11 @@
 //!
 //! A pure function of a mesh and labels returning pixels; encoding them (PNG) is the CLI's job.
 
-use morphoseg_core::Mesh;
-use morphoseg_core::io::palette;
-use morphoseg_core::mesh::{cross, dot, normalize, sub};
-use morphoseg_core::topology::EdgeTable;
+pub mod palette;
+
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::mesh::{cross, dot, normalize, sub};
+use morphoseg_mesh::topology::EdgeTable;
 use rayon::prelude::*;
 
 /// What to draw.
@@ -91,7 +92,7 @@ pub enum RenderError {
     },
     /// The mesh breaks an invariant.
     #[error("invalid mesh: {0}")]
-    InvalidMesh(#[from] morphoseg_core::InvariantError),
+    InvalidMesh(#[from] morphoseg_mesh::InvariantError),
 }
 
 const BACKGROUND: [u8; 3] = [255, 255, 255];

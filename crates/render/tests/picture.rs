@@ -6,8 +6,8 @@
 
 use std::collections::BTreeSet;
 
-use morphoseg_core::shapes;
 use morphoseg_render::{RenderOptions, region_colours, render};
+use morphoseg_test_support::shapes;
 
 fn colours(rgb: &[u8]) -> BTreeSet<[u8; 3]> {
     rgb.chunks(3).map(|c| [c[0], c[1], c[2]]).collect()

@@ -10,11 +10,9 @@
 
 use std::sync::OnceLock;
 
-use morphoseg_core::artifact::index::{IndexCatalog, IndexObjects, IndexRegions};
-use morphoseg_core::artifact::{
-    Bundle, CacheKey, DescriptorArtifact, DescriptorLayout, Frame, Part, RegionDescriptor,
-};
+use morphoseg_mesh::descriptors::{DescriptorLayout, Descriptors, Frame, Part, RegionDescriptor};
 use morphoseg_retrieval::index::SearchParams;
+use morphoseg_retrieval::sections::{IndexCatalog, IndexObjects, IndexRegions};
 use morphoseg_retrieval::{Hit, IndexBuilder, Mode, Query, search};
 
 const OBJECTS: usize = 100_000;
@@ -61,7 +59,7 @@ impl Random {
         values
     }
 
-    fn object(&mut self) -> DescriptorArtifact {
+    fn object(&mut self) -> Descriptors {
         let frame = Frame {
             scale: 1.0,
             ..Frame::default()
@@ -79,7 +77,7 @@ impl Random {
                 shape: self.descriptor(&REGION_LAYOUT),
             })
             .collect();
-        DescriptorArtifact {
+        Descriptors {
             object_layout: OBJECT_LAYOUT,
             region_layout: REGION_LAYOUT,
             frame,
@@ -96,7 +94,7 @@ struct Index {
     catalog: IndexCatalog,
     objects: IndexObjects,
     regions: IndexRegions,
-    query: DescriptorArtifact,
+    query: Descriptors,
 }
 
 fn index() -> &'static Index {
@@ -120,13 +118,11 @@ fn index() -> &'static Index {
 
 fn main() {
     let index = index();
-    let mut bundle = Bundle::new();
-    bundle.add(&index.catalog, CacheKey::default()).unwrap();
-    bundle.add(&index.objects, CacheKey::default()).unwrap();
-    bundle.add(&index.regions, CacheKey::default()).unwrap();
-    let bytes = bundle.encode().len();
+    // The object rows and region blocks are the index file but for its small catalogue and
+    // the container's headers.
+    let bytes = index.objects.rows.len() + index.regions.blocks.len();
     println!(
-        "index of {OBJECTS} objects with {REGIONS} regions each: {:.1} MB on disk ({} bytes per object)",
+        "index of {OBJECTS} objects with {REGIONS} regions each: {:.1} MB of rows and blocks ({} bytes per object)",
         bytes as f64 / 1e6,
         bytes / OBJECTS
     );

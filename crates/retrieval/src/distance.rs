@@ -9,8 +9,8 @@
 
 use std::ops::Range;
 
-use morphoseg_core::artifact::{DescriptorLayout, Part};
-use morphoseg_core::sphere::SphereCells;
+use morphoseg_mesh::descriptors::{DescriptorLayout, Part};
+use morphoseg_mesh::sphere::SphereCells;
 use pathfinding::prelude::{Matrix, kuhn_munkres_min};
 
 use crate::encode::Block;

@@ -6,7 +6,7 @@
 //! histograms (the region layout's length in bytes); then `m` pairs of region positions (u8,
 //! u8). Regions are the object's largest, at most [`MAX_REGIONS`], largest first.
 
-use morphoseg_core::artifact::{DescriptorArtifact, Frame, RegionDescriptor};
+use morphoseg_mesh::descriptors::{Descriptors, Frame, RegionDescriptor};
 
 /// Regions kept per object: the largest by area (the rest are small and their share of the
 /// area is left unmatched).
@@ -64,7 +64,7 @@ pub struct Block {
 impl Block {
     /// The indexed form of a descriptor artifact's regions.
     #[must_use]
-    pub fn of(descriptors: &DescriptorArtifact) -> Self {
+    pub fn of(descriptors: &Descriptors) -> Self {
         let mut order: Vec<usize> = (0..descriptors.regions.len()).collect();
         order.sort_by(|&a, &b| {
             let (ra, rb) = (&descriptors.regions[a], &descriptors.regions[b]);
@@ -186,12 +186,12 @@ mod tests {
             },
             shape: vec![0.25; 4],
         };
-        let mut artifact = DescriptorArtifact {
+        let mut artifact = Descriptors {
             frame: Frame {
                 scale: 4.0,
                 ..Frame::default()
             },
-            ..DescriptorArtifact::default()
+            ..Descriptors::default()
         };
         let n = MAX_REGIONS + 3;
         for r in 0..n {

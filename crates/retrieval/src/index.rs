@@ -4,10 +4,10 @@
 //! the caller for their region blocks and re-ranks them with the region-set distance. Ties
 //! are broken by index order, so results do not depend on the thread count.
 
-use morphoseg_core::artifact::index::{
+use crate::sections::{
     INDEX_VERSION, IndexCatalog, IndexEntry, IndexObjects, IndexRegions, block_digest,
 };
-use morphoseg_core::artifact::{DescriptorArtifact, DescriptorLayout, RegionDescriptor};
+use morphoseg_mesh::descriptors::{DescriptorLayout, Descriptors, RegionDescriptor};
 use rayon::prelude::*;
 
 use crate::distance::{Geometry, QueryRegions, RegionSetDistance, Weights, region_set};
@@ -124,7 +124,7 @@ impl IndexBuilder {
         &mut self,
         path: String,
         source: [u8; 32],
-        descriptors: &DescriptorArtifact,
+        descriptors: &Descriptors,
     ) -> Result<(), SearchError> {
         for (expected, found) in [
             (self.catalog.object_layout, descriptors.object_layout),
@@ -199,7 +199,7 @@ pub enum Mode {
 #[derive(Clone, Copy, Debug)]
 pub struct Query<'a> {
     /// Its descriptors.
-    pub descriptors: &'a DescriptorArtifact,
+    pub descriptors: &'a Descriptors,
     /// Region labels to match (regions mode); `None`: all.
     pub regions: Option<&'a [u32]>,
     /// How to compare.
@@ -255,7 +255,7 @@ pub fn resolve_mode(query: &Query<'_>, params: &SearchParams) -> Mode {
 /// The query's regions as a block: those with the labels asked for (all by default), at most
 /// [`MAX_REGIONS`], largest first.
 pub fn query_block(
-    descriptors: &DescriptorArtifact,
+    descriptors: &Descriptors,
     labels: Option<&[u32]>,
 ) -> Result<Block, SearchError> {
     let chosen: Vec<&RegionDescriptor> = match labels {
@@ -291,7 +291,7 @@ pub fn query_block(
     })
 }
 
-fn describe_labels(descriptors: &DescriptorArtifact) -> String {
+fn describe_labels(descriptors: &Descriptors) -> String {
     let labels: Vec<u32> = descriptors.regions.iter().map(|r| r.label).collect();
     match labels.as_slice() {
         [] => "none".into(),

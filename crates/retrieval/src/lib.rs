@@ -18,6 +18,7 @@ pub mod distance;
 pub mod encode;
 pub mod index;
 pub mod metrics;
+pub mod sections;
 
 pub use distance::Weights;
 pub use index::{Hit, IndexBuilder, Mode, Query, SearchError, search};

@@ -7,7 +7,7 @@
 // A benchmark whose input cannot be prepared should stop loudly.
 #![allow(clippy::unwrap_used)]
 
-use morphoseg_core::shapes;
+use morphoseg_test_support::shapes;
 use morphoseg_thickness::{ThicknessParams, shape_diameter};
 
 fn main() {

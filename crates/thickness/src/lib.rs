@@ -17,10 +17,10 @@
 //! goes through `core::spatial` (the `bvh` crate). A pure function of a mesh and parameters:
 //! no IO, no other stage crate.
 
-use morphoseg_core::Mesh;
-use morphoseg_core::artifact::ThicknessArtifact;
-use morphoseg_core::mesh::{cross, dot, normalize, sub};
-use morphoseg_core::spatial::FaceIndex;
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::mesh::{cross, dot, normalize, sub};
+use morphoseg_mesh::spatial::FaceIndex;
+use morphoseg_mesh::thickness::Thickness;
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 
@@ -54,17 +54,14 @@ impl Default for ThicknessParams {
 pub enum ThicknessError {
     /// The mesh breaks a structural invariant.
     #[error("invalid mesh: {0}")]
-    InvalidMesh(#[from] morphoseg_core::InvariantError),
+    InvalidMesh(#[from] morphoseg_mesh::InvariantError),
     /// Parameters outside their range.
     #[error("{0}")]
     InvalidParams(String),
 }
 
 /// The shape diameter at a sample of the faces of `mesh`.
-pub fn shape_diameter(
-    mesh: &Mesh,
-    params: &ThicknessParams,
-) -> Result<ThicknessArtifact, ThicknessError> {
+pub fn shape_diameter(mesh: &Mesh, params: &ThicknessParams) -> Result<Thickness, ThicknessError> {
     mesh.validate()?;
     if params.rays == 0 || !(params.cone_degrees > 0.0 && params.cone_degrees < 180.0) {
         return Err(ThicknessError::InvalidParams(format!(
@@ -94,12 +91,12 @@ pub fn shape_diameter(
                 .map(|d| (f, d / scale))
         })
         .collect();
-    let artifact = ThicknessArtifact {
+    let artifact = Thickness {
         faces: measured.iter().map(|&(f, _)| f).collect(),
         diameter: measured.iter().map(|&(_, d)| d).collect(),
         face_count: faces as u32,
     };
-    debug_assert!(morphoseg_core::artifact::Artifact::validate(&artifact).is_ok());
+    debug_assert!(artifact.validate().is_ok());
     Ok(artifact)
 }
 

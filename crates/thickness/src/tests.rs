@@ -2,7 +2,7 @@
 //! sampling and determinism.
 
 use super::*;
-use morphoseg_core::shapes;
+use morphoseg_test_support::shapes;
 
 fn every_face() -> ThicknessParams {
     ThicknessParams {
@@ -95,7 +95,7 @@ fn an_open_sheet_has_no_thickness() {
     };
     assert_eq!(
         shape_diameter(&empty, &every_face()).unwrap(),
-        ThicknessArtifact::default()
+        Thickness::default()
     );
 }
 
@@ -113,7 +113,7 @@ fn samples_are_spread_over_the_faces() {
             .windows(2)
             .all(|w| w[1] - w[0] == 51 || w[1] - w[0] == 52)
     );
-    assert!(morphoseg_core::artifact::Artifact::validate(&t).is_ok());
+    assert!(t.validate().is_ok());
 }
 
 #[test]

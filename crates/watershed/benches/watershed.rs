@@ -6,7 +6,7 @@
 #![allow(clippy::unwrap_used)]
 
 use morphoseg_comptree::{Attribute, Selection, TreeParams, component_tree};
-use morphoseg_core::shapes;
+use morphoseg_test_support::shapes;
 use morphoseg_watershed::{Algorithm, watershed_cut};
 
 fn main() {

@@ -3,7 +3,7 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use morphoseg_core::graph::{EdgeWeightedGraph, sortable_bits};
+use morphoseg_mesh::graph::{EdgeWeightedGraph, sortable_bits};
 
 use crate::minima::{Minima, minima};
 

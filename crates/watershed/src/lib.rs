@@ -26,8 +26,8 @@ mod msf;
 pub use check::{CutViolation, check_watershed_cut};
 pub use minima::{Minima, minima};
 
-use morphoseg_core::graph::EdgeWeightedGraph;
-use morphoseg_core::tree::Segmentation;
+use morphoseg_mesh::graph::EdgeWeightedGraph;
+use morphoseg_mesh::tree::Segmentation;
 
 /// How the cut is computed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

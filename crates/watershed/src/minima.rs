@@ -6,8 +6,8 @@
 //! at the lowest level of both endpoints; a connected set of candidates is a minimum unless
 //! one of its vertices has a level-k edge down to a vertex whose lowest edge is lower.
 
-use morphoseg_core::graph::EdgeWeightedGraph;
-use morphoseg_core::union_find::UnionFind;
+use morphoseg_mesh::graph::EdgeWeightedGraph;
+use morphoseg_mesh::union_find::UnionFind;
 use rayon::prelude::*;
 
 /// Minimum of each vertex.

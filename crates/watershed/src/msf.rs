@@ -1,7 +1,7 @@
 //! Kruskal relative to the minima: the production watershed cut.
 
-use morphoseg_core::graph::{EdgeWeightedGraph, sorted_edge_order};
-use morphoseg_core::union_find::UnionFind;
+use morphoseg_mesh::graph::{EdgeWeightedGraph, sorted_edge_order};
+use morphoseg_mesh::union_find::UnionFind;
 use rayon::prelude::*;
 
 use crate::minima::Minima;

@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use morphoseg_comptree::{Attribute, Selection, TreeParams, component_tree};
-use morphoseg_core::graph::EdgeWeightedGraph;
+use morphoseg_mesh::graph::EdgeWeightedGraph;
 use morphoseg_watershed::{Algorithm, check_watershed_cut, minima, watershed_cut};
 use proptest::prelude::*;
 

@@ -3,8 +3,8 @@
 use std::path::PathBuf;
 
 use anyhow::{Result, bail};
-use morphoseg_core::artifact::Bundle;
-use morphoseg_core::io::{self, MeshFormat, WriteOptions};
+use morphoseg_artifact::Bundle;
+use morphoseg_io::{MeshFormat, WriteOptions};
 
 use crate::Global;
 use crate::params::SegmentParams;
@@ -70,7 +70,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     let labels = args
         .seg
         .as_deref()
-        .map(|seg| io::read_seg(seg, Some(input.provenance.input_faces as usize)))
+        .map(|seg| morphoseg_io::read_seg(seg, Some(input.provenance.input_faces as usize)))
         .transpose()?
         .map(|per_face| input.provenance.per_working_face(&per_face, u32::MAX));
     if args.ascii && format != MeshFormat::Ply {
@@ -91,9 +91,15 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         }
     }
     let options = WriteOptions {
-        face_labels: labels.as_deref().filter(|_| format != MeshFormat::Stl),
+        face_labels: labels
+            .as_deref()
+            .filter(|_| format != MeshFormat::Stl)
+            .map(|labels| morphoseg_io::FaceLabels {
+                labels,
+                colour: &morphoseg_render::palette::label_colour,
+            }),
         ascii: args.ascii,
     };
-    io::write_mesh_to(staged.outputs(), &args.output, &input.mesh, &options)?;
+    morphoseg_io::write_mesh_to(staged.outputs(), &args.output, &input.mesh, &options)?;
     staged.finish()
 }

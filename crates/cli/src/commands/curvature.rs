@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use morphoseg_core::artifact::CurvatureField;
+use morphoseg_mesh::curvature::CurvatureField;
 use serde::Serialize;
 
 use crate::Global;

@@ -4,7 +4,6 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use morphoseg_core::io;
 use morphoseg_eval::{Evaluator, mean_metrics};
 use serde::Serialize;
 
@@ -56,13 +55,13 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     // Both sides label the input file's faces; a polygon's triangles share its label.
     let faces = input.provenance.input_faces as usize;
     let per_triangle = |labels: Vec<u32>| input.provenance.per_working_face(&labels, u32::MAX);
-    let ours = per_triangle(io::read_seg(&args.seg, Some(faces))?);
+    let ours = per_triangle(morphoseg_io::read_seg(&args.seg, Some(faces))?);
     let evaluator =
         Evaluator::new(&input.mesh).with_context(|| format!("{}", args.mesh.display()))?;
     let mut truths = Vec::new();
     let mut segments = 0;
     for path in &args.truth {
-        let truth = per_triangle(io::read_seg(path, Some(faces))?);
+        let truth = per_triangle(morphoseg_io::read_seg(path, Some(faces))?);
         let c = evaluator
             .compare(&ours, &truth)
             .with_context(|| format!("{}", path.display()))?;

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use morphoseg_core::artifact::DualGraph;
+use morphoseg_mesh::graph::DualGraph;
 use serde::Serialize;
 
 use crate::Global;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use morphoseg_core::io::{self, read_edge_list};
+use morphoseg_io::read_edge_list;
 use morphoseg_watershed::{Algorithm, watershed_cut};
 use serde::Serialize;
 
@@ -114,7 +114,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         .with_context(|| format!("{}: watershed", args.edges.display()))?;
     let cut_time = cut_started.elapsed();
     let write_started = Instant::now();
-    io::write_seg_to(staged.outputs(), &args.labels, &cut.segmentation.labels)?;
+    morphoseg_io::write_seg_to(staged.outputs(), &args.labels, &cut.segmentation.labels)?;
     if let (Some(path), Some(tree)) = (&args.export_tree, &tree) {
         staged.write(path, |w| {
             for (parent, altitude) in tree.tree.parents.iter().zip(&tree.tree.altitudes) {

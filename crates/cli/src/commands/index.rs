@@ -4,8 +4,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Result, bail};
-use morphoseg_core::artifact::DescriptorArtifact;
 use morphoseg_descriptors::{OBJECT_LAYOUT, REGION_LAYOUT};
+use morphoseg_mesh::descriptors::Descriptors;
 use morphoseg_retrieval::IndexBuilder;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -120,7 +120,7 @@ struct Summary {
     seconds: f64,
 }
 
-type Described = Result<(DescriptorArtifact, [u8; 32])>;
+type Described = Result<(Descriptors, [u8; 32])>;
 
 /// Describes every mesh in parallel (results in input order), with one progress bar.
 fn describe_all(

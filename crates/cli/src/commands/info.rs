@@ -4,7 +4,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Result;
-use morphoseg_core::topology::{self, TopologyReport};
+use morphoseg_mesh::topology;
+use morphoseg_mesh::topology::TopologyReport;
 use serde::Serialize;
 
 use crate::Global;
@@ -34,7 +35,7 @@ struct Timings {
 struct Report {
     file: String,
     format: Option<&'static str>,
-    encoding: Option<morphoseg_core::io::Encoding>,
+    encoding: Option<morphoseg_io::Encoding>,
     polygons: usize,
     welded_vertices: usize,
     #[serde(flatten)]

@@ -22,7 +22,7 @@ use std::rc::Rc;
 
 use anyhow::{Result, bail};
 use clap::parser::ValueSource;
-use morphoseg_core::artifact::{Bundle, MeshArtifact};
+use morphoseg_artifact::{Bundle, MeshArtifact};
 
 use crate::params::SegmentParams;
 use crate::pipeline::{Run, Stage, stage};

@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use morphoseg_core::io;
 use morphoseg_eval::{Evaluator, Metrics, mean_metrics};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -138,7 +137,7 @@ fn human_segmentations(dir: &Path) -> Result<Vec<(PathBuf, Vec<u32>)>> {
     files
         .into_iter()
         .map(|p| {
-            let labels = io::read_seg(&p, None)?;
+            let labels = morphoseg_io::read_seg(&p, None)?;
             Ok((p, labels))
         })
         .collect()

@@ -3,8 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use morphoseg_core::Mesh;
-use morphoseg_core::io;
+use morphoseg_mesh::Mesh;
 use morphoseg_render::{Image, RenderOptions, render};
 
 use crate::Global;
@@ -114,7 +113,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     let labels = args
         .seg
         .as_deref()
-        .map(|s| io::read_seg(s, Some(input.provenance.input_faces as usize)))
+        .map(|s| morphoseg_io::read_seg(s, Some(input.provenance.input_faces as usize)))
         .transpose()?
         .map(|per_face| input.provenance.per_working_face(&per_face, u32::MAX));
     write_picture(

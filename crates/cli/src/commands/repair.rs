@@ -4,10 +4,11 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Result, bail};
-use morphoseg_core::artifact::Bundle;
-use morphoseg_core::io::{self, MeshFormat, WriteOptions};
-use morphoseg_core::provenance::NO_FACE;
-use morphoseg_core::topology::{self, TopologyReport};
+use morphoseg_artifact::Bundle;
+use morphoseg_io::{MeshFormat, WriteOptions};
+use morphoseg_mesh::provenance::NO_FACE;
+use morphoseg_mesh::topology;
+use morphoseg_mesh::topology::TopologyReport;
 use morphoseg_mesh_repair::{check_manifold, surface_distances};
 use serde::Serialize;
 
@@ -97,7 +98,7 @@ struct MeanMax {
 /// One line per face of `mesh`: the input face it comes from, `-1` for none.
 fn write_face_map(
     w: &mut dyn std::io::Write,
-    mesh: &morphoseg_core::artifact::MeshArtifact,
+    mesh: &morphoseg_artifact::MeshArtifact,
 ) -> std::io::Result<()> {
     for f in 0..mesh.mesh.faces.len() {
         match mesh.provenance.input_of(f) {
@@ -109,9 +110,9 @@ fn write_face_map(
 }
 
 /// Distances between input and output both ways, in % of the input's diagonal.
-fn distances(input: &morphoseg_core::Mesh, output: &morphoseg_core::Mesh) -> Distances {
+fn distances(input: &morphoseg_mesh::Mesh, output: &morphoseg_mesh::Mesh) -> Distances {
     let diagonal = input.bounding_box().map_or(1.0, |(lo, hi)| {
-        morphoseg_core::mesh::norm(morphoseg_core::mesh::sub(hi, lo))
+        morphoseg_mesh::mesh::norm(morphoseg_mesh::mesh::sub(hi, lo))
     });
     let d = surface_distances(input, output);
     let percent = |x: f64| 100.0 * x / diagonal;
@@ -160,7 +161,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         bundle.add(working, run.key::<stage::Repair>()?)?;
         staged.bytes(&args.output, &bundle.encode())?;
     } else {
-        io::write_mesh_to(
+        morphoseg_io::write_mesh_to(
             staged.outputs(),
             &args.output,
             &working.mesh,

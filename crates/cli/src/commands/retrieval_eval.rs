@@ -6,9 +6,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use morphoseg_core::Mesh;
-use morphoseg_core::artifact::DescriptorArtifact;
-use morphoseg_core::io;
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::descriptors::Descriptors;
 use morphoseg_retrieval::distance::{Geometry, QueryRegions, RegionSetDistance, region_set};
 use morphoseg_retrieval::encode::{Block, quantise};
 use morphoseg_retrieval::index::{SearchParams, combine, query_block, resolve_mode};
@@ -141,8 +140,8 @@ fn read_labels(path: &Path, data: &Path) -> Result<(Vec<Model>, Vec<String>)> {
 /// area (ties by label) until they cover half of the area, at most all segments but one.
 /// `None` for a model of a single segment.
 fn fragment(mesh_path: &Path, segmentation: &Path) -> Result<Option<Mesh>> {
-    let loaded = io::read_mesh(mesh_path)?;
-    let labels = io::read_seg(segmentation, Some(loaded.polygon_count))?;
+    let loaded = morphoseg_io::read_mesh(mesh_path)?;
+    let labels = morphoseg_io::read_seg(segmentation, Some(loaded.polygon_count))?;
     let mesh = &loaded.mesh;
     let polygon = |f: usize| loaded.polygon_of_face.get(f).map_or(f, |&p| p as usize);
     let segments = labels.iter().max().map_or(0, |&m| m as usize + 1);
@@ -184,13 +183,13 @@ fn fragment(mesh_path: &Path, segmentation: &Path) -> Result<Option<Mesh>> {
 
 /// Everything the scores need about one query or model, quantised as the index stores it.
 struct Encoded {
-    descriptors: DescriptorArtifact,
+    descriptors: Descriptors,
     row: Vec<u8>,
     block: Block,
 }
 
 impl Encoded {
-    fn new(descriptors: DescriptorArtifact) -> Result<Self> {
+    fn new(descriptors: Descriptors) -> Result<Self> {
         let block = query_block(&descriptors, None)?;
         Ok(Self {
             row: quantise(&descriptors.object),
@@ -345,8 +344,8 @@ impl Collection {
     /// Encodes everything and computes the distances for the default weights.
     fn new(
         models: &[Model],
-        described: Vec<DescriptorArtifact>,
-        fragments: Vec<(usize, DescriptorArtifact)>,
+        described: Vec<Descriptors>,
+        fragments: Vec<(usize, Descriptors)>,
     ) -> Result<Self> {
         let (object_layout, region_layout) =
             (described[0].object_layout, described[0].region_layout);
@@ -578,11 +577,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
 }
 
 /// Every model through the pipeline, in parallel, with a progress bar.
-fn describe_models(
-    models: &[Model],
-    args: &Args,
-    global: Global,
-) -> Result<Vec<DescriptorArtifact>> {
+fn describe_models(models: &[Model], args: &Args, global: Global) -> Result<Vec<Descriptors>> {
     let warn = |message: &str| global.warn(message);
     let bar = progress::bar(models.len() as u64, "describing", global);
     let described = models
@@ -605,7 +600,7 @@ fn describe_fragments(
     models: &[Model],
     args: &Args,
     global: Global,
-) -> Result<Vec<(usize, DescriptorArtifact)>> {
+) -> Result<Vec<(usize, Descriptors)>> {
     let work = args.work.as_deref();
     let warn = |message: &str| global.warn(message);
     let dir = match work {
@@ -614,7 +609,7 @@ fn describe_fragments(
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let bar = progress::bar(models.len() as u64, "fragments", global);
-    let results: Vec<Result<Option<(usize, DescriptorArtifact)>>> = models
+    let results: Vec<Result<Option<(usize, Descriptors)>>> = models
         .par_iter()
         .enumerate()
         .map(|(i, m)| {

@@ -4,7 +4,6 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail};
-use morphoseg_core::io;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -217,7 +216,7 @@ fn run_one(
     }
     let per_input_face = result.per_input_face();
     if let Some(path) = &seg {
-        io::write_seg_to(staged.outputs(), path, &per_input_face)?;
+        morphoseg_io::write_seg_to(staged.outputs(), path, &per_input_face)?;
     }
     if ply.is_some() || png.is_some() {
         let labels = result.per_input_triangle();
@@ -266,7 +265,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     let output = base.join(&pipeline.output);
     std::fs::create_dir_all(&output)
         .with_context(|| format!("cannot create {}", output.display()))?;
-    io::remove_stale_temporaries(&output);
+    morphoseg_io::remove_stale_temporaries(&output);
     let inputs: Vec<&Path> = meshes.iter().map(PathBuf::as_path).collect();
     let work = pipeline.work.as_ref().map(|w| base.join(w));
 

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Result, bail};
-use morphoseg_core::io::{self, MeshFormat};
+use morphoseg_io::MeshFormat;
 use serde::Serialize;
 
 use crate::Global;
@@ -132,7 +132,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     let written = Instant::now();
     let per_input_face = result.per_input_face();
     if let Some(path) = &args.seg {
-        io::write_seg_to(staged.outputs(), path, &per_input_face)?;
+        morphoseg_io::write_seg_to(staged.outputs(), path, &per_input_face)?;
     }
     if args.output.is_some() || args.png.is_some() {
         let labels = result.per_input_triangle();

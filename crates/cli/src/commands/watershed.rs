@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 
 use anyhow::{Result, bail};
-use morphoseg_core::io;
 use serde::Serialize;
 
 use crate::Global;
@@ -87,7 +86,7 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
     }
     let per_input_face = result.per_input_face();
     if let Some(path) = &args.export_seg {
-        io::write_seg_to(staged.outputs(), path, &per_input_face)?;
+        morphoseg_io::write_seg_to(staged.outputs(), path, &per_input_face)?;
     }
     staged.finish()?;
     let summary = Summary {

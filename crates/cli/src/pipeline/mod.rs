@@ -16,10 +16,8 @@ use std::rc::Rc;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow, bail};
-use morphoseg_core::artifact::{
-    self, Artifact, ArtifactError, ArtifactFile, ArtifactKind, Bundle, CacheKey,
-};
-use morphoseg_core::io::Durability;
+use morphoseg_artifact::{Artifact, ArtifactError, ArtifactFile, ArtifactKind, Bundle, CacheKey};
+use morphoseg_io::Durability;
 use serde::Serialize;
 
 use crate::params::{SegmentParams, StageParams};
@@ -91,7 +89,7 @@ impl<'a> Source<'a> {
         let bytes =
             std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
         refuse_misnamed_artifact(path, &bytes)?;
-        if artifact::is_artifact(&bytes) {
+        if morphoseg_artifact::is_artifact(&bytes) {
             drop(bytes);
             let file = ArtifactFile::open(path)?;
             return Ok(Self {
@@ -117,7 +115,7 @@ impl<'a> Source<'a> {
                 "{}: {}",
                 self.path.display(),
                 ArtifactError::MissingSection {
-                    found: artifact::describe_kinds(&file.header.kinds()),
+                    found: morphoseg_artifact::describe_kinds(&file.header.kinds()),
                     expected: ArtifactKind::Mesh,
                 }
             )),
@@ -193,9 +191,10 @@ impl Cache {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create the work directory {}", dir.display()))?;
         // What a killed run left behind.
-        morphoseg_core::io::remove_stale_temporaries(dir);
+        morphoseg_io::remove_stale_temporaries(dir);
         let absolute = std::path::absolute(input).unwrap_or_else(|_| input.to_path_buf());
-        let path_digest = artifact::Digest::of_bytes(absolute.as_os_str().as_encoded_bytes());
+        let path_digest =
+            morphoseg_artifact::Digest::of_bytes(absolute.as_os_str().as_encoded_bytes());
         let name = input
             .file_name()
             .map_or_else(|| "mesh".into(), |n| n.to_string_lossy().into_owned());
@@ -275,7 +274,7 @@ pub fn refuse_misnamed_artifact(path: &Path, bytes: &[u8]) -> Result<()> {
     let named_artifact = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("art"));
-    if named_artifact && !artifact::is_artifact(bytes) {
+    if named_artifact && !morphoseg_artifact::is_artifact(bytes) {
         bail!(
             "{}: not a morphoseg artifact ({})",
             path.display(),
@@ -581,7 +580,7 @@ mod tests {
                 StageId::Graph,
                 SegmentParams {
                     graph: GraphParams {
-                        map: morphoseg_core::maps::CurvatureMap::InverseMean,
+                        map: morphoseg_graph::maps::CurvatureMap::InverseMean,
                         ..GraphParams::default()
                     },
                     ..base.clone()

@@ -11,10 +11,13 @@ use std::path::Path;
 use std::rc::Rc;
 
 use anyhow::{Context, Result};
-use morphoseg_core::artifact::{
-    Artifact, ArtifactKind, CurvatureArtifact, DescriptorArtifact, DualGraph, HierarchyArtifact,
-    MeshArtifact, RepairArtifact, SegmentationArtifact, ThicknessArtifact,
+use morphoseg_artifact::{
+    Artifact, ArtifactKind, CurvatureArtifact, MeshArtifact, RepairArtifact, SegmentationArtifact,
 };
+use morphoseg_mesh::descriptors::Descriptors;
+use morphoseg_mesh::graph::DualGraph;
+use morphoseg_mesh::thickness::Thickness;
+use morphoseg_mesh::tree::Hierarchy;
 use morphoseg_watershed::{Algorithm, watershed_cut};
 
 use super::{Parents, Source, Stage};
@@ -116,10 +119,10 @@ stage_table! {
     Repair:    "repair",    "repair", 1, [Load],                    repair: RepairParams,       RepairArtifact,       repair;
     Curvature: "curvature", "curv",   1, [Load, Repair],            curvature: CurvatureParams, CurvatureArtifact,    curvature;
     Graph:     "graph",     "graph",  1, [Load, Repair, Curvature], graph: GraphParams,         DualGraph,            graph;
-    Thickness: "thickness", "sdf",    1, [Load, Repair],            thickness: ThicknessParams, ThicknessArtifact,    thickness;
-    Hierarchy: "tree",      "hier",   2, [Graph, Thickness],        hierarchy: HierarchyParams, HierarchyArtifact,    hierarchy;
+    Thickness: "thickness", "sdf",    1, [Load, Repair],            thickness: ThicknessParams, Thickness,    thickness;
+    Hierarchy: "tree",      "hier",   2, [Graph, Thickness],        hierarchy: HierarchyParams, Hierarchy,    hierarchy;
     Cut:       "watershed", "seg",    1, [Hierarchy],               cut: CutParams,             SegmentationArtifact, cut;
-    Describe:  "describe",  "desc",   1, [Load, Repair, Curvature, Cut], describe: DescribeParams, DescriptorArtifact, describe;
+    Describe:  "describe",  "desc",   1, [Load, Repair, Curvature, Cut], describe: DescribeParams, Descriptors, describe;
 }
 
 /// Whether stage `id` is needed with `params`: a stage that only feeds an optional term is
@@ -138,11 +141,11 @@ fn in_file(path: &Path, what: &str) -> String {
 /// Parses the source file (a mesh file in any supported format).
 #[allow(clippy::trivially_copy_pass_by_ref)] // every compute function takes its parents by reference
 fn load(source: &Source<'_>, (): &(), _: &LoadParams) -> Result<MeshArtifact> {
-    let mut loaded = morphoseg_core::io::parse_mesh_file(source.path, source.bytes()?)?;
+    let mut loaded = morphoseg_io::parse_mesh_file(source.path, source.bytes()?)?;
     for warning in std::mem::take(&mut loaded.warnings) {
         source.warn(&format!("{}: {warning}", source.path.display()));
     }
-    Ok(loaded.into_artifact())
+    Ok(MeshArtifact::from(loaded))
 }
 
 /// The repair stage's row.
@@ -164,7 +167,7 @@ pub fn repair_mesh(
 ) -> Result<(RepairArtifact, Option<morphoseg_mesh_repair::RepairReport>)> {
     let mesh = &load.mesh;
     let diagonal = mesh.bounding_box().map_or(0.0, |(lo, hi)| {
-        morphoseg_core::mesh::norm(morphoseg_core::mesh::sub(hi, lo))
+        morphoseg_mesh::mesh::norm(morphoseg_mesh::mesh::sub(hi, lo))
     });
     let (local, voxel) = params.stage(diagonal);
     let context = || in_file(path, "repair");
@@ -236,7 +239,7 @@ fn thickness(
     source: &Source<'_>,
     (load, repair): &(Rc<MeshArtifact>, Rc<RepairArtifact>),
     params: &ThicknessParams,
-) -> Result<ThicknessArtifact> {
+) -> Result<Thickness> {
     let mesh = repair.working(load);
     morphoseg_thickness::shape_diameter(&mesh.mesh, &params.stage())
         .with_context(|| in_file(source.path, "thickness"))
@@ -244,9 +247,9 @@ fn thickness(
 
 fn hierarchy(
     source: &Source<'_>,
-    (graph, thickness): &(Rc<DualGraph>, Rc<ThicknessArtifact>),
+    (graph, thickness): &(Rc<DualGraph>, Rc<Thickness>),
     params: &HierarchyParams,
-) -> Result<HierarchyArtifact> {
+) -> Result<Hierarchy> {
     let weight = params.merge_thickness.get();
     let log_thickness = if weight == 0.0 {
         Vec::new()
@@ -265,7 +268,7 @@ fn hierarchy(
 /// off it are +∞ in F′ and never join two regions).
 fn cut(
     source: &Source<'_>,
-    (hierarchy,): &(Rc<HierarchyArtifact>,),
+    (hierarchy,): &(Rc<Hierarchy>,),
     params: &CutParams,
 ) -> Result<SegmentationArtifact> {
     let selected = morphoseg_comptree::select(hierarchy, params.selection());
@@ -312,7 +315,7 @@ fn describe(
         Rc<SegmentationArtifact>,
     ),
     _: &DescribeParams,
-) -> Result<DescriptorArtifact> {
+) -> Result<Descriptors> {
     let mesh = repair.working(load);
     morphoseg_descriptors::describe(
         &mesh.mesh,

@@ -1273,7 +1273,7 @@ fn the_quick_start_figure_comes_apart_into_its_four_parts() {
         .lines()
         .map(|l| l.parse().unwrap())
         .collect();
-    let mesh = morphoseg_core::io::read_mesh(&mesh_path).unwrap().mesh;
+    let mesh = morphoseg_io::read_mesh(&mesh_path).unwrap().mesh;
     // The part of each face, from where its centroid lies; faces within about 0.15 of a
     // crease may go either way.
     let part = |f: usize| {

@@ -4,7 +4,7 @@
 //! had no thickness contrast (`--merge-thickness 0` since issue 13): every stage added since
 //! must leave those outputs as they were when it is off.
 
-use morphoseg_core::artifact::Digest;
+use morphoseg_artifact::Digest;
 
 use crate::{morphoseg, shared, succeeded};
 

@@ -2,8 +2,9 @@
 
 use std::path::{Path, PathBuf};
 
-use morphoseg_core::io::{WriteOptions, write_mesh};
-use morphoseg_core::{Mesh, shapes};
+use morphoseg_io::{WriteOptions, write_mesh};
+use morphoseg_mesh::Mesh;
+use morphoseg_test_support::shapes;
 
 use super::{morphoseg, shared, succeeded, testdata};
 
@@ -211,7 +212,7 @@ fn damaged_indexes_and_failed_builds_are_one_line_errors() {
 
 #[test]
 fn an_empty_index_is_refused_with_advice() {
-    use morphoseg_core::artifact::{Bundle, CacheKey};
+    use morphoseg_artifact::{ArtifactKind, Bundle, CacheKey, NO_STAGE};
     let dir = tempfile::tempdir().unwrap();
     let paths = meshes(dir.path());
     let builder = morphoseg_retrieval::IndexBuilder::new(
@@ -221,9 +222,16 @@ fn an_empty_index_is_refused_with_advice() {
     );
     let (catalog, objects, regions) = builder.finish();
     let mut bundle = Bundle::new();
-    bundle.add(&catalog, CacheKey::default()).unwrap();
-    bundle.add(&objects, CacheKey::default()).unwrap();
-    bundle.add(&regions, CacheKey::default()).unwrap();
+    let key = CacheKey::default();
+    bundle
+        .add_payload(ArtifactKind::IndexCatalog, NO_STAGE, &catalog, key)
+        .unwrap();
+    bundle
+        .add_payload(ArtifactKind::IndexObjects, NO_STAGE, &objects, key)
+        .unwrap();
+    bundle
+        .add_payload(ArtifactKind::IndexRegions, NO_STAGE, &regions, key)
+        .unwrap();
     let path = dir.path().join("empty.idx");
     std::fs::write(&path, bundle.encode()).unwrap();
     one_line_error(

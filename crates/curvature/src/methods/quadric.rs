@@ -17,9 +17,9 @@
 use std::cell::RefCell;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use morphoseg_core::Mesh;
-use morphoseg_core::artifact::CurvatureField;
-use morphoseg_core::mesh::{add, cross, dot, norm, normalize, scale, sub};
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::curvature::CurvatureField;
+use morphoseg_mesh::mesh::{add, cross, dot, norm, normalize, scale, sub};
 use rayon::prelude::*;
 
 use crate::neighbourhood::{VertexCorners, VertexNeighbours, vertex_normals};

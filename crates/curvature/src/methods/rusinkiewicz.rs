@@ -10,9 +10,9 @@
 //! 5. one Jacobi rotation to principal values, stored as signed `kmax ≥ kmin` (trimesh2 orders
 //!    by absolute value instead).
 
-use morphoseg_core::Mesh;
-use morphoseg_core::artifact::CurvatureField;
-use morphoseg_core::mesh::{add, cross, dot, norm, normalize, scale, sub};
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::curvature::CurvatureField;
+use morphoseg_mesh::mesh::{add, cross, dot, norm, normalize, scale, sub};
 use rayon::prelude::*;
 
 use crate::neighbourhood::{VertexCorners, vertex_normals};

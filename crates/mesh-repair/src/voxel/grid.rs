@@ -1,7 +1,7 @@
 //! The voxel grid and the ray directions of the parity vote, with the fixed-point projection
 //! that makes the inside test exact.
 
-use morphoseg_core::Mesh;
+use morphoseg_mesh::Mesh;
 
 /// Fractional bits of the fixed-point coordinates (in voxel units): vertices are snapped to
 /// 1/16384 of a cell, which keeps every edge function of a 4096-cell grid inside `i64`.
@@ -154,7 +154,7 @@ mod tests {
 
     #[test]
     fn the_grid_covers_the_mesh_with_a_margin() {
-        let mesh = morphoseg_core::shapes::icosphere(1);
+        let mesh = morphoseg_test_support::shapes::icosphere(1);
         let grid = Grid::around(&mesh, 10, 2);
         assert_eq!(grid.dims, [14, 14, 14]);
         let q = grid.to_grid([-1.0, -1.0, -1.0]);

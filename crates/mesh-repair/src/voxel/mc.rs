@@ -12,7 +12,7 @@
 
 use std::sync::OnceLock;
 
-use morphoseg_core::Mesh;
+use morphoseg_mesh::Mesh;
 
 use super::grid::Grid;
 

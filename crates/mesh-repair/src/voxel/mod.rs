@@ -28,12 +28,12 @@ mod grid;
 mod mc;
 mod raster;
 
-use morphoseg_core::Mesh;
-use morphoseg_core::mesh::{add, scale};
-use morphoseg_core::provenance::FaceProvenance;
-use morphoseg_core::spatial::FaceIndex;
-use morphoseg_core::topology::EdgeTable;
-use morphoseg_core::union_find::UnionFind;
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::mesh::{add, scale};
+use morphoseg_mesh::provenance::FaceProvenance;
+use morphoseg_mesh::spatial::FaceIndex;
+use morphoseg_mesh::topology::EdgeTable;
+use morphoseg_mesh::union_find::UnionFind;
 use rayon::prelude::*;
 
 use crate::weld::clean;
@@ -177,7 +177,7 @@ pub const MAX_HOLE_RADIUS: f64 = 0.04;
 
 /// Open components with a boundary loop wider than [`MAX_HOLE_RADIUS`] of the diagonal.
 fn wide_open_components(mesh: &Mesh, component: &[u32], count: usize) -> Vec<bool> {
-    use morphoseg_core::mesh::{cross, norm, sub};
+    use morphoseg_mesh::mesh::{cross, norm, sub};
     let table = EdgeTable::new(mesh);
     let diagonal = mesh
         .bounding_box()
@@ -341,9 +341,9 @@ fn drop_specks(surface: &Mesh, cell: f64, input: &FaceIndex) -> (Mesh, usize) {
     for (f, &label) in labels.iter().enumerate() {
         let [a, b, c] = surface
             .triangle(f)
-            .map(|p| morphoseg_core::mesh::sub(p, origin));
+            .map(|p| morphoseg_mesh::mesh::sub(p, origin));
         let l = label as usize;
-        volume[l] += morphoseg_core::mesh::dot(a, morphoseg_core::mesh::cross(b, c)) / 6.0;
+        volume[l] += morphoseg_mesh::mesh::dot(a, morphoseg_mesh::mesh::cross(b, c)) / 6.0;
         centre[l] = add(centre[l], scale(add(add(a, b), c), 1.0 / 3.0));
         faces[l] += 1;
     }
@@ -393,7 +393,7 @@ fn drop_specks(surface: &Mesh, cell: f64, input: &FaceIndex) -> (Mesh, usize) {
 /// components whose bounding box lies inside another's are tested, each against the faces of
 /// the components whose boxes hold it (a scan; there are few such islands).
 fn drop_enclosed(surface: &Mesh, labels: &[u32], keep: &mut [bool]) {
-    use morphoseg_core::spatial::ray_triangle;
+    use morphoseg_mesh::spatial::ray_triangle;
     let count = keep.len();
     if count < 2 {
         return;
@@ -473,7 +473,7 @@ fn nearest_faces(input: &Mesh, input_index: &FaceIndex, output: &Mesh) -> FacePr
 mod tests {
     use super::*;
     use crate::check_manifold;
-    use morphoseg_core::shapes;
+    use morphoseg_test_support::shapes;
 
     fn voxel(mesh: &Mesh, resolution: u32) -> Repaired {
         repair(

@@ -179,9 +179,9 @@ fn covers(w: i64, a: [i64; 2], b: [i64; 2]) -> bool {
 mod tests {
     use super::*;
     use crate::voxel::grid::Grid;
-    use morphoseg_core::shapes;
+    use morphoseg_test_support::shapes;
 
-    fn triangles(mesh: &morphoseg_core::Mesh, grid: &Grid) -> Vec<Triangle> {
+    fn triangles(mesh: &morphoseg_mesh::Mesh, grid: &Grid) -> Vec<Triangle> {
         (0..mesh.faces.len())
             .map(|f| {
                 let corners = mesh.triangle(f);
@@ -197,7 +197,7 @@ mod tests {
     #[test]
     fn a_closed_mesh_is_crossed_an_even_number_of_times_by_every_ray() {
         // An octahedron placed so that rays run exactly through its vertices and edges.
-        let mesh = morphoseg_core::Mesh {
+        let mesh = morphoseg_mesh::Mesh {
             positions: vec![
                 [2.0, 0.0, 0.0],
                 [-2.0, 0.0, 0.0],
