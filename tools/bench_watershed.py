@@ -77,7 +77,7 @@ def run_morphoseg(binary, edges, n, extra, repeats=3):
             r["peak_rss_mib"] = int(out.stderr.strip().splitlines()[-1]) / 1024
             reports.append(r)
     pick = lambda key: statistics.median(r["timings_ms"][key] for r in reports) / 1e3  # noqa: E731
-    return {"tree": pick("tree"), "watershed": pick("watershed"), "regions": reports[0]["regions"],
+    return {"tree": pick("tree"), "watershed": pick("watershed"), "regions": reports[0]["counts"]["regions"],
             "peak_rss_mib": max(r["peak_rss_mib"] for r in reports)}
 
 

@@ -127,8 +127,8 @@ def compare(binary, tmp, name, n, s, t, w, distinct, failures, stats):
     higra_ws = hg.labelisation_watershed(graph, w)
     minima = len(np.unique(higra_ws))
     stats["watershed"] += 1
-    if report["regions"] != minima:
-        failures.append(f"{name}: {report['regions']} regions, Higra {minima}")
+    if report["counts"]["regions"] != minima:
+        failures.append(f"{name}: {report['counts']['regions']} regions, Higra {minima}")
     elif distinct and not same_partition(labels, higra_ws):
         failures.append(f"{name}: watershed partition differs from hg.labelisation_watershed")
     qfz, qalt = hg.quasi_flat_zone_hierarchy(graph, w)

@@ -24,6 +24,7 @@ use std::process::Command;
 /// normal dependencies may name. `*` stands for every stage crate.
 const LAYERS: &[(&str, &[&str])] = &[
     ("mesh", &[]),
+    ("build-id", &[]),
     ("test-support", &["mesh"]),
     ("io", &["mesh"]),
     ("artifact", &["mesh", "io"]),
@@ -126,7 +127,7 @@ fn is_stage(name: &str) -> bool {
 }
 
 /// The internal crates `name` may depend on (normal dependencies).
-fn allowed_dependencies<'a>(name: &str, stages: &[&'a str]) -> Vec<String> {
+fn allowed_dependencies(name: &str, stages: &[&str]) -> Vec<String> {
     let listed = LAYERS
         .iter()
         .find(|(n, _)| *n == name)

@@ -26,7 +26,7 @@ pub fn load_mesh(path: &Path, warn: impl Fn(&str)) -> Result<Input> {
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
     let read_time = started.elapsed();
     let started = Instant::now();
-    crate::pipeline::refuse_misnamed_artifact(path, &bytes)?;
+    morphoseg_pipeline::refuse_misnamed_artifact(path, &bytes)?;
     if morphoseg_artifact::is_artifact(&bytes) {
         let (_, mesh) = morphoseg_artifact::decode::<MeshArtifact>(&bytes)
             .with_context(|| format!("{}: not a usable mesh artifact", path.display()))?;

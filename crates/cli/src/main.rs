@@ -9,8 +9,6 @@ mod commands;
 mod index_file;
 mod input;
 mod outputs;
-mod params;
-mod pipeline;
 mod progress;
 mod staged;
 

@@ -15,23 +15,31 @@
 mod attributes;
 mod bpt;
 mod filter;
+mod params;
 
 pub use attributes::{Ranking, area, extinction_values, height, ranked_extinction_values, volume};
 pub use bpt::{BinaryPartitionTree, binary_partition_tree, canonical_tree};
 pub use filter::{FilteredTree, Selected, filter_minima, kept, select};
+pub use params::{
+    AutoFraction, CutParams, HierarchyParams, MergeThickness, Regions, Threshold,
+    region_count_warning,
+};
 
 use morphoseg_mesh::graph::EdgeWeightedGraph;
 use morphoseg_mesh::tree::Hierarchy;
+use serde::{Deserialize, Serialize};
 
-/// What ranks the minima.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+/// What ranks the minima (`attribute`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
 pub enum Attribute {
-    /// Area of the basin when it meets a more significant one (sum of vertex areas).
+    /// Basin area (face areas for a mesh, 1 per vertex for a plain graph).
     Area,
-    /// Depth (dynamics): the level where the basin meets a deeper one minus its minimum's level.
+    /// Basin depth (dynamics): the level where it meets a deeper basin minus its own minimum.
     Depth,
-    /// Volume of the lake the basin holds when it meets a more significant one (Higra's
-    /// `attribute_volume`: area × height, summed over the nested components).
+    /// Volume of the lake the basin holds (area × depth, summed over nested components; Higra's
+    /// `attribute_volume`).
     #[default]
     Volume,
 }
@@ -48,6 +56,12 @@ impl Attribute {
             Self::Depth => "depth",
             Self::Volume => "volume",
         }
+    }
+}
+
+impl std::fmt::Display for Attribute {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
 }
 
@@ -177,3 +191,13 @@ fn check_areas(graph: &EdgeWeightedGraph, vertex_areas: Option<&[f64]>) -> Resul
     }
     Ok(())
 }
+
+/// This crate's identity in cache keys: its version and a digest of its sources, fixed at
+/// build time (`build.rs`), so a changed stage is recomputed without anyone bumping a number.
+pub const IMPLEMENTATION: &str = concat!(
+    env!("CARGO_PKG_NAME"),
+    " ",
+    env!("CARGO_PKG_VERSION"),
+    "+",
+    env!("MORPHOSEG_SOURCE_DIGEST")
+);

@@ -30,7 +30,8 @@ fn rusinkiewicz_torus_faces_100352(bencher: divan::Bencher<'_, '_>) {
 fn quadric_icosphere_faces_1310720(bencher: divan::Bencher<'_, '_>, rings: u32) {
     let mesh = shapes::icosphere(8);
     let params = CurvatureParams {
-        method: morphoseg_curvature::CurvatureMethod::QuadricFit { rings },
+        method: morphoseg_curvature::Method::Quadric,
+        rings: i64::from(rings).try_into().unwrap(),
     };
     bencher.bench(|| compute_curvature(divan::black_box(&mesh), &params).unwrap());
 }

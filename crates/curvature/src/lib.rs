@@ -3,7 +3,8 @@
 //!
 //! [`compute_curvature`] returns a [`CurvatureField`]: signed `kmax ≥ kmin` per vertex, positive
 //! on convex surfaces with outward (counter-clockwise) faces, with principal directions and the
-//! vertex normals used. Each method is one file in `methods/` and one [`CurvatureMethod`] variant.
+//! vertex normals used. Each method is one file in `methods/` and one [`Method`] variant; the
+//! stage's parameters ([`CurvatureParams`]) are declared here once, for every front end.
 //!
 //! This crate is a pure function of a mesh and parameters: it reads no files, prints nothing,
 //! and depends on no other stage crate.
@@ -12,48 +13,95 @@ mod methods;
 mod neighbourhood;
 
 use morphoseg_mesh::Mesh;
+use morphoseg_mesh::checked_number;
 pub use morphoseg_mesh::curvature::CurvatureField;
+use morphoseg_mesh::params::StageParams;
+use serde::{Deserialize, Serialize};
 
-/// How curvature is estimated.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub enum CurvatureMethod {
-    /// Rusinkiewicz 2004, as in trimesh2: per-face second fundamental form from vertex-normal
-    /// differences, averaged over Voronoi corner areas. One ring, O(F), exact on spheres.
+/// How curvature is estimated (`method`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Rusinkiewicz 2004 (trimesh2): one ring, fast, exact on spheres; noise-sensitive.
     #[default]
     Rusinkiewicz,
-    /// Local quadric fit over the vertices within `rings` edges, after libigl's
-    /// `principal_curvature`: robust to noise (the fit averages it out), slower, and slightly
-    /// biased on coarse meshes by the size of its support. `rings` below 1 is treated as 1.
-    QuadricFit {
-        /// Neighbourhood size in edge rings ([`DEFAULT_QUADRIC_RINGS`] by default).
-        rings: u32,
-    },
+    /// Quadric fit over --rings rings (libigl-style): robust on noisy scans, slower.
+    Quadric,
 }
 
-/// Default neighbourhood of [`CurvatureMethod::QuadricFit`]. The support trades bias for noise:
-/// on the 100,110-face irregular torus (`tests/quadric.rs`), H rms clean / at normal noise
+impl Method {
+    /// The method's name (`rusinkiewicz`, `quadric`).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Rusinkiewicz => "rusinkiewicz",
+            Self::Quadric => "quadric",
+        }
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Default neighbourhood of the quadric fit. The support trades bias for noise: on the
+/// 100,110-face irregular torus (`tests/quadric.rs`), H rms clean / at normal noise
 /// 0.02 × mean edge is 0.0039 / 1.02 at 2 rings, 0.0080 / 0.29 at 4, 0.0118 / 0.19 at 5
 /// (libigl's default, which gives the same numbers) and 0.0164 / 0.137 at 6. Six rings is the
 /// smallest support within 0.02 clean and 0.15 noisy there. Coarse meshes want fewer rings
 /// (the bias grows with the support's size relative to the surface's radius of curvature).
 pub const DEFAULT_QUADRIC_RINGS: u32 = 6;
 
-impl CurvatureMethod {
-    /// The method's name on the command line.
+checked_number! {
+    /// Neighbourhood of the quadric fit in edge rings.
+    Rings(u32, wide i64) = DEFAULT_QUADRIC_RINGS;
+    |v| (1..=64).contains(&v), "an integer from 1 to 64"
+}
+
+/// Parameters of the curvature stage ([`compute_curvature`]).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+#[serde(default, deny_unknown_fields)]
+pub struct CurvatureParams {
+    /// Curvature estimator.
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t))]
+    pub method: Method,
+    /// Neighbourhood of the quadric fit, in edge rings (1–64; only with --method quadric).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "N", default_value_t))]
+    pub rings: Rings,
+}
+
+impl CurvatureParams {
+    /// The quadric fit over `rings` rings.
     #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Rusinkiewicz => "rusinkiewicz",
-            Self::QuadricFit { .. } => "quadric",
+    pub fn quadric(rings: Rings) -> Self {
+        Self {
+            method: Method::Quadric,
+            rings,
         }
     }
 }
 
-/// Parameters of [`compute_curvature`].
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct CurvatureParams {
-    /// The estimator.
-    pub method: CurvatureMethod,
+impl StageParams for CurvatureParams {
+    fn effective(&self) -> Self {
+        match self.method {
+            Method::Rusinkiewicz => Self {
+                rings: Rings::default(),
+                ..self.clone()
+            },
+            Method::Quadric => self.clone(),
+        }
+    }
+
+    fn label(&self) -> Option<String> {
+        Some(match self.method {
+            Method::Rusinkiewicz => "rusinkiewicz".into(),
+            Method::Quadric => format!("quadric rings={}", self.rings),
+        })
+    }
 }
 
 /// Why curvature cannot be computed.
@@ -79,8 +127,8 @@ pub fn compute_curvature(
     // Computed at unit scale (exact), so no squared length under- or overflows at any scale.
     let (mesh, scale) = mesh.normalised();
     let mut field = match params.method {
-        CurvatureMethod::Rusinkiewicz => methods::rusinkiewicz::curvature(&mesh),
-        CurvatureMethod::QuadricFit { rings } => methods::quadric::curvature(&mesh, rings.max(1)),
+        Method::Rusinkiewicz => methods::rusinkiewicz::curvature(&mesh),
+        Method::Quadric => methods::quadric::curvature(&mesh, params.rings.get()),
     };
     // Curvature is an inverse length: back to the input's units.
     for k in field.kmax.iter_mut().chain(&mut field.kmin) {
@@ -103,3 +151,13 @@ pub fn vertex_areas(mesh: &Mesh) -> Vec<f64> {
     }
     areas
 }
+
+/// This crate's identity in cache keys: its version and a digest of its sources, fixed at
+/// build time (`build.rs`), so a changed stage is recomputed without anyone bumping a number.
+pub const IMPLEMENTATION: &str = concat!(
+    env!("CARGO_PKG_NAME"),
+    " ",
+    env!("CARGO_PKG_VERSION"),
+    "+",
+    env!("MORPHOSEG_SOURCE_DIGEST")
+);

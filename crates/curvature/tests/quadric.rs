@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use morphoseg_curvature::{
-    CurvatureField, CurvatureMethod, CurvatureParams, DEFAULT_QUADRIC_RINGS, compute_curvature,
+    CurvatureField, CurvatureParams, DEFAULT_QUADRIC_RINGS, compute_curvature,
 };
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::mesh::{add, norm, scale, sub};
@@ -13,7 +13,8 @@ use morphoseg_test_support::shapes;
 
 fn quadric(mesh: &Mesh, rings: u32) -> CurvatureField {
     let params = CurvatureParams {
-        method: CurvatureMethod::QuadricFit { rings },
+        method: morphoseg_curvature::Method::Quadric,
+        rings: i64::from(rings).try_into().unwrap(),
     };
     compute_curvature(mesh, &params).unwrap()
 }

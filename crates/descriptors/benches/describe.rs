@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 
 use morphoseg_mesh::curvature::CurvatureField;
 
-use morphoseg_descriptors::{Params, describe};
+use morphoseg_descriptors::{DescribeParams, describe};
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::descriptors::Descriptors;
 use morphoseg_test_support::shapes;
@@ -58,5 +58,5 @@ fn input() -> &'static (Mesh, CurvatureField, Vec<u32>) {
 #[divan::bench(sample_count = 20)]
 fn describe_30k_faces_12_regions() -> Descriptors {
     let (mesh, field, labels) = input();
-    describe(mesh, field, labels, REGIONS, &Params::default()).unwrap()
+    describe(mesh, field, labels, REGIONS, &DescribeParams::default()).unwrap()
 }

@@ -13,7 +13,7 @@
 //!   cells: [`morphoseg_mesh::sphere`]);
 //! - **shape index** (Koenderink & van Doorn) `S = (2/π)·atan2(k1 + k2, k1 − k2)` from the
 //!   curvature stage's field, +1 on a convex cap; points whose curvedness times the mean
-//!   cord is below [`Params::flat_curvedness`] go to a separate flat bin;
+//!   cord is below [`DescribeParams::flat_curvedness`] go to a separate flat bin;
 //! - **D2** (Osada et al.): distances between all pairs of a fixed, stratified set of surface
 //!   samples, over the mean cord.
 //!
@@ -29,9 +29,11 @@ mod histograms;
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::curvature::CurvatureField;
 use morphoseg_mesh::descriptors::{DescriptorLayout, Descriptors, RegionDescriptor};
+use morphoseg_mesh::params::StageParams;
 use morphoseg_mesh::sphere::SphereCells;
 use morphoseg_mesh::topology::EdgeTable;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use frame::surface_frame;
 
@@ -56,22 +58,56 @@ pub const REGION_LAYOUT: DescriptorLayout = DescriptorLayout {
     d2: 16,
 };
 
-/// What to measure.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Params {
+/// Parameters of the descriptor stage ([`describe`]): what to measure. None of it is a user
+/// option yet: the layouts are part of the index format and the retrieval weights were fitted
+/// on these values, so the fields stay out of every table, command line and cache-key text
+/// (a change here changes the crate, whose digest is part of every descriptor's key).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DescribeParams {
     /// Layout of the whole-object descriptor.
+    #[serde(skip)]
     pub object: DescriptorLayout,
     /// Layout of each region's descriptor.
+    #[serde(skip)]
     pub region: DescriptorLayout,
     /// Below this curvedness (times the surface's mean cord) a point is flat.
+    #[serde(skip)]
     pub flat_curvedness: f64,
     /// Surface samples of the object's D2 (pairs: n(n − 1)/2).
+    #[serde(skip)]
     pub object_samples: usize,
     /// Surface samples of each region's D2.
+    #[serde(skip)]
     pub region_samples: usize,
 }
 
-impl Default for Params {
+impl StageParams for DescribeParams {}
+
+/// No command-line options: every field is fixed (see [`DescribeParams`]).
+#[cfg(feature = "clap")]
+impl clap::FromArgMatches for DescribeParams {
+    fn from_arg_matches(_: &clap::ArgMatches) -> Result<Self, clap::Error> {
+        Ok(Self::default())
+    }
+
+    fn update_from_arg_matches(&mut self, _: &clap::ArgMatches) -> Result<(), clap::Error> {
+        Ok(())
+    }
+}
+
+#[cfg(feature = "clap")]
+impl clap::Args for DescribeParams {
+    fn augment_args(command: clap::Command) -> clap::Command {
+        command
+    }
+
+    fn augment_args_for_update(command: clap::Command) -> clap::Command {
+        command
+    }
+}
+
+impl Default for DescribeParams {
     fn default() -> Self {
         Self {
             object: OBJECT_LAYOUT,
@@ -159,7 +195,7 @@ pub fn describe(
     curvature: &CurvatureField,
     labels: &[u32],
     region_count: u32,
-    params: &Params,
+    params: &DescribeParams,
 ) -> Result<Descriptors, DescribeError> {
     check_inputs(mesh, curvature, labels, region_count, params)?;
     let faces = Faces::new(mesh);
@@ -240,7 +276,7 @@ fn check_inputs(
     curvature: &CurvatureField,
     labels: &[u32],
     region_count: u32,
-    params: &Params,
+    params: &DescribeParams,
 ) -> Result<(), DescribeError> {
     for (what, expected, found) in [
         ("region labels", mesh.faces.len(), labels.len()),
@@ -329,6 +365,16 @@ fn adjacency_and_boundary(
     };
     (adjacency, fraction)
 }
+
+/// This crate's identity in cache keys: its version and a digest of its sources, fixed at
+/// build time (`build.rs`), so a changed stage is recomputed without anyone bumping a number.
+pub const IMPLEMENTATION: &str = concat!(
+    env!("CARGO_PKG_NAME"),
+    " ",
+    env!("CARGO_PKG_VERSION"),
+    "+",
+    env!("MORPHOSEG_SOURCE_DIGEST")
+);
 
 #[cfg(test)]
 mod tests;

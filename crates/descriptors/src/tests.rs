@@ -48,7 +48,7 @@ fn a_sphere_is_all_cap_with_unit_cords_and_a_flat_alpha() {
         &field,
         &vec![0; mesh.faces.len()],
         1,
-        &Params::default(),
+        &DescribeParams::default(),
     )
     .unwrap();
     let layout = d.object_layout;
@@ -97,7 +97,7 @@ fn flat_faces_go_to_the_flat_bin_and_a_plane_is_one_egi_spike() {
         faces: vec![[0, 1, 2], [0, 2, 3]],
     };
     let field = uniform_field(&mesh, 0.0, 0.0);
-    let d = describe(&mesh, &field, &[0, 0], 1, &Params::default()).unwrap();
+    let d = describe(&mesh, &field, &[0, 0], 1, &DescribeParams::default()).unwrap();
     let shape = part(&d.object, &d.object_layout, Part::ShapeIndex);
     assert_eq!(shape[shape.len() - 1], 1.0);
     let egi = part(&d.object, &d.object_layout, Part::Egi);
@@ -135,7 +135,7 @@ fn descriptors_do_not_change_when_the_surface_moves_turns_or_grows() {
         .map(|f| u32::from(mesh.triangle(f)[0][0] > 0.5))
         .collect();
     let field = uniform_field(&mesh, 0.7, -0.2);
-    let params = Params::default();
+    let params = DescribeParams::default();
     let before = describe(&mesh, &field, &labels, 2, &params).unwrap();
     // Rotate by a generic rotation, scale by 2.5, translate.
     let (c, s) = (0.6f64.cos(), 0.6f64.sin());
@@ -183,7 +183,7 @@ fn the_frame_is_right_handed_and_sorted_by_spread() {
         &uniform_field(&mesh, 1.0, 0.0),
         &vec![0; mesh.faces.len()],
         1,
-        &Params::default(),
+        &DescribeParams::default(),
     )
     .unwrap();
     let [e1, e2, e3] = d.frame.axes;
@@ -205,7 +205,7 @@ fn empty_regions_are_left_out_and_the_rest_share_the_area() {
         &uniform_field(&mesh, 1.0, 1.0),
         &labels,
         3,
-        &Params::default(),
+        &DescribeParams::default(),
     )
     .unwrap();
     assert_eq!(
@@ -221,7 +221,7 @@ fn empty_regions_are_left_out_and_the_rest_share_the_area() {
 fn mismatched_inputs_are_errors() {
     let mesh = icosphere(1);
     let field = uniform_field(&mesh, 1.0, 1.0);
-    let params = Params::default();
+    let params = DescribeParams::default();
     assert!(matches!(
         describe(&mesh, &field, &[0, 0], 1, &params),
         Err(DescribeError::Mismatch {

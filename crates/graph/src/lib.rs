@@ -15,23 +15,73 @@ pub mod maps;
 
 use crate::maps::{CurvatureMap, characteristic_length_of_area};
 use morphoseg_mesh::Mesh;
+use morphoseg_mesh::checked_number;
 use morphoseg_mesh::curvature::CurvatureField;
 use morphoseg_mesh::graph::DualGraph;
 use morphoseg_mesh::graph::EdgeWeightedGraph;
+use morphoseg_mesh::params::StageParams;
 use morphoseg_mesh::topology::EdgeTable;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
-/// Parameters of [`dual_graph`].
-#[derive(Clone, Debug, Default, PartialEq)]
+checked_number! {
+    /// Passes of one-ring curvature averaging.
+    SmoothPasses(u32, wide i64) = 2;
+    |v| (0..=100).contains(&v), "an integer from 0 to 100"
+}
+
+checked_number! {
+    /// Weight of the concave dihedral term.
+    DihedralWeight(f64, wide f64) = 0.5;
+    |v| v.is_finite() && (0.0..=100.0).contains(&v), "a number from 0 to 100"
+}
+
+/// Parameters of the dual-graph stage ([`dual_graph`]): the edge map. The defaults are those
+/// measured on the Princeton benchmark subset (README).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+#[serde(default, deny_unknown_fields)]
 pub struct GraphParams {
-    /// The map F applied to the averaged principal curvatures of each mesh edge.
+    /// Edge map: h, k, d, hinv, m, si, c, or on the minimal curvature k2inv, negk2, negk2c.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = CurvatureMap::ConcaveMinimal))]
     pub map: CurvatureMap,
-    /// Passes of uniform averaging of `kmax` and `kmin` over each vertex and its one-ring
-    /// before the edge average (0: none). Smooths estimator noise at the scale of a few rings.
-    pub smoothing_passes: u32,
-    /// Weight of a concave dihedral term added to F: `weight · (1 − cos θ)` on edges whose two
-    /// faces fold inwards by θ (valleys), 0 on convex edges (0: no term).
-    pub concave_dihedral: f64,
+    /// Passes of one-ring curvature averaging before the edge average (0–100).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "N", default_value_t))]
+    pub smooth: SmoothPasses,
+    /// Weight of the concave dihedral term W·(1 − cos θ) on valley edges (0 turns it off).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "W", default_value_t))]
+    pub dihedral: DihedralWeight,
+}
+
+impl Default for GraphParams {
+    fn default() -> Self {
+        Self {
+            map: CurvatureMap::ConcaveMinimal,
+            smooth: SmoothPasses::default(),
+            dihedral: DihedralWeight::default(),
+        }
+    }
+}
+
+impl GraphParams {
+    /// `map` alone: no smoothing and no dihedral term.
+    #[must_use]
+    pub fn plain(map: CurvatureMap) -> Self {
+        Self {
+            map,
+            smooth: SmoothPasses(0),
+            dihedral: DihedralWeight(0.0),
+        }
+    }
+}
+
+impl StageParams for GraphParams {
+    fn label(&self) -> Option<String> {
+        Some(format!(
+            "map {} smooth={} dihedral={}",
+            self.map, self.smooth, self.dihedral
+        ))
+    }
 }
 
 /// Why a dual graph cannot be built.
@@ -157,13 +207,13 @@ pub fn dual_graph(
     let face_areas: Vec<f64> = unit_areas.iter().map(|a| a / (scale * scale)).collect();
     let map = params.map;
     let smoothed;
-    let (kmax, kmin) = if params.smoothing_passes > 0 {
-        smoothed = smooth(&table, &field.kmax, &field.kmin, params.smoothing_passes);
+    let (kmax, kmin) = if params.smooth.get() > 0 {
+        smoothed = smooth(&table, &field.kmax, &field.kmin, params.smooth.get());
         (&smoothed.0, &smoothed.1)
     } else {
         (&field.kmax, &field.kmin)
     };
-    let dihedral = params.concave_dihedral;
+    let dihedral = params.dihedral.get();
     let weights: Vec<f64> = interior
         .par_iter()
         .with_min_len(1 << 12)
@@ -204,3 +254,13 @@ pub fn dual_graph(
     debug_assert!(dual.validate().is_ok());
     Ok(dual)
 }
+
+/// This crate's identity in cache keys: its version and a digest of its sources, fixed at
+/// build time (`build.rs`), so a changed stage is recomputed without anyone bumping a number.
+pub const IMPLEMENTATION: &str = concat!(
+    env!("CARGO_PKG_NAME"),
+    " ",
+    env!("CARGO_PKG_VERSION"),
+    "+",
+    env!("MORPHOSEG_SOURCE_DIGEST")
+);

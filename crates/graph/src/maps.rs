@@ -16,8 +16,7 @@ pub enum CurvatureMap {
     Gaussian,
     /// Deviation from flatness D = sqrt(4H² − 2K) = sqrt(k1² + k2²).
     Deviation,
-    /// Hinv = π/2 − arctan(H): high on concave regions, low on convex ones (the method's map).
-    #[default]
+    /// Hinv = π/2 − arctan(H): high on concave regions, low on convex ones.
     InverseMean,
     /// M = max(k1², k2²).
     MaxSquared,
@@ -30,7 +29,9 @@ pub enum CurvatureMap {
     InverseMinimal,
     /// −k2: high where the surface bends most concavely.
     NegativeMinimal,
-    /// max(0, −k2): the concave part of −k2, a zero plateau over convex regions.
+    /// max(0, −k2): the concave part of −k2, a zero plateau over convex regions (the default
+    /// edge map, measured on the Princeton benchmark subset).
+    #[default]
     ConcaveMinimal,
 }
 

@@ -4,7 +4,7 @@
 // Test helpers unwrap: a failure there is a failed test, not a crash on user data.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use morphoseg_curvature::{CurvatureMethod, CurvatureParams, compute_curvature};
+use morphoseg_curvature::{CurvatureParams, compute_curvature};
 use morphoseg_graph::maps::CurvatureMap;
 use morphoseg_graph::{DualGraphError, GraphParams, dual_graph};
 use morphoseg_mesh::Mesh;
@@ -46,10 +46,7 @@ fn boundary_edges_give_no_dual_edge() {
     let dual = dual_graph(
         &mesh,
         &field(&mesh),
-        &GraphParams {
-            map: CurvatureMap::Mean,
-            ..GraphParams::default()
-        },
+        &GraphParams::plain(CurvatureMap::Mean),
     )
     .unwrap();
     assert_eq!(dual.graph.edges, vec![[0, 1]]);
@@ -120,10 +117,7 @@ fn sphere_weights_are_the_map_of_unit_curvature() {
     let dual = dual_graph(
         &mesh,
         &field(&mesh),
-        &GraphParams {
-            map: CurvatureMap::InverseMean,
-            ..GraphParams::default()
-        },
+        &GraphParams::plain(CurvatureMap::InverseMean),
     )
     .unwrap();
     let length = morphoseg_graph::maps::characteristic_length(&mesh);
@@ -174,12 +168,10 @@ proptest::proptest! {
                 .collect(),
             faces: mesh.faces.clone(),
         };
-        let params = CurvatureParams {
-            method: if quadric {
-                CurvatureMethod::QuadricFit { rings: 2 }
-            } else {
-                CurvatureMethod::Rusinkiewicz
-            },
+        let params = if quadric {
+            CurvatureParams::quadric(2.try_into().unwrap())
+        } else {
+            CurvatureParams::default()
         };
         let map = CurvatureMap::ALL[map_index];
         let weights = |m: &Mesh| {
@@ -212,9 +204,8 @@ fn concave_dihedral_term_marks_valleys_only() {
         normals: vec![[0.0; 3]; 4],
     };
     let params = GraphParams {
-        map: CurvatureMap::Mean,
-        smoothing_passes: 0,
-        concave_dihedral: 2.0,
+        dihedral: 2.0.try_into().unwrap(),
+        ..GraphParams::plain(CurvatureMap::Mean)
     };
     let valley = dual_graph(&fold(0.5), &zero, &params)
         .unwrap()
@@ -235,10 +226,9 @@ fn concave_dihedral_term_marks_valleys_only() {
 #[test]
 fn smoothing_keeps_constant_fields_and_shrinks_noise() {
     let mesh = shapes::jittered_torus(1.0, 0.4, 60, 30, 0.2, 3);
-    let params = |passes| GraphParams {
-        map: CurvatureMap::Mean,
-        smoothing_passes: passes,
-        concave_dihedral: 0.0,
+    let params = |passes: i64| GraphParams {
+        smooth: passes.try_into().unwrap(),
+        ..GraphParams::plain(CurvatureMap::Mean)
     };
     let field = field(&mesh);
     let spread = |w: &[f64]| {

@@ -143,6 +143,15 @@ impl Encoding {
     }
 }
 
+/// Parameters of the load stage: none yet; the struct is where they will go (every reader
+/// keeps the file's order and needs no option).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+#[serde(default, deny_unknown_fields)]
+pub struct LoadParams {}
+
+impl morphoseg_mesh::params::StageParams for LoadParams {}
+
 /// A mesh as read from a file, with what the reader had to do to it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoadedMesh {
@@ -506,3 +515,13 @@ pub fn write_atomically(
     outputs.write(path, write).map_err(failed)?;
     outputs.commit().map(drop).map_err(failed)
 }
+
+/// This crate's identity in cache keys: its version and a digest of its sources, fixed at
+/// build time (`build.rs`), so a changed stage is recomputed without anyone bumping a number.
+pub const IMPLEMENTATION: &str = concat!(
+    env!("CARGO_PKG_NAME"),
+    " ",
+    env!("CARGO_PKG_VERSION"),
+    "+",
+    env!("MORPHOSEG_SOURCE_DIGEST")
+);

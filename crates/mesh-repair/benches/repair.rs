@@ -9,7 +9,7 @@ use std::sync::OnceLock;
 
 use morphoseg_mesh::Mesh;
 
-use morphoseg_mesh_repair::{VoxelParams, decimate, voxel};
+use morphoseg_mesh_repair::{RepairMode, RepairParams, decimate, voxel};
 use morphoseg_test_support::shapes;
 
 fn main() {
@@ -40,7 +40,7 @@ fn decimate_faces_327k_to_30k() -> Mesh {
 /// 20k faces, 256 cells on the longest side.
 #[divan::bench(sample_count = 5)]
 fn voxel_sphere_hole_res_256() -> usize {
-    let params = VoxelParams::default();
+    let params = RepairParams::mode(RepairMode::Voxel);
     voxel(divan::black_box(sphere_with_hole()), &params)
         .unwrap()
         .mesh

@@ -16,27 +16,22 @@
 
 mod local;
 mod manifold;
+mod params;
 mod smooth;
 mod voxel;
 mod weld;
 
 pub mod decimate;
 
-pub use local::LocalParams;
 pub use manifold::{ManifoldCheck, check_manifold};
-pub use voxel::{Directions, VoxelParams};
+pub use params::{
+    ClosingRadius, RayDirections, RepairMode, RepairParams, Resolution, TargetFaces, TaubinSteps,
+};
+pub use voxel::MIN_TARGET_FACES;
 
+use local::LocalLengths;
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::provenance::FaceProvenance;
-
-/// How to repair.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Method {
-    /// Keep the input's faces; fix what can be fixed locally.
-    Local(LocalParams),
-    /// Rebuild a closed surface from a voxelization.
-    Voxel(VoxelParams),
-}
 
 /// A repaired mesh and where its faces come from.
 #[derive(Clone, Debug, PartialEq)]
@@ -115,17 +110,48 @@ pub enum RepairError {
     /// that a future bug is an error, not an empty file).
     #[error("the voxelization at resolution {0} found nothing inside")]
     NothingInside(u32),
-    /// The resolution is out of range.
-    #[error("resolution {0}: must be an integer from 1 to 4096")]
-    Resolution(u32),
 }
 
-/// Repairs `mesh` with `method`.
-pub fn repair(mesh: &Mesh, method: &Method) -> Result<Repaired, RepairError> {
-    match method {
-        Method::Local(params) => local(mesh, params),
-        Method::Voxel(params) => voxel(mesh, params),
-    }
+/// What [`repair`] did: the mesh the later stages work on when it differs from the input.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Outcome {
+    /// The repaired mesh and its face map onto the input's faces; `None` when the input is used
+    /// as it is (asked for, or nothing to fix).
+    pub repaired: Option<(Mesh, FaceProvenance)>,
+    /// `none`, `local` or `voxel`: what the later stages see.
+    pub method: &'static str,
+    /// Why that method, in words.
+    pub reason: String,
+    /// Counts and step timings of the repair that ran (empty when none ran).
+    pub report: RepairReport,
+}
+
+/// Repairs `mesh` as `params.repair` says (see [`RepairMode`]).
+pub fn repair(mesh: &Mesh, params: &RepairParams) -> Result<Outcome, RepairError> {
+    let (repaired, reason) = match params.repair {
+        RepairMode::None => {
+            return Ok(Outcome {
+                repaired: None,
+                method: "none",
+                reason: "not asked for (repair = none)".into(),
+                report: RepairReport::default(),
+            });
+        }
+        RepairMode::Local => (local(mesh, params)?, "local: asked for".to_owned()),
+        RepairMode::Voxel => (voxel(mesh, params)?, "voxel: asked for".to_owned()),
+        RepairMode::Auto => auto(mesh, params)?,
+    };
+    let unchanged = repaired.provenance.is_identity() && repaired.mesh == *mesh;
+    Ok(Outcome {
+        method: if unchanged {
+            "none"
+        } else {
+            repaired.report.method
+        },
+        reason,
+        repaired: (!unchanged).then_some((repaired.mesh, repaired.provenance)),
+        report: repaired.report,
+    })
 }
 
 /// Runs `repair` on `mesh` at its unit scale (an exact power of two, so no squared length
@@ -154,26 +180,22 @@ pub const SOUP_COMPONENTS: usize = 64;
 /// result is a 2-manifold that the cut did not break into more pieces than the welded input
 /// had and that is not a soup; else the volumetric one. Returns the repair and why it was
 /// chosen.
-pub fn auto(
-    mesh: &Mesh,
-    local_params: &LocalParams,
-    voxel_params: &VoxelParams,
-) -> Result<(Repaired, String), RepairError> {
+pub fn auto(mesh: &Mesh, params: &RepairParams) -> Result<(Repaired, String), RepairError> {
     at_unit_scale(
         mesh,
-        |unit| auto_at_unit_scale(unit, local_params, voxel_params),
+        |unit| auto_at_unit_scale(unit, params),
         |(repaired, _)| repaired,
     )
 }
 
 fn auto_at_unit_scale(
     mesh: &Mesh,
-    local_params: &LocalParams,
-    voxel_params: &VoxelParams,
+    params: &RepairParams,
 ) -> Result<(Repaired, String), RepairError> {
-    let repaired = local::repair(mesh, local_params)?;
+    let lengths = LocalLengths::on(mesh, params);
+    let repaired = local::repair(mesh, &lengths)?;
     let after = morphoseg_mesh::topology::analyze(&repaired.mesh);
-    let welded = weld::clean(mesh, local_params.weld_tolerance);
+    let welded = weld::clean(mesh, lengths.weld_tolerance);
     let before = morphoseg_mesh::topology::analyze(&welded.mesh).components;
     let reason = if after.nonmanifold_edges > 0 || after.nonmanifold_vertices > 0 {
         Some(format!(
@@ -194,10 +216,7 @@ fn auto_at_unit_scale(
         None
     };
     match reason {
-        Some(reason) => Ok((
-            voxel::repair(mesh, voxel_params)?,
-            format!("voxel: {reason}"),
-        )),
+        Some(reason) => Ok((voxel::repair(mesh, params)?, format!("voxel: {reason}"))),
         None if repaired.provenance.is_identity() && repaired.mesh == *mesh => Ok((
             repaired,
             "none needed: already a clean 2-manifold".to_owned(),
@@ -264,13 +283,18 @@ pub fn surface_distances(a: &Mesh, b: &Mesh) -> Distances {
     }
 }
 
-/// The local repair (see the crate documentation).
-pub fn local(mesh: &Mesh, params: &LocalParams) -> Result<Repaired, RepairError> {
-    at_unit_scale(mesh, |unit| local::repair(unit, params), |r| r)
+/// The local repair (see the crate documentation), with `params.weld` and
+/// `params.fill_holes`.
+pub fn local(mesh: &Mesh, params: &RepairParams) -> Result<Repaired, RepairError> {
+    at_unit_scale(
+        mesh,
+        |unit| local::repair(unit, &LocalLengths::on(unit, params)),
+        |r| r,
+    )
 }
 
-/// The volumetric repair (see the crate documentation).
-pub fn voxel(mesh: &Mesh, params: &VoxelParams) -> Result<Repaired, RepairError> {
+/// The volumetric repair (see the crate documentation), with the voxel options of `params`.
+pub fn voxel(mesh: &Mesh, params: &RepairParams) -> Result<Repaired, RepairError> {
     at_unit_scale(mesh, |unit| voxel::repair(unit, params), |r| r)
 }
 
@@ -286,3 +310,13 @@ fn check_input(mesh: &Mesh) -> Result<(), RepairError> {
     }
     Ok(())
 }
+
+/// This crate's identity in cache keys: its version and a digest of its sources, fixed at
+/// build time (`build.rs`), so a changed stage is recomputed without anyone bumping a number.
+pub const IMPLEMENTATION: &str = concat!(
+    env!("CARGO_PKG_NAME"),
+    " ",
+    env!("CARGO_PKG_VERSION"),
+    "+",
+    env!("MORPHOSEG_SOURCE_DIGEST")
+);

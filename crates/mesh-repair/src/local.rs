@@ -20,20 +20,32 @@ use morphoseg_mesh::union_find::UnionFind;
 
 use crate::manifold::component_volumes;
 use crate::weld::{Cleaned, clean};
-use crate::{RepairError, RepairReport, Repaired, check_input};
+use crate::{RepairError, RepairParams, RepairReport, Repaired, check_input};
 
-/// Parameters of the local repair.
+/// The local repair's lengths on the mesh it repairs: the fractions of the diagonal in
+/// [`RepairParams`] resolved on that mesh (at its unit scale), never across a crate boundary.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct LocalParams {
+pub(crate) struct LocalLengths {
     /// Vertices closer than this are merged (0: only bit-identical positions).
     pub weld_tolerance: f64,
     /// Boundary loops at most this long (in mesh units) are filled (0: none).
     pub max_hole: f64,
 }
 
+impl LocalLengths {
+    /// `params.weld` and `params.fill_holes` as lengths on `mesh`.
+    pub(crate) fn on(mesh: &Mesh, params: &RepairParams) -> Self {
+        let diagonal = mesh.diagonal();
+        Self {
+            weld_tolerance: params.weld.get() * diagonal,
+            max_hole: params.fill_holes.get() * diagonal,
+        }
+    }
+}
+
 const NO_SIDE: u32 = u32::MAX;
 
-pub(crate) fn repair(mesh: &Mesh, params: &LocalParams) -> Result<Repaired, RepairError> {
+pub(crate) fn repair(mesh: &Mesh, params: &LocalLengths) -> Result<Repaired, RepairError> {
     check_input(mesh)?;
     let mut report = RepairReport {
         method: "local",
@@ -486,7 +498,7 @@ mod tests {
     use morphoseg_test_support::shapes;
 
     fn local(mesh: &Mesh) -> Repaired {
-        repair(mesh, &LocalParams::default()).unwrap()
+        repair(mesh, &LocalLengths::default()).unwrap()
     }
 
     #[test]
@@ -627,9 +639,9 @@ mod tests {
         sphere.faces.remove(top);
         let filled = repair(
             &sphere,
-            &LocalParams {
+            &LocalLengths {
                 max_hole: 10.0,
-                ..LocalParams::default()
+                ..LocalLengths::default()
             },
         )
         .unwrap();
@@ -639,9 +651,9 @@ mod tests {
         assert_eq!(*filled.provenance.input_of_face.last().unwrap(), NO_FACE);
         let open = repair(
             &sphere,
-            &LocalParams {
+            &LocalLengths {
                 max_hole: 0.01,
-                ..LocalParams::default()
+                ..LocalLengths::default()
             },
         )
         .unwrap();
@@ -651,7 +663,7 @@ mod tests {
     #[test]
     fn bad_input_is_a_typed_error() {
         assert_eq!(
-            repair(&Mesh::default(), &LocalParams::default()),
+            repair(&Mesh::default(), &LocalLengths::default()),
             Err(RepairError::NoFaces(0))
         );
         let flat = Mesh {
@@ -659,7 +671,7 @@ mod tests {
             faces: vec![[0, 1, 2], [0, 0, 1]],
         };
         assert_eq!(
-            repair(&flat, &LocalParams::default()),
+            repair(&flat, &LocalLengths::default()),
             Err(RepairError::OnlyDegenerateFaces(2))
         );
         let nan = Mesh {
@@ -667,7 +679,7 @@ mod tests {
             faces: vec![[0, 1, 2]],
         };
         assert!(matches!(
-            repair(&nan, &LocalParams::default()),
+            repair(&nan, &LocalLengths::default()),
             Err(RepairError::InvalidMesh(_))
         ));
     }

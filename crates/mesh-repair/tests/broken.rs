@@ -3,19 +3,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::PathBuf;
-
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::topology::analyze;
-use morphoseg_mesh_repair::{LocalParams, VoxelParams, auto, check_manifold, local, voxel};
-
-fn shared(relative: &str) -> Option<PathBuf> {
-    let root = std::env::var_os("MORPHOSEG_TESTDATA").map_or_else(
-        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/testdata"),
-        PathBuf::from,
-    );
-    root.is_dir().then(|| root.join(relative))
-}
+use morphoseg_mesh_repair::{RepairParams, auto, check_manifold, local, voxel};
 
 const BROKEN: [&str; 15] = [
     "StanfordBunny.ply",
@@ -38,10 +28,7 @@ const BROKEN: [&str; 15] = [
 const CLEAN: [&str; 4] = ["spot.obj", "fandisk.obj", "armadillo.obj", "3holes.off"];
 
 fn load(relative: &str) -> Option<Mesh> {
-    let Some(path) = shared(relative) else {
-        eprintln!("skipping: shared test data not found");
-        return None;
-    };
+    let path = morphoseg_test_support::shared_testdata(relative)?;
     Some(morphoseg_io::read_mesh(&path).unwrap().mesh)
 }
 
@@ -51,7 +38,7 @@ fn local_repair_makes_every_broken_file_a_manifold_by_index_and_keeps_clean_ones
         let Some(mesh) = load(&format!("broken/{name}")) else {
             return;
         };
-        let out = local(&mesh, &LocalParams::default()).unwrap();
+        let out = local(&mesh, &RepairParams::default()).unwrap();
         let t = analyze(&out.mesh);
         assert!(t.manifold && t.oriented, "{name}: {t:?}");
         assert_eq!(t.degenerate_faces + t.duplicate_faces, 0, "{name}");
@@ -64,10 +51,10 @@ fn local_repair_makes_every_broken_file_a_manifold_by_index_and_keeps_clean_ones
         let Some(mesh) = load(&format!("models/{name}")) else {
             return;
         };
-        let out = local(&mesh, &LocalParams::default()).unwrap();
+        let out = local(&mesh, &RepairParams::default()).unwrap();
         assert_eq!(out.mesh.faces, mesh.faces, "{name}: same faces, same order");
         assert!(out.provenance.is_identity(), "{name}");
-        let (_, reason) = auto(&mesh, &LocalParams::default(), &VoxelParams::default()).unwrap();
+        let (_, reason) = auto(&mesh, &RepairParams::default()).unwrap();
         assert!(reason.starts_with("none needed"), "{name}: {reason}");
     }
 }
@@ -76,9 +63,9 @@ fn local_repair_makes_every_broken_file_a_manifold_by_index_and_keeps_clean_ones
 fn voxel_repair_closes_every_broken_file() {
     // A coarse grid keeps the debug-build test short; tools/repair_reference.py checks the
     // acceptance at 256 against trimesh and manifold3d.
-    let params = VoxelParams {
-        resolution: 64,
-        ..VoxelParams::default()
+    let params = RepairParams {
+        resolution: 64.try_into().unwrap(),
+        ..RepairParams::default()
     };
     for name in BROKEN {
         let Some(mesh) = load(&format!("broken/{name}")) else {

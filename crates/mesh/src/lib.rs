@@ -15,6 +15,7 @@ pub mod curvature;
 pub mod descriptors;
 pub mod graph;
 pub mod mesh;
+pub mod params;
 pub mod provenance;
 pub mod spatial;
 pub mod sphere;
@@ -24,3 +25,13 @@ pub mod tree;
 pub mod union_find;
 
 pub use mesh::{InvariantError, Mesh, check_len};
+
+/// This crate's identity in cache keys: its version and a digest of its sources, fixed at
+/// build time (`build.rs`), so a changed stage is recomputed without anyone bumping a number.
+pub const IMPLEMENTATION: &str = concat!(
+    env!("CARGO_PKG_NAME"),
+    " ",
+    env!("CARGO_PKG_VERSION"),
+    "+",
+    env!("MORPHOSEG_SOURCE_DIGEST")
+);

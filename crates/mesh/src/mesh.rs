@@ -180,6 +180,16 @@ impl Mesh {
     }
 }
 
+impl Mesh {
+    /// Length of the bounding box's diagonal: the mesh's one measure of size, which every
+    /// length given as a fraction is a fraction of (0 without vertices).
+    #[must_use]
+    pub fn diagonal(&self) -> f64 {
+        self.bounding_box()
+            .map_or(0.0, |(lo, hi)| norm(sub(hi, lo)))
+    }
+}
+
 /// `2^n` for `n` in −1022..=1023, exactly.
 #[must_use]
 pub fn power_of_two(n: i32) -> f64 {

@@ -9,7 +9,7 @@
 //! component tree's thickness contrast), so a sample of faces spread over the mesh suffices
 //! and the cost does not grow with the face count.
 //!
-//! A mesh with more faces than [`ThicknessParams::proxy_faces`] is probed against a proxy of
+//! A mesh with more faces than [`ThicknessParams::sdf_proxy`] is probed against a proxy of
 //! about that many faces (vertex clustering on a uniform grid); hits nearer than two grid cells
 //! are ignored there, since the proxy lies within a cell of the surface.
 //!
@@ -18,36 +18,64 @@
 //! no IO, no other stage crate.
 
 use morphoseg_mesh::Mesh;
+use morphoseg_mesh::checked_number;
 use morphoseg_mesh::mesh::{cross, dot, normalize, sub};
+use morphoseg_mesh::params::StageParams;
 use morphoseg_mesh::spatial::FaceIndex;
 use morphoseg_mesh::thickness::Thickness;
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
+use serde::{Deserialize, Serialize};
 
-/// Parameters of [`shape_diameter`].
-#[derive(Clone, Copy, Debug, PartialEq)]
+checked_number! {
+    /// Rays per face of the shape diameter.
+    SdfRays(u32, wide i64) = 16;
+    |v| (1..=256).contains(&v), "an integer from 1 to 256"
+}
+
+checked_number! {
+    /// Opening angle of the shape diameter's cone, degrees.
+    SdfCone(f64, wide f64) = 120.0;
+    |v| v.is_finite() && v > 0.0 && v < 180.0, "a number of degrees above 0 and below 180"
+}
+
+checked_number! {
+    /// Faces that cast rays.
+    SdfSamples(u32, wide i64) = 2000;
+    |v| (0..=u32::MAX as i64).contains(&v), "0 (every face) or a positive integer below 2^32"
+}
+
+checked_number! {
+    /// Faces of the proxy large meshes are probed against.
+    SdfProxy(u32, wide i64) = 50_000;
+    |v| (0..=u32::MAX as i64).contains(&v), "0 (never a proxy) or a positive integer below 2^32"
+}
+
+/// Parameters of the thickness stage ([`shape_diameter`]). The keys carry the `sdf_` prefix
+/// because pipeline keys are flat across stages (`sdf_rays`, not `rays`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+#[serde(default, deny_unknown_fields)]
+#[allow(clippy::struct_field_names)] // keys are flat across stages: `sdf_rays`, not `rays`
 pub struct ThicknessParams {
-    /// Rays per sampled face.
-    pub rays: u32,
-    /// Full opening angle of the cone, in degrees (CGAL's default: 120).
-    pub cone_degrees: f64,
-    /// At most this many faces are sampled, evenly spread over the face order. 0: every face.
-    pub samples: u32,
-    /// Meshes with more faces are probed against a vertex-clustered proxy of about this many
-    /// faces. 0: always the mesh itself.
-    pub proxy_faces: u32,
+    /// Shape diameter: rays cast inwards from each face (1–256).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "N", default_value_t))]
+    pub sdf_rays: SdfRays,
+    /// Shape diameter: full opening angle of the cone of rays, in degrees (CGAL's default:
+    /// 120).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "DEG", default_value_t))]
+    pub sdf_cone: SdfCone,
+    /// Shape diameter: at most this many faces cast rays, spread over the mesh (0: every
+    /// face).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "N", default_value_t))]
+    pub sdf_samples: SdfSamples,
+    /// Shape diameter: a mesh with more faces is probed against a vertex-clustered proxy of
+    /// about this many faces, so the cost does not grow with the tessellation (0: never).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "N", default_value_t))]
+    pub sdf_proxy: SdfProxy,
 }
 
-impl Default for ThicknessParams {
-    fn default() -> Self {
-        Self {
-            rays: 16,
-            cone_degrees: 120.0,
-            samples: 2000,
-            proxy_faces: 50_000,
-        }
-    }
-}
+impl StageParams for ThicknessParams {}
 
 /// Why the thickness cannot be computed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -55,28 +83,23 @@ pub enum ThicknessError {
     /// The mesh breaks a structural invariant.
     #[error("invalid mesh: {0}")]
     InvalidMesh(#[from] morphoseg_mesh::InvariantError),
-    /// Parameters outside their range.
-    #[error("{0}")]
-    InvalidParams(String),
 }
 
 /// The shape diameter at a sample of the faces of `mesh`.
 pub fn shape_diameter(mesh: &Mesh, params: &ThicknessParams) -> Result<Thickness, ThicknessError> {
     mesh.validate()?;
-    if params.rays == 0 || !(params.cone_degrees > 0.0 && params.cone_degrees < 180.0) {
-        return Err(ThicknessError::InvalidParams(format!(
-            "{} rays in a cone of {}°: need at least one ray and an angle in (0, 180)",
-            params.rays, params.cone_degrees
-        )));
-    }
     let faces = mesh.faces.len();
     let (unit, scale) = mesh.normalised();
     let unit = &*unit;
     let outward = if signed_volume(unit) < 0.0 { -1.0 } else { 1.0 };
-    let samples = sample_faces(faces, params.samples);
-    let cone = cone_directions(params.rays, params.cone_degrees.to_radians() / 2.0);
-    let target = if params.proxy_faces > 0 && faces > params.proxy_faces as usize {
-        let (proxy, cell) = proxy(unit, params.proxy_faces as usize);
+    let samples = sample_faces(faces, params.sdf_samples.get());
+    let cone = cone_directions(
+        params.sdf_rays.get(),
+        params.sdf_cone.get().to_radians() / 2.0,
+    );
+    let proxy_faces = params.sdf_proxy.get() as usize;
+    let target = if proxy_faces > 0 && faces > proxy_faces {
+        let (proxy, cell) = proxy(unit, proxy_faces);
         Target::new(&proxy, outward, 2.0 * cell, false)
     } else {
         Target::new(unit, outward, 0.0, true)
@@ -283,6 +306,16 @@ fn robust_mean(values: &mut [f64]) -> Option<f64> {
         sum / count as f64
     })
 }
+
+/// This crate's identity in cache keys: its version and a digest of its sources, fixed at
+/// build time (`build.rs`), so a changed stage is recomputed without anyone bumping a number.
+pub const IMPLEMENTATION: &str = concat!(
+    env!("CARGO_PKG_NAME"),
+    " ",
+    env!("CARGO_PKG_VERSION"),
+    "+",
+    env!("MORPHOSEG_SOURCE_DIGEST")
+);
 
 #[cfg(test)]
 mod tests;

@@ -6,7 +6,7 @@ use morphoseg_test_support::shapes;
 
 fn every_face() -> ThicknessParams {
     ThicknessParams {
-        samples: 0,
+        sdf_samples: 0.try_into().unwrap(),
         ..ThicknessParams::default()
     }
 }
@@ -103,7 +103,7 @@ fn an_open_sheet_has_no_thickness() {
 fn samples_are_spread_over_the_faces() {
     let mesh = shapes::icosphere(4);
     let params = ThicknessParams {
-        samples: 100,
+        sdf_samples: 100.try_into().unwrap(),
         ..ThicknessParams::default()
     };
     let t = shape_diameter(&mesh, &params).unwrap();
@@ -122,8 +122,8 @@ fn the_proxy_of_a_large_mesh_measures_what_the_mesh_measures() {
     let exact = shape_diameter(
         &mesh,
         &ThicknessParams {
-            samples: 500,
-            proxy_faces: 0,
+            sdf_samples: 500.try_into().unwrap(),
+            sdf_proxy: 0.try_into().unwrap(),
             ..ThicknessParams::default()
         },
     )
@@ -131,8 +131,8 @@ fn the_proxy_of_a_large_mesh_measures_what_the_mesh_measures() {
     let proxied = shape_diameter(
         &mesh,
         &ThicknessParams {
-            samples: 500,
-            proxy_faces: 5000,
+            sdf_samples: 500.try_into().unwrap(),
+            sdf_proxy: 5000.try_into().unwrap(),
             ..ThicknessParams::default()
         },
     )
@@ -157,25 +157,12 @@ fn the_result_does_not_depend_on_the_thread_count() {
 }
 
 #[test]
-fn parameters_out_of_range_are_errors() {
-    let mesh = shapes::icosphere(1);
-    for params in [
-        ThicknessParams {
-            rays: 0,
-            ..ThicknessParams::default()
-        },
-        ThicknessParams {
-            cone_degrees: 180.0,
-            ..ThicknessParams::default()
-        },
-        ThicknessParams {
-            cone_degrees: f64::NAN,
-            ..ThicknessParams::default()
-        },
-    ] {
-        assert!(matches!(
-            shape_diameter(&mesh, &params),
-            Err(ThicknessError::InvalidParams(_))
-        ));
-    }
+fn parameters_out_of_range_cannot_be_made() {
+    assert!(SdfRays::try_from(0).is_err());
+    assert!(SdfCone::try_from(180.0).is_err());
+    assert!(SdfCone::try_from(f64::NAN).is_err());
+    assert_eq!(
+        "0".parse::<SdfRays>().unwrap_err(),
+        format!("must be {}", SdfRays::RULE)
+    );
 }

@@ -7,9 +7,8 @@ use morphoseg_artifact::Bundle;
 use morphoseg_io::{MeshFormat, WriteOptions};
 
 use crate::Global;
-use crate::params::SegmentParams;
-use crate::pipeline::{Run, stage};
 use crate::staged::Staged;
+use morphoseg_pipeline::{PipelineParams, Run, stage};
 
 /// Arguments of `morphoseg convert`.
 #[derive(Debug, clap::Args)]
@@ -55,9 +54,9 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     inputs.extend(args.seg.as_deref());
     let mut staged = Staged::new(&inputs);
     staged.mesh(Some(&args.output), args.seg.is_some())?;
-    let params = SegmentParams::default();
+    let params = PipelineParams::default();
     let warn = |w: &str| global.warn(w);
-    let mut run = Run::new(&args.input, &params, None, &warn)?;
+    let mut run = Run::open(&args.input, &params, None, &warn)?;
     // Without a mesh format the output is an artifact (checked above).
     let Some(format) = format.filter(|_| !is_artifact) else {
         let mut bundle = Bundle::new();

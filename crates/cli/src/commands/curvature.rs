@@ -1,15 +1,16 @@
 //! `morphoseg curvature`: per-vertex principal curvatures of a mesh.
 
 use std::path::PathBuf;
+use std::time::Instant;
 
 use anyhow::Result;
 use morphoseg_mesh::curvature::CurvatureField;
+use morphoseg_pipeline::cli::{StageOptions, refuse_options_of_given_stages};
+use morphoseg_pipeline::{Report, Run, ms, stage};
 use serde::Serialize;
 
 use crate::Global;
-use crate::commands::{refuse_options_of_given_stages, write_stage_artifact};
-use crate::params::{CurvatureParams, RepairParams, SegmentParams};
-use crate::pipeline::{Run, StageId, ms, stage};
+use crate::commands::{stage_summary, write_stage_artifact};
 use crate::staged::Staged;
 
 /// Arguments of `morphoseg curvature`.
@@ -21,33 +22,22 @@ counter-clockwise seen from outside, in inverse file units (a unit sphere gives 
 The artifact (-o) holds the mesh and its field, and is what `morphoseg graph` reads.
 The TSV (--export-tsv) has a header line and one row per input vertex, in input order:
 kmax, kmin, the kmax direction (x y z), the kmin direction (x y z) and the unit normal
-(x y z). Vertices without a usable face have zeros.")]
+(x y z). Vertices without a usable face have zeros. --json prints the report (see
+ARCHITECTURE.md, \"The report\") with the ranges of kmax and kmin.")]
 pub struct Args {
     /// Mesh file (.obj, .ply, .off, .stl) or artifact.
     mesh: PathBuf,
     #[command(flatten)]
-    repair: RepairParams,
-    #[command(flatten)]
-    curvature: CurvatureParams,
+    options: StageOptions<stage::Curvature>,
     /// Write the curvature artifact (with its mesh) here.
     #[arg(short, long, value_name = "FILE")]
     output: Option<PathBuf>,
     /// Write one tab-separated row per vertex here.
     #[arg(long, value_name = "FILE")]
     export_tsv: Option<PathBuf>,
-    /// Print the summary as one JSON object.
+    /// Print the report as one JSON object.
     #[arg(long)]
     json: bool,
-}
-
-#[derive(Serialize)]
-struct Summary {
-    file: String,
-    method: String,
-    vertices: usize,
-    kmax: Range,
-    kmin: Range,
-    timings_ms: Timings,
 }
 
 #[derive(Serialize)]
@@ -55,13 +45,6 @@ struct Range {
     min: f64,
     median: f64,
     max: f64,
-}
-
-#[derive(Serialize)]
-struct Timings {
-    load: f64,
-    curvature: f64,
-    write: f64,
 }
 
 fn range(values: &[f64]) -> Range {
@@ -80,19 +63,15 @@ fn range(values: &[f64]) -> Range {
 }
 
 pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()> {
-    let params = SegmentParams {
-        repair: args.repair.clone(),
-        curvature: args.curvature.clone(),
-        ..SegmentParams::default()
-    };
+    let started = Instant::now();
     let warn = |w: &str| global.warn(w);
     let mut staged = Staged::new(&[&args.mesh]);
     staged.file(args.output.as_deref())?;
     staged.text(args.export_tsv.as_deref())?;
-    let mut run = Run::new(&args.mesh, &params, None, &warn)?;
+    let mut run = Run::open(&args.mesh, &args.options.params, None, &warn)?;
     refuse_options_of_given_stages(&run, matches)?;
     let curvature = run.output::<stage::Curvature>()?;
-    let started = std::time::Instant::now();
+    let written = Instant::now();
     if let Some(path) = &args.output {
         write_stage_artifact::<stage::Curvature>(&mut staged, &mut run, path)?;
     }
@@ -101,29 +80,23 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
     }
     staged.finish()?;
     let field = &curvature.field;
-    let summary = Summary {
-        file: args.mesh.display().to_string(),
-        method: curvature.method.clone(),
-        vertices: field.len(),
-        kmax: range(&field.kmax),
-        kmin: range(&field.kmin),
-        timings_ms: Timings {
-            load: run.records[StageId::Load.index()].ms,
-            curvature: run.records[StageId::Curvature.index()].ms,
-            write: ms(started.elapsed()),
-        },
-    };
+    let mut report = Report::of_run(
+        "curvature",
+        &run,
+        &StageOptions::<stage::Curvature>::stages(),
+    );
+    report.count("vertices", field.len());
+    report.detail("method", &curvature.method);
+    report.detail("kmax", range(&field.kmax));
+    report.detail("kmin", range(&field.kmin));
+    report.time("write", ms(written.elapsed()));
+    report.finish(started);
     if args.json {
-        crate::outln!("{}", serde_json::to_string_pretty(&summary)?)?;
-    } else {
-        crate::outln!(
-            "{}: {} vertices, {} in {:.0} ms",
-            summary.file,
-            summary.vertices,
-            summary.method,
-            summary.timings_ms.curvature
-        )?;
-        for (name, r) in [("kmax", &summary.kmax), ("kmin", &summary.kmin)] {
+        crate::outln!("{}", report.to_json())?;
+    } else if !global.quiet {
+        let what = format!("{} vertices, {}", field.len(), curvature.method);
+        crate::outln!("{}", stage_summary::<stage::Curvature>(&report, &what))?;
+        for (name, r) in [("kmax", range(&field.kmax)), ("kmin", range(&field.kmin))] {
             crate::outln!(
                 "  {name}: min {:.6e}  median {:.6e}  max {:.6e}",
                 r.min,
@@ -136,21 +109,19 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
 }
 
 fn write_tsv(w: &mut dyn std::io::Write, field: &CurvatureField) -> std::io::Result<()> {
-    {
+    writeln!(
+        w,
+        "kmax\tkmin\tdir_max_x\tdir_max_y\tdir_max_z\tdir_min_x\tdir_min_y\tdir_min_z\tnormal_x\tnormal_y\tnormal_z"
+    )?;
+    for v in 0..field.len() {
+        let [a, b, c] = field.dir_max[v];
+        let [d, e, f] = field.dir_min[v];
+        let [g, h, i] = field.normals[v];
         writeln!(
             w,
-            "kmax\tkmin\tdir_max_x\tdir_max_y\tdir_max_z\tdir_min_x\tdir_min_y\tdir_min_z\tnormal_x\tnormal_y\tnormal_z"
+            "{}\t{}\t{a}\t{b}\t{c}\t{d}\t{e}\t{f}\t{g}\t{h}\t{i}",
+            field.kmax[v], field.kmin[v]
         )?;
-        for v in 0..field.len() {
-            let [a, b, c] = field.dir_max[v];
-            let [d, e, f] = field.dir_min[v];
-            let [g, h, i] = field.normals[v];
-            writeln!(
-                w,
-                "{}\t{}\t{a}\t{b}\t{c}\t{d}\t{e}\t{f}\t{g}\t{h}\t{i}",
-                field.kmax[v], field.kmin[v]
-            )?;
-        }
-        Ok(())
     }
+    Ok(())
 }

@@ -1,15 +1,15 @@
 //! `morphoseg graph`: the dual graph of a mesh weighted by a curvature map.
 
 use std::path::PathBuf;
+use std::time::Instant;
 
 use anyhow::Result;
 use morphoseg_mesh::graph::DualGraph;
-use serde::Serialize;
+use morphoseg_pipeline::cli::{StageOptions, refuse_options_of_given_stages};
+use morphoseg_pipeline::{Report, Run, StageId, ms, stage};
 
 use crate::Global;
-use crate::commands::{refuse_options_of_given_stages, write_stage_artifact};
-use crate::params::{CurvatureParams, GraphParams, RepairParams, SegmentParams, StageParams};
-use crate::pipeline::{Run, StageId, stage};
+use crate::commands::{stage_summary, write_stage_artifact};
 use crate::staged::Staged;
 
 /// Arguments of `morphoseg graph`.
@@ -32,47 +32,29 @@ pub struct Args {
     /// Mesh file or artifact (a curvature artifact's field is used as it is).
     input: PathBuf,
     #[command(flatten)]
-    repair: RepairParams,
-    #[command(flatten)]
-    curvature: CurvatureParams,
-    #[command(flatten)]
-    graph: GraphParams,
+    options: StageOptions<stage::Graph>,
     /// Write the graph artifact (with its mesh) here.
     #[arg(short, long, value_name = "FILE")]
     output: Option<PathBuf>,
     /// Write one `u v w` row per edge here.
     #[arg(long, value_name = "FILE")]
     export_tsv: Option<PathBuf>,
-    /// Print the summary as one JSON object.
+    /// Print the report as one JSON object.
     #[arg(long)]
     json: bool,
 }
 
-#[derive(Serialize)]
-struct Summary {
-    file: String,
-    map: String,
-    vertices: u32,
-    edges: usize,
-    /// Smallest and largest weight (null without edges).
-    weight_range: Option<[f64; 2]>,
-    timings_ms: serde_json::Map<String, serde_json::Value>,
-}
-
 pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()> {
-    let params = SegmentParams {
-        repair: args.repair.clone(),
-        curvature: args.curvature.clone(),
-        graph: args.graph.clone(),
-        ..SegmentParams::default()
-    };
+    let started = Instant::now();
     let warn = |w: &str| global.warn(w);
     let mut staged = Staged::new(&[&args.input]);
     staged.file(args.output.as_deref())?;
     staged.text(args.export_tsv.as_deref())?;
-    let mut run = Run::new(&args.input, &params, None, &warn)?;
+    let params = &args.options.params;
+    let mut run = Run::open(&args.input, params, None, &warn)?;
     refuse_options_of_given_stages(&run, matches)?;
     let dual = run.output::<stage::Graph>()?;
+    let written = Instant::now();
     if let Some(path) = &args.output {
         write_stage_artifact::<stage::Graph>(&mut staged, &mut run, path)?;
     }
@@ -87,40 +69,32 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
             weights.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         ]
     });
-    let mut timings_ms = run.timings();
-    timings_ms.retain(|stage, _| {
-        [StageId::Load, StageId::Curvature, StageId::Graph]
-            .iter()
-            .any(|id| id.name() == stage)
-    });
-    let summary = Summary {
-        file: args.input.display().to_string(),
-        map: format!(
-            "{} on {} curvature",
-            args.graph.describe(),
-            run.peek::<stage::Curvature>()
-                .map_or_else(|| "given".to_owned(), |c| c.method.clone())
-        ),
-        vertices: dual.graph.vertex_count,
-        edges: weights.len(),
-        weight_range,
-        timings_ms,
-    };
+    let map = format!(
+        "{} on {} curvature",
+        params.label(StageId::Graph),
+        run.peek::<stage::Curvature>()
+            .map_or_else(|| "given".to_owned(), |c| c.method.clone())
+    );
+    let mut report = Report::of_run("graph", &run, &StageOptions::<stage::Graph>::stages());
+    report.count("vertices", dual.graph.vertex_count);
+    report.count("edges", weights.len());
+    report.detail("map", &map);
+    report.detail("weight_range", weight_range);
+    report.time("write", ms(written.elapsed()));
+    report.finish(started);
     if args.json {
-        crate::outln!("{}", serde_json::to_string_pretty(&summary)?)?;
-    } else {
-        let weights = summary.weight_range.map_or_else(
+        crate::outln!("{}", report.to_json())?;
+    } else if !global.quiet {
+        let weights = weight_range.map_or_else(
             || "no edges".to_owned(),
             |[lo, hi]| format!("weights in [{lo:.6e}, {hi:.6e}]"),
         );
-        crate::outln!(
-            "{}: {} nodes, {} edges, {}, {weights}, {:.0} ms",
-            summary.file,
-            summary.vertices,
-            summary.edges,
-            summary.map,
-            run.records[StageId::Graph.index()].ms
-        )?;
+        let what = format!(
+            "{} nodes, {} edges, {map}, {weights}",
+            dual.graph.vertex_count,
+            dual.graph.edges.len()
+        );
+        crate::outln!("{}", stage_summary::<stage::Graph>(&report, &what))?;
     }
     Ok(())
 }

@@ -5,14 +5,13 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
+use morphoseg_comptree::{Regions, region_count_warning};
 use morphoseg_io::read_edge_list;
+use morphoseg_pipeline::cli::GraphOptions;
+use morphoseg_pipeline::{Report, ms};
 use morphoseg_watershed::{Algorithm, watershed_cut};
-use serde::Serialize;
 
 use crate::Global;
-use crate::params::{CutParams, HierarchyParams, Regions, StageParams};
-use crate::pipeline::ms;
-use crate::pipeline::table::region_count_warning;
 use crate::staged::Staged;
 
 /// Arguments of `morphoseg graph-watershed`.
@@ -25,7 +24,7 @@ them, the component tree keeps the most significant minima by --attribute (verte
 the cut has exactly that many regions. Every connected component is at least one region.
 
 OUT gets one label per vertex per line (0..k-1, numbered by first vertex). The report
-(--report) is JSON with the counts and `timings_ms` per stage.")]
+(--report) is JSON with the counts and `timings_ms` per step (read, tree, watershed, write).")]
 pub struct Args {
     /// Edge list (`u v w` per line).
     edges: PathBuf,
@@ -33,9 +32,7 @@ pub struct Args {
     #[arg(long, value_name = "N")]
     vertices: Option<u32>,
     #[command(flatten)]
-    hierarchy: HierarchyParams,
-    #[command(flatten)]
-    cut: CutParams,
+    options: GraphOptions,
     /// Write one label per vertex here.
     #[arg(long, value_name = "OUT")]
     labels: PathBuf,
@@ -48,32 +45,11 @@ pub struct Args {
     export_tree: Option<PathBuf>,
 }
 
-#[derive(Serialize)]
-struct Report {
-    vertices: u32,
-    edges: usize,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    components: Option<u32>,
-    minima: usize,
-    regions: u32,
-    attribute: &'static str,
-    requested_regions: Option<String>,
-    threshold: Option<f64>,
-    timings_ms: Timings,
-}
-
-#[derive(Serialize)]
-struct Timings {
-    read: f64,
-    tree: f64,
-    watershed: f64,
-    write: f64,
-    total: f64,
-}
-
 pub fn run(args: &Args, global: Global) -> Result<()> {
     let started = Instant::now();
-    args.cut.check().map_err(anyhow::Error::msg)?;
+    let params = &args.options.params;
+    params.check()?;
+    let (hierarchy, cut) = (&params.hierarchy, &params.cut);
     let mut staged = Staged::new(&[&args.edges]);
     staged.text(Some(&args.labels))?;
     staged.text(args.report.as_deref())?;
@@ -81,20 +57,20 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     let graph = read_edge_list(&args.edges, args.vertices)?;
     let read = started.elapsed();
     // Without a selection every minimum is a region: the plain watershed cut.
-    let filtering = args.cut.regions.is_some() || args.cut.threshold.is_some() || args.cut.auto;
+    let filtering = cut.selects();
     let tree_started = Instant::now();
     let tree = if filtering || args.export_tree.is_some() {
-        let params = morphoseg_comptree::TreeParams {
-            attribute: args.hierarchy.attribute.attribute(),
+        let tree_params = morphoseg_comptree::TreeParams {
+            attribute: hierarchy.attribute,
             selection: if filtering {
-                args.cut.selection()
+                cut.selection()
             } else {
                 morphoseg_comptree::Selection::All
             },
         };
-        let tree = morphoseg_comptree::component_tree(&graph, None, &params)
+        let tree = morphoseg_comptree::component_tree(&graph, None, &tree_params)
             .with_context(|| format!("{}: component tree", args.edges.display()))?;
-        if let Some(Regions::Exact(n)) = args.cut.regions
+        if let Some(Regions::Exact(n)) = cut.regions
             && let Some(warning) =
                 region_count_warning(n, tree.minima.len() as u32, tree.kept, tree.components)
         {
@@ -110,11 +86,15 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         (Some(tree), true) => &tree.filtered_weights,
         _ => &graph.weights,
     };
-    let cut = watershed_cut(&graph, weights, Algorithm::SpanningForest)
+    let segmentation = watershed_cut(&graph, weights, Algorithm::SpanningForest)
         .with_context(|| format!("{}: watershed", args.edges.display()))?;
     let cut_time = cut_started.elapsed();
     let write_started = Instant::now();
-    morphoseg_io::write_seg_to(staged.outputs(), &args.labels, &cut.segmentation.labels)?;
+    morphoseg_io::write_seg_to(
+        staged.outputs(),
+        &args.labels,
+        &segmentation.segmentation.labels,
+    )?;
     if let (Some(path), Some(tree)) = (&args.export_tree, &tree) {
         staged.write(path, |w| {
             for (parent, altitude) in tree.tree.parents.iter().zip(&tree.tree.altitudes) {
@@ -123,28 +103,29 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
             Ok(())
         })?;
     }
-    let minima = tree
-        .as_ref()
-        .map_or(cut.minima as usize, |t| t.minima.len());
-    let report = Report {
-        vertices: graph.vertex_count,
-        edges: graph.edges.len(),
-        components: tree.as_ref().map(|t| t.components),
-        minima,
-        regions: cut.segmentation.region_count,
-        attribute: args.hierarchy.attribute.attribute().name(),
-        requested_regions: args.cut.regions.map(|r| r.to_string()),
-        threshold: args.cut.threshold.map(crate::params::Threshold::get),
-        timings_ms: Timings {
-            read: ms(read),
-            tree: ms(tree_time),
-            watershed: ms(cut_time),
-            write: ms(write_started.elapsed()),
-            total: ms(started.elapsed()),
-        },
-    };
     if let Some(path) = &args.report {
-        staged.line(path, &serde_json::to_string_pretty(&report)?)?;
+        let minima = tree
+            .as_ref()
+            .map_or(segmentation.minima as usize, |t| t.minima.len());
+        let mut report = Report::of_steps(
+            "graph-watershed",
+            args.edges.display().to_string(),
+            params,
+            GraphOptions::STAGES,
+        );
+        report.count("vertices", graph.vertex_count);
+        report.count("edges", graph.edges.len());
+        if let Some(tree) = &tree {
+            report.count("components", tree.components);
+        }
+        report.count("minima", minima);
+        report.count("regions", segmentation.segmentation.region_count);
+        report.time("read", ms(read));
+        report.time("tree", ms(tree_time));
+        report.time("watershed", ms(cut_time));
+        report.time("write", ms(write_started.elapsed()));
+        report.finish(started);
+        staged.line(path, &report.to_json())?;
     }
     staged.finish()
 }

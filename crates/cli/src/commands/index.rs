@@ -11,8 +11,10 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::Global;
-use crate::index_file::{IndexReader, describe_mesh, mesh_paths, write_index};
-use crate::params::SegmentParams;
+use morphoseg_pipeline::PipelineParams;
+use morphoseg_pipeline::index::{IndexReader, describe_mesh};
+
+use crate::index_file::{mesh_paths, write_index};
 use crate::progress;
 use crate::staged::Staged;
 
@@ -33,9 +35,15 @@ enum IndexCommand {
     Info(InfoArgs),
 }
 
+/// The default of `--merge-thickness` where segmentations feed retrieval (`index build`,
+/// `retrieval-eval`): 0, the segmentation the retrieval weights were fitted on.
+pub fn retrieval_default(arg: clap::Arg) -> clap::Arg {
+    arg.default_value("0")
+}
+
 /// Arguments of `morphoseg index build`.
 #[derive(Debug, clap::Args)]
-#[command(mut_arg("merge_thickness", crate::params::retrieval_default))]
+#[command(mut_arg("merge_thickness", retrieval_default))]
 #[command(after_long_help = "\
 Every mesh goes through the segment pipeline (with the segment options given here, cached in
 --work when given) and the descriptor stage; the index stores the options, and `index add` and
@@ -60,7 +68,7 @@ pub struct BuildArgs {
     #[arg(long, value_name = "DIR")]
     work: Option<PathBuf>,
     #[command(flatten)]
-    params: SegmentParams,
+    params: PipelineParams,
     /// Print the summary as one JSON object.
     #[arg(long)]
     json: bool,
@@ -125,7 +133,7 @@ type Described = Result<(Descriptors, [u8; 32])>;
 /// Describes every mesh in parallel (results in input order), with one progress bar.
 fn describe_all(
     paths: &[PathBuf],
-    params: &SegmentParams,
+    params: &PipelineParams,
     work: Option<&Path>,
     global: Global,
 ) -> Vec<Described> {
@@ -134,7 +142,7 @@ fn describe_all(
     let results = paths
         .par_iter()
         .map(|path| {
-            let result = describe_mesh(path, params, work, &warn);
+            let result = describe_mesh(path, params, work, &warn).map_err(anyhow::Error::from);
             bar.inc(1);
             result
         })
@@ -346,7 +354,7 @@ fn info(args: &InfoArgs) -> Result<()> {
         crate::outln!("region bins   {}", info.region_layout)?;
         crate::outln!(
             "pipeline      {}",
-            crate::params::describe_value(&info.pipeline)
+            morphoseg_pipeline::describe_value(&info.pipeline)
         )?;
     }
     Ok(())

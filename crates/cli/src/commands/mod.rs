@@ -18,36 +18,13 @@ pub mod tree;
 pub mod watershed;
 
 use std::path::Path;
-use std::rc::Rc;
+use std::sync::Arc;
 
-use anyhow::{Result, bail};
-use clap::parser::ValueSource;
-use morphoseg_artifact::{Bundle, MeshArtifact};
+use anyhow::Result;
+use morphoseg_artifact::MeshArtifact;
+use morphoseg_pipeline::{PipelineParams, Report, Run, Stage, StageId, stage};
 
-use crate::params::SegmentParams;
-use crate::pipeline::{Run, Stage, stage};
 use crate::staged::Staged;
-
-/// For an artifact input, refuses options typed for a stage the artifact already holds: they
-/// would not be used.
-pub fn refuse_options_of_given_stages(run: &Run<'_>, matches: &clap::ArgMatches) -> Result<()> {
-    let present: Vec<&str> = matches.ids().map(clap::Id::as_str).collect();
-    for id in run.given() {
-        for &key in id.param_keys() {
-            if present.contains(&key) && matches.value_source(key) == Some(ValueSource::CommandLine)
-            {
-                bail!(
-                    "{}: already holds {} (computed with its own parameters); --{} applies when \
-                     the stage runs, so give the mesh instead",
-                    run.source().path.display(),
-                    id.name(),
-                    key.replace('_', "-")
-                );
-            }
-        }
-    }
-    Ok(())
-}
 
 /// Writes the artifact of a stage command: `S`'s output with the mesh it refers to (as loaded,
 /// and as repaired), so the next stage (and every per-face export) needs this one file.
@@ -56,15 +33,36 @@ pub fn write_stage_artifact<S: Stage>(
     run: &mut Run<'_>,
     path: &Path,
 ) -> Result<()> {
-    let mut bundle = Bundle::new();
-    run.add_to::<stage::Load>(&mut bundle)?;
-    run.add_to::<stage::Repair>(&mut bundle)?;
-    run.add_to::<S>(&mut bundle)?;
-    staged.bytes(path, &bundle.encode())
+    let bytes = run.stage_artifact::<S>()?;
+    staged.bytes(path, &bytes)
 }
 
 /// The mesh of a command's input: a mesh file, or an artifact that holds one.
-pub fn input_mesh(path: &Path, warn: &dyn Fn(&str)) -> Result<Rc<MeshArtifact>> {
-    let params = SegmentParams::default();
-    Run::new(path, &params, None, warn)?.output::<stage::Load>()
+pub fn input_mesh(path: &Path, warn: &(dyn Fn(&str) + Sync)) -> Result<Arc<MeshArtifact>> {
+    let params = PipelineParams::default();
+    Ok(Run::open(path, &params, None, warn)?.output::<stage::Load>()?)
+}
+
+/// The summary a stage command prints: the file, what stage `S` made of it, and the time of
+/// every stage that ran (in table order).
+pub fn stage_summary<S: Stage>(report: &Report, what: &str) -> String {
+    let times: Vec<String> = StageId::ALL
+        .iter()
+        .filter(|id| {
+            S::ID.with_ancestors().contains(id) && report.stages[id.name()]["status"] != "unused"
+        })
+        .map(|id| {
+            format!(
+                "{} {:.0} ms",
+                id.name(),
+                report.timings_ms[id.name()].as_f64().unwrap_or(0.0)
+            )
+        })
+        .collect();
+    format!("{}: {what} ({})", report.file, times.join(", "))
+}
+
+/// `1 minimum`, `2 minima`.
+pub fn plural(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
 }

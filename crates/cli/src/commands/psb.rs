@@ -11,9 +11,8 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::Global;
-use crate::outputs::Segmented;
-use crate::params::{CutParams, SegmentParams, describe_value, field_names};
-use crate::pipeline::Run;
+use morphoseg_comptree::CutParams;
+use morphoseg_pipeline::{PipelineParams, Run, Segmented, StageId, describe_value};
 
 /// The benchmark's categories, 20 model ids each (Spring, 261–280, is not part of it).
 const CATEGORIES: [&str; 20] = [
@@ -65,7 +64,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = KRule::Bymodel)]
     k: KRule,
     #[command(flatten)]
-    params: SegmentParams,
+    params: PipelineParams,
     /// Print one JSON object instead of tables.
     #[arg(long)]
     json: bool,
@@ -161,14 +160,14 @@ fn run_model(data: &Path, model: u32, args: &Args, global: Global) -> Result<Mod
         KRule::Auto => None,
     };
     let params = match k {
-        Some(k) => SegmentParams {
+        Some(k) => PipelineParams {
             cut: CutParams::exact(k),
             ..args.params.clone()
         },
         None => args.params.clone(),
     };
     let warn = |w: &str| global.warn(w);
-    let mut run = Run::new(&mesh_path, &params, None, &warn)?;
+    let mut run = Run::open(&mesh_path, &params, None, &warn)?;
     let result = Segmented::of(&mut run)?;
     let labels = result.per_input_face();
     let faces = labels.len();
@@ -254,7 +253,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     }
     let mut parameters = args.params.to_json();
     if let (KRule::Bymodel, Some(map)) = (args.k, parameters.as_object_mut()) {
-        for key in field_names::<CutParams>() {
+        for key in StageId::Cut.param_keys() {
             map.remove(*key);
         }
     }

@@ -8,7 +8,7 @@ use morphoseg_retrieval::{Mode, Query, search};
 use serde::Serialize;
 
 use crate::Global;
-use crate::index_file::{IndexReader, describe_mesh};
+use morphoseg_pipeline::index::{IndexReader, describe_mesh};
 
 /// How to compare.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]

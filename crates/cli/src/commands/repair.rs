@@ -8,13 +8,13 @@ use morphoseg_artifact::Bundle;
 use morphoseg_io::{MeshFormat, WriteOptions};
 use morphoseg_mesh::provenance::NO_FACE;
 use morphoseg_mesh::topology;
-use morphoseg_mesh::topology::TopologyReport;
 use morphoseg_mesh_repair::{check_manifold, surface_distances};
 use serde::Serialize;
 
+use morphoseg_pipeline::cli::StageOptions;
+use morphoseg_pipeline::{Reason, Record, Report, Run, StageId, Status, ms, repair_mesh, stage};
+
 use crate::Global;
-use crate::params::{RepairParams, SegmentParams};
-use crate::pipeline::{Run, StageId, ms, stage};
 use crate::staged::Staged;
 
 /// Arguments of `morphoseg repair`.
@@ -51,7 +51,7 @@ pub struct Args {
     /// Mesh file (.obj, .ply, .off, .stl) or mesh artifact.
     input: PathBuf,
     #[command(flatten)]
-    params: RepairParams,
+    options: StageOptions<stage::Repair>,
     /// Write the repaired mesh here (.ply, .obj, .off, .stl, .art).
     #[arg(short, long, value_name = "OUT")]
     output: PathBuf,
@@ -64,23 +64,6 @@ pub struct Args {
     /// Print the report as JSON on stdout instead of one line.
     #[arg(long)]
     json: bool,
-}
-
-#[derive(Serialize)]
-struct Report {
-    file: String,
-    output: String,
-    method: String,
-    reason: String,
-    closed_manifold: bool,
-    before: TopologyReport,
-    after: TopologyReport,
-    /// Signed volume of the output (positive: outward faces).
-    volume: f64,
-    /// In % of the input's bounding-box diagonal.
-    distances: Distances,
-    steps_ms: serde_json::Map<String, serde_json::Value>,
-    timings_ms: serde_json::Map<String, serde_json::Value>,
 }
 
 #[derive(Serialize)]
@@ -111,9 +94,10 @@ fn write_face_map(
 
 /// Distances between input and output both ways, in % of the input's diagonal.
 fn distances(input: &morphoseg_mesh::Mesh, output: &morphoseg_mesh::Mesh) -> Distances {
-    let diagonal = input.bounding_box().map_or(1.0, |(lo, hi)| {
-        morphoseg_mesh::mesh::norm(morphoseg_mesh::mesh::sub(hi, lo))
-    });
+    let diagonal = match input.diagonal() {
+        d if d > 0.0 => d,
+        _ => 1.0,
+    };
     let d = surface_distances(input, output);
     let percent = |x: f64| 100.0 * x / diagonal;
     Distances {
@@ -140,25 +124,23 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
             args.output.display()
         );
     }
-    let params = SegmentParams {
-        repair: args.params.clone(),
-        ..SegmentParams::default()
-    };
+    let params = &args.options.params;
     let mut staged = Staged::new(&[&args.input]);
     staged.mesh(Some(&args.output), false)?;
     staged.text(args.face_map.as_deref())?;
     staged.text(args.report.as_deref())?;
     let warn = |w: &str| global.warn(w);
-    let mut run = Run::new(&args.input, &params, None, &warn)?;
+    let mut run = Run::open(&args.input, params, None, &warn)?;
     let load = run.output::<stage::Load>()?;
     let repaired_at = Instant::now();
-    let (repair, steps) = crate::pipeline::table::repair_mesh(&args.input, &load, &args.params)?;
+    // The repair's own report (counts, step times) is not part of its artifact: call it here.
+    let (repair, steps) = repair_mesh(&args.input, &load, &params.repair)?;
     let repair_ms = ms(repaired_at.elapsed());
     let working = repair.working(&load);
     let written = Instant::now();
     if is_artifact {
         let mut bundle = Bundle::new();
-        bundle.add(working, run.key::<stage::Repair>()?)?;
+        bundle.add_of_stage(StageId::Load.code(), working, run.key::<stage::Repair>()?)?;
         staged.bytes(&args.output, &bundle.encode())?;
     } else {
         morphoseg_io::write_mesh_to(
@@ -175,47 +157,54 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     let check = check_manifold(&working.mesh);
     if args.report.is_none() && !args.json {
         staged.finish()?;
-        crate::outln!(
-            "{} → {}: {} ({}), {} faces{}",
-            args.input.display(),
-            args.output.display(),
-            repair.method,
-            repair.reason,
-            working.mesh.faces.len(),
-            if check.is_closed_manifold() {
-                ", a closed 2-manifold"
-            } else {
-                ""
-            }
-        )?;
+        if !global.quiet {
+            crate::outln!(
+                "{} → {}: {} ({}), {} faces{}",
+                args.input.display(),
+                args.output.display(),
+                repair.method,
+                repair.reason,
+                working.mesh.faces.len(),
+                if check.is_closed_manifold() {
+                    ", a closed 2-manifold"
+                } else {
+                    ""
+                }
+            )?;
+        }
         return Ok(());
     }
-    let mut timings_ms = serde_json::Map::new();
-    timings_ms.insert("load".into(), run.records[StageId::Load.index()].ms.into());
-    timings_ms.insert("repair".into(), repair_ms.into());
-    timings_ms.insert("write".into(), write_ms.into());
-    timings_ms.insert("total".into(), ms(started.elapsed()).into());
-    let report = Report {
-        file: args.input.display().to_string(),
-        output: args.output.display().to_string(),
-        method: repair.method.clone(),
-        reason: repair.reason.clone(),
-        closed_manifold: check.is_closed_manifold(),
-        before: topology::analyze(&load.mesh),
-        after: topology::analyze(&working.mesh),
-        volume: check.volume,
-        distances: distances(&load.mesh, &working.mesh),
-        steps_ms: steps
-            .map(|r| {
-                r.steps
-                    .iter()
-                    .map(|(name, ms)| ((*name).to_owned(), (*ms).into()))
-                    .collect()
-            })
-            .unwrap_or_default(),
-        timings_ms,
-    };
-    let text = serde_json::to_string_pretty(&report)?;
+    let mut report = Report::of_run("repair", &run, &StageOptions::<stage::Repair>::stages());
+    report.record(
+        StageId::Repair,
+        &Record {
+            status: Status::Computed(Reason::NoCache),
+            ms: repair_ms,
+        },
+    );
+    report.count("faces", load.provenance.input_faces);
+    report.count("output_faces", working.mesh.faces.len());
+    report.detail("output", args.output.display().to_string());
+    report.detail(
+        "repair",
+        serde_json::json!({"method": repair.method, "reason": repair.reason}),
+    );
+    report.detail("closed_manifold", check.is_closed_manifold());
+    report.detail("before", topology::analyze(&load.mesh));
+    report.detail("after", topology::analyze(&working.mesh));
+    // Signed volume of the output (positive: outward faces).
+    report.detail("volume", check.volume);
+    // In % of the input's bounding-box diagonal.
+    report.detail("distances", distances(&load.mesh, &working.mesh));
+    let steps_ms: serde_json::Map<String, serde_json::Value> = steps
+        .steps
+        .iter()
+        .map(|(name, ms)| ((*name).to_owned(), (*ms).into()))
+        .collect();
+    report.detail("steps_ms", steps_ms);
+    report.time("write", write_ms);
+    report.finish(started);
+    let text = report.to_json();
     if let Some(path) = &args.report {
         staged.line(path, &text)?;
     }

@@ -17,13 +17,15 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::Global;
-use crate::index_file::describe_mesh;
-use crate::params::SegmentParams;
+use morphoseg_pipeline::PipelineParams;
+use morphoseg_pipeline::index::describe_mesh;
+
+use crate::commands::index::retrieval_default;
 use crate::progress;
 
 /// Arguments of `morphoseg retrieval-eval`.
 #[derive(Debug, clap::Args)]
-#[command(mut_arg("merge_thickness", crate::params::retrieval_default))]
+#[command(mut_arg("merge_thickness", retrieval_default))]
 #[command(after_long_help = "\
 LABELS is a tab-separated file with a header naming at least the columns `category` and
 `off_file` (a mesh path relative to DIR), and optionally `model_id` and `seg_file` (a per-face
@@ -59,7 +61,7 @@ pub struct Args {
     #[arg(long)]
     cross_validate: bool,
     #[command(flatten)]
-    params: SegmentParams,
+    params: PipelineParams,
     /// Print one JSON object instead of tables.
     #[arg(long)]
     json: bool,
@@ -583,8 +585,9 @@ fn describe_models(models: &[Model], args: &Args, global: Global) -> Result<Vec<
     let described = models
         .par_iter()
         .map(|m| {
-            let result =
-                describe_mesh(&m.mesh, &args.params, args.work.as_deref(), &warn).map(|(d, _)| d);
+            let result = describe_mesh(&m.mesh, &args.params, args.work.as_deref(), &warn)
+                .map(|(d, _)| d)
+                .map_err(anyhow::Error::from);
             bar.inc(1);
             result
         })

@@ -7,11 +7,12 @@ use anyhow::{Context, Result, anyhow, bail};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use morphoseg_pipeline::{PipelineParams, Run, Segmented};
+
 use crate::Global;
 use crate::commands::render::PictureOptions;
-use crate::outputs::{Segmented, write_coloured};
-use crate::params::SegmentParams;
-use crate::pipeline::Run;
+use crate::commands::segment::segmentation_report;
+use crate::outputs::write_coloured;
 use crate::staged::Staged;
 
 /// Arguments of `morphoseg run`.
@@ -64,7 +65,7 @@ fn default_formats() -> Vec<String> {
 
 /// Reads a pipeline file: its keys, and the `[segment]` table through the parameter structs
 /// (so every option has the same rule as on the command line). Errors name the line.
-fn parse_pipeline(path: &Path, text: &str) -> Result<(Pipeline, SegmentParams)> {
+fn parse_pipeline(path: &Path, text: &str) -> Result<(Pipeline, PipelineParams)> {
     let line_of = |span: Option<std::ops::Range<usize>>| {
         span.map_or(1, |s| {
             text[..s.start.min(text.len())].matches('\n').count() + 1
@@ -88,13 +89,13 @@ fn parse_pipeline(path: &Path, text: &str) -> Result<(Pipeline, SegmentParams)> 
     )))
     .map_err(|e| at(e.span(), e.message()))?;
     let params = match segment {
-        None => SegmentParams::default(),
+        None => PipelineParams::default(),
         Some(value) => {
             let span = value.span();
             let toml::de::DeValue::Table(table) = value.into_inner() else {
                 return Err(at(Some(span), "`segment` must be a table ([segment])"));
             };
-            SegmentParams::from_table(table, span)
+            PipelineParams::from_table(table, span)
                 .map_err(|e| at(e.span.clone(), &format!("[segment] {}", e.describe(text))))?
         }
     };
@@ -183,7 +184,7 @@ fn run_one(
     mesh: &Path,
     inputs: &[&Path],
     pipeline: &Pipeline,
-    params: &SegmentParams,
+    params: &PipelineParams,
     output: &Path,
     work: Option<&Path>,
     global: Global,
@@ -209,7 +210,7 @@ fn run_one(
     staged.file(png.as_deref())?;
     staged.text(json.as_deref())?;
     let warn = |w: &str| global.warn(w);
-    let mut run = Run::new(mesh, params, work, &warn)?;
+    let mut run = Run::open(mesh, params, work, &warn)?;
     let result = Segmented::of(&mut run)?;
     for note in &run.notes {
         global.warn(note);
@@ -244,7 +245,9 @@ fn run_one(
         milliseconds: started.elapsed().as_secs_f64() * 1e3,
     };
     if let Some(path) = &json {
-        staged.line(path, &serde_json::to_string_pretty(&outcome)?)?;
+        let mut report = segmentation_report("run", &run, &result, None);
+        report.finish(started);
+        staged.line(path, &report.to_json())?;
     }
     staged.finish()?;
     Ok(outcome)

@@ -6,12 +6,11 @@ use std::time::Instant;
 
 use anyhow::{Result, bail};
 use morphoseg_io::MeshFormat;
-use serde::Serialize;
+use morphoseg_mesh::graph::DualGraph;
+use morphoseg_pipeline::{PipelineParams, Report, Run, Segmented, StageId, ms, stage};
 
 use crate::Global;
-use crate::outputs::{RegionStats, Segmented, region_stats, write_coloured};
-use crate::params::SegmentParams;
-use crate::pipeline::{Run, stage};
+use crate::outputs::write_coloured;
 use crate::staged::Staged;
 
 /// Arguments of `morphoseg segment`.
@@ -40,7 +39,7 @@ pub struct Args {
     /// Mesh file (.obj, .ply, .off, .stl) or artifact.
     mesh: PathBuf,
     #[command(flatten)]
-    params: SegmentParams,
+    params: PipelineParams,
     /// Write the mesh with its regions (.ply, .obj or .off).
     #[arg(short, long, value_name = "OUT")]
     output: Option<PathBuf>,
@@ -60,39 +59,32 @@ pub struct Args {
     work: Option<PathBuf>,
 }
 
-#[derive(Serialize)]
-struct Report {
-    file: String,
-    parameters: serde_json::Value,
-    /// Faces of the input file.
-    faces: usize,
-    minima_before_filtering: u32,
-    regions: u32,
-    repair: RepairSummary,
-    cached_stages: Vec<&'static str>,
-    stages: serde_json::Map<String, serde_json::Value>,
-    timings_ms: serde_json::Map<String, serde_json::Value>,
-    region_stats: Vec<RegionStats>,
-}
-
-/// Which repair ran and why.
-#[derive(Serialize)]
-pub struct RepairSummary {
-    method: String,
-    reason: String,
-    /// Faces of the mesh the stages ran on.
-    faces: usize,
-}
-
-impl RepairSummary {
-    /// The repair of a segmentation.
-    pub fn of(result: &Segmented) -> Self {
-        Self {
-            method: result.repair.method.clone(),
-            reason: result.repair.reason.clone(),
-            faces: result.working().mesh.faces.len(),
-        }
+/// The report of a segmentation: counts, the repair, and the region statistics.
+pub fn segmentation_report(
+    command: &'static str,
+    run: &Run<'_>,
+    result: &Segmented,
+    graph: Option<&DualGraph>,
+) -> Report {
+    let mut report = Report::of_run(command, run, StageId::ALL);
+    report.count("faces", result.input.provenance.input_faces);
+    report.count("working_faces", result.working().mesh.faces.len());
+    report.count(
+        "minima_before_filtering",
+        result.segmentation.minima_before_filtering,
+    );
+    report.count("regions", result.regions());
+    report.detail(
+        "repair",
+        serde_json::json!({
+            "method": result.repair.method,
+            "reason": result.repair.reason,
+        }),
+    );
+    if let Some(graph) = graph {
+        report.detail("region_stats", result.region_stats(graph));
     }
+    report
 }
 
 pub fn run(args: &Args, global: Global) -> Result<()> {
@@ -110,7 +102,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
             o.display()
         );
     }
-    args.params.check().map_err(anyhow::Error::msg)?;
+    args.params.check()?;
     if args.png.is_some() {
         args.picture.check()?;
     }
@@ -120,7 +112,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     staged.file(args.png.as_deref())?;
     staged.text(args.report.as_deref())?;
     let warn = |w: &str| global.warn(w);
-    let mut run = Run::new(&args.mesh, &args.params, args.work.as_deref(), &warn)?;
+    let mut run = Run::open(&args.mesh, &args.params, args.work.as_deref(), &warn)?;
     let result = Segmented::of(&mut run)?;
     let graph = match &args.report {
         Some(_) => Some(run.output::<stage::Graph>()?),
@@ -149,29 +141,11 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
             )?;
         }
     }
-    if let (Some(path), Some(graph)) = (&args.report, graph) {
-        let mut timings_ms = run.timings();
-        timings_ms.insert(
-            "write".into(),
-            crate::pipeline::ms(written.elapsed()).into(),
-        );
-        timings_ms.insert(
-            "total".into(),
-            crate::pipeline::ms(started.elapsed()).into(),
-        );
-        let report = Report {
-            file: args.mesh.display().to_string(),
-            parameters: args.params.to_json(),
-            faces: per_input_face.len(),
-            minima_before_filtering: result.segmentation.minima_before_filtering,
-            regions: result.regions(),
-            repair: RepairSummary::of(&result),
-            cached_stages: run.reused_stages(),
-            stages: run.stage_records(),
-            timings_ms,
-            region_stats: region_stats(&result, &graph),
-        };
-        staged.line(path, &serde_json::to_string_pretty(&report)?)?;
+    if let Some(path) = &args.report {
+        let mut report = segmentation_report("segment", &run, &result, graph.as_deref());
+        report.time("write", ms(written.elapsed()));
+        report.finish(started);
+        staged.line(path, &report.to_json())?;
     }
     staged.finish()
 }

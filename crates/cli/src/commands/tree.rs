@@ -2,16 +2,14 @@
 //! attribute: everything a cut needs but the number of regions.
 
 use std::path::PathBuf;
+use std::time::Instant;
 
 use anyhow::Result;
-use serde::Serialize;
+use morphoseg_pipeline::cli::{StageOptions, refuse_options_of_given_stages};
+use morphoseg_pipeline::{Report, Run, ms, stage};
 
 use crate::Global;
-use crate::commands::{refuse_options_of_given_stages, write_stage_artifact};
-use crate::params::{
-    CurvatureParams, GraphParams, HierarchyParams, RepairParams, SegmentParams, ThicknessParams,
-};
-use crate::pipeline::{Run, StageId, stage};
+use crate::commands::{plural, stage_summary, write_stage_artifact};
 use crate::staged::Staged;
 
 /// Arguments of `morphoseg tree`.
@@ -30,84 +28,55 @@ pub struct Args {
     /// Mesh file or artifact (a graph or curvature artifact is used as it is).
     input: PathBuf,
     #[command(flatten)]
-    repair: RepairParams,
-    #[command(flatten)]
-    curvature: CurvatureParams,
-    #[command(flatten)]
-    graph: GraphParams,
-    #[command(flatten)]
-    thickness: ThicknessParams,
-    #[command(flatten)]
-    hierarchy: HierarchyParams,
+    options: StageOptions<stage::Hierarchy>,
     /// Write the tree artifact (with its mesh) here.
     #[arg(short, long, value_name = "FILE")]
     output: Option<PathBuf>,
-    /// Print the summary as one JSON object.
+    /// Print the report as one JSON object.
     #[arg(long)]
     json: bool,
 }
 
-#[derive(Serialize)]
-struct Summary {
-    file: String,
-    attribute: String,
-    vertices: u32,
-    tree_nodes: usize,
-    components: u32,
-    minima: usize,
-    /// The largest extinction values, most significant first (+∞ is written as null).
-    top_extinctions: Vec<Option<f64>>,
-    timings_ms: serde_json::Map<String, serde_json::Value>,
-}
-
 pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()> {
-    let params = SegmentParams {
-        repair: args.repair.clone(),
-        curvature: args.curvature.clone(),
-        graph: args.graph.clone(),
-        thickness: args.thickness.clone(),
-        hierarchy: args.hierarchy.clone(),
-        ..SegmentParams::default()
-    };
+    let started = Instant::now();
     let warn = |w: &str| global.warn(w);
     let mut staged = Staged::new(&[&args.input]);
     staged.file(args.output.as_deref())?;
-    let mut run = Run::new(&args.input, &params, None, &warn)?;
+    let mut run = Run::open(&args.input, &args.options.params, None, &warn)?;
     refuse_options_of_given_stages(&run, matches)?;
     let hierarchy = run.output::<stage::Hierarchy>()?;
+    let written = Instant::now();
     if let Some(path) = &args.output {
         write_stage_artifact::<stage::Hierarchy>(&mut staged, &mut run, path)?;
     }
     staged.finish()?;
-    let mut timings_ms = run.timings();
-    timings_ms.retain(|stage, _| stage != StageId::Cut.name());
-    let summary = Summary {
-        file: args.input.display().to_string(),
-        attribute: hierarchy.attribute.clone(),
-        vertices: hierarchy.tree.leaf_count,
-        tree_nodes: hierarchy.tree.len(),
-        components: hierarchy.components,
-        minima: hierarchy.minima.len(),
-        top_extinctions: hierarchy
-            .extinction
-            .iter()
-            .take(12)
-            .map(|&e| e.is_finite().then_some(e))
-            .collect(),
-        timings_ms,
-    };
+    let mut report = Report::of_run("tree", &run, &StageOptions::<stage::Hierarchy>::stages());
+    report.count("vertices", hierarchy.tree.leaf_count);
+    report.count("tree_nodes", hierarchy.tree.len());
+    report.count("components", hierarchy.components);
+    report.count("minima", hierarchy.minima.len());
+    report.detail("attribute", &hierarchy.attribute);
+    // The largest extinction values, most significant first (+∞ is written as null).
+    let top: Vec<Option<f64>> = hierarchy
+        .extinction
+        .iter()
+        .take(12)
+        .map(|&e| e.is_finite().then_some(e))
+        .collect();
+    report.detail("top_extinctions", top);
+    report.time("write", ms(written.elapsed()));
+    report.finish(started);
     if args.json {
-        crate::outln!("{}", serde_json::to_string_pretty(&summary)?)?;
-    } else {
-        crate::outln!(
-            "{}: {} minima ranked by {} ({} tree nodes, {} components), {:.0} ms",
-            summary.file,
-            summary.minima,
-            summary.attribute,
-            summary.tree_nodes,
-            summary.components,
-            run.records[StageId::Hierarchy.index()].ms
-        )?;
+        crate::outln!("{}", report.to_json())?;
+    } else if !global.quiet {
+        let what = format!(
+            "{} ranked by {} ({} tree nodes, {} components)",
+            plural(hierarchy.minima.len(), "minimum", "minima"),
+            hierarchy.attribute,
+            hierarchy.tree.len(),
+            hierarchy.components
+        );
+        crate::outln!("{}", stage_summary::<stage::Hierarchy>(&report, &what))?;
     }
     Ok(())
 }

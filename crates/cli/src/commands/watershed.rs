@@ -1,18 +1,14 @@
 //! `morphoseg watershed`: the watershed cut of a mesh's component tree into regions.
 
 use std::path::PathBuf;
+use std::time::Instant;
 
 use anyhow::{Result, bail};
-use serde::Serialize;
+use morphoseg_pipeline::cli::{StageOptions, refuse_options_of_given_stages};
+use morphoseg_pipeline::{Report, Run, Segmented, ms, stage};
 
 use crate::Global;
-use crate::commands::{refuse_options_of_given_stages, write_stage_artifact};
-use crate::outputs::Segmented;
-use crate::params::{
-    CurvatureParams, CutParams, GraphParams, HierarchyParams, RepairParams, SegmentParams,
-    ThicknessParams,
-};
-use crate::pipeline::{Run, StageId, stage};
+use crate::commands::{plural, stage_summary, write_stage_artifact};
 use crate::staged::Staged;
 
 /// Arguments of `morphoseg watershed`.
@@ -28,59 +24,31 @@ pub struct Args {
     /// Mesh file or artifact (a tree, graph or curvature artifact is used as it is).
     input: PathBuf,
     #[command(flatten)]
-    repair: RepairParams,
-    #[command(flatten)]
-    curvature: CurvatureParams,
-    #[command(flatten)]
-    graph: GraphParams,
-    #[command(flatten)]
-    thickness: ThicknessParams,
-    #[command(flatten)]
-    hierarchy: HierarchyParams,
-    #[command(flatten)]
-    cut: CutParams,
+    options: StageOptions<stage::Cut>,
     /// Write the segmentation artifact (with its mesh) here.
     #[arg(short, long, value_name = "FILE")]
     output: Option<PathBuf>,
     /// Write the labels as a .seg file here (one per face of the input file).
     #[arg(long, value_name = "FILE")]
     export_seg: Option<PathBuf>,
-    /// Print the summary as one JSON object.
+    /// Print the report as one JSON object.
     #[arg(long)]
     json: bool,
 }
 
-#[derive(Serialize)]
-struct Summary {
-    file: String,
-    /// Faces of the input file.
-    faces: usize,
-    minima_before_filtering: u32,
-    regions: u32,
-    timings_ms: serde_json::Map<String, serde_json::Value>,
-}
-
 pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()> {
+    let started = Instant::now();
     if args.output.is_none() && args.export_seg.is_none() {
         bail!("nothing to write: give -o seg.art and/or --export-seg FILE");
     }
-    let params = SegmentParams {
-        repair: args.repair.clone(),
-        curvature: args.curvature.clone(),
-        graph: args.graph.clone(),
-        thickness: args.thickness.clone(),
-        hierarchy: args.hierarchy.clone(),
-        cut: args.cut.clone(),
-        ..SegmentParams::default()
-    };
-    params.check().map_err(anyhow::Error::msg)?;
     let warn = |w: &str| global.warn(w);
     let mut staged = Staged::new(&[&args.input]);
     staged.file(args.output.as_deref())?;
     staged.text(args.export_seg.as_deref())?;
-    let mut run = Run::new(&args.input, &params, None, &warn)?;
+    let mut run = Run::open(&args.input, &args.options.params, None, &warn)?;
     refuse_options_of_given_stages(&run, matches)?;
     let result = Segmented::of(&mut run)?;
+    let written = Instant::now();
     if let Some(path) = &args.output {
         write_stage_artifact::<stage::Cut>(&mut staged, &mut run, path)?;
     }
@@ -89,23 +57,25 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
         morphoseg_io::write_seg_to(staged.outputs(), path, &per_input_face)?;
     }
     staged.finish()?;
-    let summary = Summary {
-        file: args.input.display().to_string(),
-        faces: per_input_face.len(),
-        minima_before_filtering: result.segmentation.minima_before_filtering,
-        regions: result.regions(),
-        timings_ms: run.timings(),
-    };
+    let mut report = Report::of_run("watershed", &run, &StageOptions::<stage::Cut>::stages());
+    report.count("faces", per_input_face.len());
+    report.count(
+        "minima_before_filtering",
+        result.segmentation.minima_before_filtering,
+    );
+    report.count("regions", result.regions());
+    report.time("write", ms(written.elapsed()));
+    report.finish(started);
     if args.json {
-        crate::outln!("{}", serde_json::to_string_pretty(&summary)?)?;
-    } else {
-        crate::outln!(
-            "{}: {} regions ({} minima before filtering), {:.0} ms",
-            summary.file,
-            summary.regions,
-            summary.minima_before_filtering,
-            run.records[StageId::Cut.index()].ms
-        )?;
+        crate::outln!("{}", report.to_json())?;
+    } else if !global.quiet {
+        let minima = result.segmentation.minima_before_filtering as usize;
+        let what = format!(
+            "{} ({} before filtering)",
+            plural(result.regions() as usize, "region", "regions"),
+            plural(minima, "minimum", "minima")
+        );
+        crate::outln!("{}", stage_summary::<stage::Cut>(&report, &what))?;
     }
     Ok(())
 }

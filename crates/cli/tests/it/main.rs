@@ -144,6 +144,106 @@ fn usage_errors_exit_2() {
     assert_eq!(morphoseg(&["--help"]).status.code(), Some(0));
 }
 
+/// Issue 18: a command accepts exactly the options of the stages it runs, derived from the
+/// table: an ancestor's options are there, a later stage's are not, and graph-watershed (a
+/// plain graph: no thickness) refuses the thickness contrast.
+#[test]
+fn commands_take_the_options_of_the_stages_they_run() {
+    let mesh = testdata("meshes/cube_quads.obj");
+    let mesh = mesh.to_str().unwrap();
+    // The options a command's --help lists (lines that start with one), aliases included.
+    let help = |command: &str| {
+        let out = morphoseg(&[command, "--help"]);
+        String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .map(str::trim_start)
+            .filter(|l| l.starts_with("--") || l.starts_with("-o,"))
+            .map(|l| {
+                l.split([' ', '<', ','])
+                    .find(|w| w.starts_with("--"))
+                    .unwrap_or("")
+                    .to_owned()
+            })
+            .collect::<Vec<String>>()
+    };
+    for (command, present, absent) in [
+        (
+            "curvature",
+            &["--repair", "--rings"][..],
+            &["--map", "--attribute", "--regions"][..],
+        ),
+        (
+            "graph",
+            &["--repair", "--rings", "--map"],
+            &["--attribute", "--sdf-rays"],
+        ),
+        (
+            "tree",
+            &["--repair", "--map", "--sdf-rays", "--merge-thickness"],
+            &["--regions"],
+        ),
+        (
+            "watershed",
+            &["--repair", "--map", "--merge-thickness", "--regions"],
+            &[],
+        ),
+        (
+            "graph-watershed",
+            &["--attribute", "--regions"],
+            &["--merge-thickness", "--map"],
+        ),
+        (
+            "repair",
+            &["--method", "--resolution", "--weld"],
+            &["--rings", "--map"],
+        ),
+    ] {
+        let options = help(command);
+        for option in present {
+            assert!(
+                options.iter().any(|o| o == option),
+                "{command} --help lacks {option}"
+            );
+        }
+        for option in absent {
+            assert!(
+                !options.iter().any(|o| o == option),
+                "{command} --help shows {option}"
+            );
+        }
+    }
+    let later = morphoseg(&["curvature", mesh, "--map", "h", "--json"]);
+    assert_eq!(later.status.code(), Some(2), "a later stage's option");
+    let edges = tempfile::NamedTempFile::new().unwrap();
+    std::fs::write(edges.path(), "0 1 1\n1 2 2\n").unwrap();
+    let labels = tempfile::NamedTempFile::new().unwrap();
+    let contrast = morphoseg(&[
+        "graph-watershed",
+        edges.path().to_str().unwrap(),
+        "--labels",
+        labels.path().to_str().unwrap(),
+        "--merge-thickness",
+        "7",
+    ]);
+    assert_eq!(contrast.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&contrast.stderr).contains("no thickness stage"),
+        "{}",
+        String::from_utf8_lossy(&contrast.stderr)
+    );
+    // Every stage that ran has its status and time, the repair included.
+    let graph = morphoseg(&["graph", mesh, "--json"]);
+    succeeded(&graph);
+    let report: serde_json::Value = serde_json::from_slice(&graph.stdout).unwrap();
+    for stage in ["load", "repair", "curvature", "graph"] {
+        assert_eq!(report["stages"][stage]["status"], "computed", "{stage}");
+        assert!(report["timings_ms"][stage].is_number(), "{stage}");
+    }
+    assert_eq!(report["stages"]["tree"]["status"], "unused");
+    assert_eq!(report["parameters"]["map"], "negk2c");
+    assert!(report["parameters"].get("regions").is_none());
+}
+
 #[test]
 fn convert_chain_keeps_the_mesh_and_artifacts_are_inputs() {
     let dir = tempfile::tempdir().unwrap();
@@ -289,7 +389,7 @@ fn curvature_and_graph_chain_through_artifacts_and_tsv() {
     ]);
     succeeded(&out);
     let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(summary["vertices"], 8);
+    assert_eq!(summary["counts"]["vertices"], 8);
     assert_eq!(summary["method"], "rusinkiewicz");
     let tsv = std::fs::read_to_string(path("c.tsv")).unwrap();
     let lines: Vec<&str> = tsv.lines().collect();
@@ -400,9 +500,9 @@ fn tree_and_watershed_give_exactly_the_requested_regions() {
     ]);
     succeeded(&all);
     let all: serde_json::Value = serde_json::from_slice(&all.stdout).unwrap();
-    let minima = all["regions"].as_u64().unwrap();
+    let minima = all["counts"]["regions"].as_u64().unwrap();
     assert!(minima > 4, "{all}");
-    assert_eq!(all["minima_before_filtering"], minima);
+    assert_eq!(all["counts"]["minima_before_filtering"], minima);
     for attribute in ["area", "depth", "volume"] {
         let tree = morphoseg(&[
             "tree",
@@ -415,7 +515,7 @@ fn tree_and_watershed_give_exactly_the_requested_regions() {
         ]);
         succeeded(&tree);
         let summary: serde_json::Value = serde_json::from_slice(&tree.stdout).unwrap();
-        assert_eq!(summary["minima"], minima);
+        assert_eq!(summary["counts"]["minima"], minima);
         let cut = morphoseg(&[
             "watershed",
             &path("t.art"),
@@ -427,14 +527,17 @@ fn tree_and_watershed_give_exactly_the_requested_regions() {
         ]);
         assert!(cut.status.success());
         let summary: serde_json::Value = serde_json::from_slice(&cut.stdout).unwrap();
-        assert_eq!(summary["regions"], 4, "{attribute}");
-        assert_eq!(summary["minima_before_filtering"], minima);
+        assert_eq!(summary["counts"]["regions"], 4, "{attribute}");
+        assert_eq!(summary["counts"]["minima_before_filtering"], minima);
         let labels: Vec<u32> = std::fs::read_to_string(path("s.seg"))
             .unwrap()
             .lines()
             .map(|l| l.parse().unwrap())
             .collect();
-        assert_eq!(labels.len() as u64, all["faces"].as_u64().unwrap());
+        assert_eq!(
+            labels.len() as u64,
+            all["counts"]["faces"].as_u64().unwrap()
+        );
         assert_eq!(labels[0], 0);
         assert_eq!(*labels.iter().max().unwrap(), 3);
     }
@@ -560,7 +663,7 @@ fn graph_watershed_on_an_edge_list() {
         "0\n0\n1\n1\n2\n2\n"
     );
     let report: serde_json::Value = read_json(path("r.json"));
-    assert_eq!(report["regions"], 3);
+    assert_eq!(report["counts"]["regions"], 3);
     for stage in ["read", "tree", "watershed", "write", "total"] {
         assert!(
             report["timings_ms"][stage].as_f64().unwrap() >= 0.0,
@@ -635,7 +738,7 @@ fn segment_writes_every_output_and_caches_its_stages() {
     ]);
     succeeded(&out);
     let report: serde_json::Value = read_json(path("r.json"));
-    assert_eq!(report["regions"], 3);
+    assert_eq!(report["counts"]["regions"], 3);
     assert_eq!(report["region_stats"].as_array().unwrap().len(), 3);
     assert_eq!(report["cached_stages"].as_array().unwrap().len(), 0);
     for stage in [
@@ -649,7 +752,7 @@ fn segment_writes_every_output_and_caches_its_stages() {
     ] {
         assert!(report["timings_ms"][stage].is_number(), "{stage}");
     }
-    let faces: u64 = report["faces"].as_u64().unwrap();
+    let faces: u64 = report["counts"]["faces"].as_u64().unwrap();
     let total: u64 = report["region_stats"]
         .as_array()
         .unwrap()
@@ -734,7 +837,7 @@ fn a_new_region_count_or_contrast_reuses_what_it_can() {
         report["stages"]["watershed"],
         serde_json::json!({"status": "computed", "reason": "changed", "ms": report["stages"]["watershed"]["ms"]})
     );
-    assert_eq!(report["regions"], 2);
+    assert_eq!(report["counts"]["regions"], 2);
     // Another contrast weight: the thickness is reused, the tree recomputed; other rays: the
     // thickness too, never the curvature or the graph.
     let rerun = |extra: &[&str], report: &str| {
@@ -1047,7 +1150,7 @@ fn per_face_outputs_are_per_input_polygon_on_every_path() {
     ]));
     assert_eq!(std::fs::read_to_string(path("whole.seg")).unwrap(), staged);
     let report = read_json(path("r.json"));
-    assert_eq!(report["faces"], 6);
+    assert_eq!(report["counts"]["faces"], 6);
     let faces: u64 = report["region_stats"]
         .as_array()
         .unwrap()
@@ -1168,7 +1271,7 @@ fn repair_writes_a_manifold_a_face_map_and_a_report() {
     ]);
     succeeded(&out);
     let report = read_json(path("r.json"));
-    assert_eq!(report["method"], "local");
+    assert_eq!(report["repair"]["method"], "local");
     assert_eq!(report["before"]["nonmanifold_edges"], 1);
     assert_eq!(report["after"]["faces"], 4);
     for key in ["input_to_output", "output_to_input"] {

@@ -37,57 +37,18 @@ use morphoseg_mesh::union_find::UnionFind;
 use rayon::prelude::*;
 
 use crate::weld::clean;
-use crate::{RepairError, RepairReport, Repaired, check_input, decimate, smooth};
+use crate::{RepairError, RepairParams, RepairReport, Repaired, check_input, decimate, smooth};
 use classify::Classifier;
 use grid::{Direction, Grid};
 use raster::Triangle;
 
-/// How many ray directions vote.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Directions {
-    /// The three axes (binvox's choice).
-    #[default]
-    Three,
-    /// Axes, face diagonals and body diagonals (Nooruddin & Turk's 13): more robust to large
-    /// holes, about four times slower to classify.
-    Thirteen,
-}
-
-/// Parameters of the volumetric repair.
-#[derive(Clone, Debug, PartialEq)]
-pub struct VoxelParams {
-    /// Cells along the longest side of the bounding box (1 to 4096).
-    pub resolution: u32,
-    /// Directions of the parity vote.
-    pub directions: Directions,
-    /// Radius in cells of the morphological closing (0: none).
-    pub closing: u32,
-    /// Taubin λ|μ steps.
-    pub smooth: u32,
-    /// Faces to decimate to; `None`: about the input's, at least [`MIN_TARGET_FACES`].
-    pub target_faces: Option<u32>,
-}
-
 /// The smallest default face count: enough for a smooth surface of a simple part.
 pub const MIN_TARGET_FACES: usize = 5000;
 
-impl Default for VoxelParams {
-    fn default() -> Self {
-        Self {
-            resolution: 256,
-            directions: Directions::Three,
-            closing: 0,
-            smooth: 10,
-            target_faces: None,
-        }
-    }
-}
-
-pub(crate) fn repair(mesh: &Mesh, params: &VoxelParams) -> Result<Repaired, RepairError> {
+pub(crate) fn repair(mesh: &Mesh, params: &RepairParams) -> Result<Repaired, RepairError> {
     check_input(mesh)?;
-    if !(1..=4096).contains(&params.resolution) {
-        return Err(RepairError::Resolution(params.resolution));
-    }
+    let resolution = params.resolution.get();
+    let closing = params.closing.get() as usize;
     let mut report = RepairReport {
         method: "voxel",
         ..RepairReport::default()
@@ -107,15 +68,15 @@ pub(crate) fn repair(mesh: &Mesh, params: &VoxelParams) -> Result<Repaired, Repa
     report.closed_components = closed_count;
     report.open_components = closed.len() - closed_count;
 
-    let grid = Grid::around(work, params.resolution, 2 + params.closing as usize);
+    let grid = Grid::around(work, resolution, 2 + closing);
     report.grid = grid.dims.map(|d| d as u32);
     report.cell_size = grid.cell;
     let (closed_triangles, open_triangles, shell_triangles) =
         split_triangles(work, &grid, &component, &closed, &wide_open);
     report.shell_components = wide_open.iter().filter(|w| **w).count();
-    let directions: Vec<Direction> = match params.directions {
-        Directions::Three => Direction::AXES.to_vec(),
-        Directions::Thirteen => Direction::AXES
+    let directions: Vec<Direction> = match params.directions.get() {
+        3 => Direction::AXES.to_vec(),
+        _ => Direction::AXES
             .iter()
             .chain(&Direction::DIAGONALS)
             .copied()
@@ -141,7 +102,7 @@ pub(crate) fn repair(mesh: &Mesh, params: &VoxelParams) -> Result<Repaired, Repa
         classifier
     });
     let surface = report.time("classify and extract", |_| {
-        extract(&grid, &classifier, params.closing as usize)
+        extract(&grid, &classifier, closing)
     });
     drop(classifier);
     report.extracted_faces = surface.faces.len();
@@ -152,13 +113,16 @@ pub(crate) fn repair(mesh: &Mesh, params: &VoxelParams) -> Result<Repaired, Repa
         kept
     });
     if surface.faces.is_empty() {
-        return Err(RepairError::NothingInside(params.resolution));
+        return Err(RepairError::NothingInside(resolution));
     }
     let mut surface = surface;
-    report.time("smooth", |_| smooth::taubin(&mut surface, params.smooth));
-    let target = params
-        .target_faces
-        .map_or_else(|| mesh.faces.len().max(MIN_TARGET_FACES), |t| t as usize);
+    report.time("smooth", |_| {
+        smooth::taubin(&mut surface, params.taubin.get());
+    });
+    let target = params.target_faces.map_or_else(
+        || mesh.faces.len().max(MIN_TARGET_FACES),
+        |t| t.get() as usize,
+    );
     // Nothing may move more than a cell (Taubin moves a vertex well under that).
     let surface = report.time("decimate", |_| {
         decimate::decimate(&surface, target, grid.cell)
@@ -475,15 +439,15 @@ mod tests {
     use crate::check_manifold;
     use morphoseg_test_support::shapes;
 
+    fn at(resolution: i64) -> RepairParams {
+        RepairParams {
+            resolution: resolution.try_into().unwrap(),
+            ..RepairParams::mode(crate::RepairMode::Voxel)
+        }
+    }
+
     fn voxel(mesh: &Mesh, resolution: u32) -> Repaired {
-        repair(
-            mesh,
-            &VoxelParams {
-                resolution,
-                ..VoxelParams::default()
-            },
-        )
-        .unwrap()
+        repair(mesh, &at(resolution.into())).unwrap()
     }
 
     fn volume(mesh: &Mesh) -> f64 {
@@ -616,15 +580,13 @@ mod tests {
             .faces
             .retain(|f| f.iter().any(|&v| sphere.positions[v as usize][2] <= 0.6));
         for params in [
-            VoxelParams {
-                resolution: 48,
-                directions: Directions::Thirteen,
-                ..VoxelParams::default()
+            RepairParams {
+                directions: 13.try_into().unwrap(),
+                ..at(48)
             },
-            VoxelParams {
-                resolution: 48,
-                closing: 2,
-                ..VoxelParams::default()
+            RepairParams {
+                closing: 2.try_into().unwrap(),
+                ..at(48)
             },
         ] {
             let out = repair(&sphere, &params).unwrap();
@@ -634,16 +596,11 @@ mod tests {
     }
 
     #[test]
-    fn resolution_out_of_range_is_an_error() {
-        let tet = shapes::tetrahedron();
+    fn resolution_out_of_range_cannot_be_asked_for() {
         for resolution in [0, 4097] {
-            let params = VoxelParams {
-                resolution,
-                ..VoxelParams::default()
-            };
             assert_eq!(
-                repair(&tet, &params),
-                Err(RepairError::Resolution(resolution))
+                crate::Resolution::try_from(resolution).unwrap_err(),
+                format!("must be {}", crate::Resolution::RULE)
             );
         }
     }

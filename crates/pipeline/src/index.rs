@@ -1,0 +1,170 @@
+//! Retrieval index files and the meshes that go into them: reading an index section by
+//! section (region blocks by byte range), its bytes for writing, and describing a mesh with the
+//! pipeline an index was built with.
+
+use std::path::Path;
+
+use morphoseg_artifact::{
+    ArtifactError, ArtifactFile, ArtifactFileError, ArtifactKind, Bundle, CacheKey, NO_STAGE,
+    Payload,
+};
+use morphoseg_mesh::descriptors::Descriptors;
+use morphoseg_retrieval::IndexBuilder;
+use morphoseg_retrieval::sections::{INDEX_VERSION, IndexCatalog, IndexObjects, IndexRegions};
+
+use crate::error::{Error, Result};
+use crate::run::{Run, Warn};
+use crate::table::{PipelineParams, stage};
+
+/// An open index: catalogue and object table read and checked; region blocks on demand.
+pub struct IndexReader {
+    /// Where the region blocks are read from.
+    pub blocks: Blocks,
+    /// The catalogue.
+    pub catalog: IndexCatalog,
+    /// The object table.
+    pub objects: IndexObjects,
+}
+
+/// The one-line reason an index cannot be used, with its path.
+fn index_error(path: &Path, error: &ArtifactFileError) -> Error {
+    match &error.kind {
+        ArtifactError::VersionMismatch { found, expected } => Error::input(format!(
+            "{}: an index of artifact format version {found}, this build reads version {expected}: \
+             rebuild it with `morphoseg index build`",
+            path.display()
+        )),
+        ArtifactError::MissingSection { found, .. } => Error::input(format!(
+            "{}: not a morphoseg index (the artifact holds {found})",
+            path.display()
+        )),
+        _ => Error::from(error.clone()),
+    }
+}
+
+/// One whole section of an index, checked against its checksum and decoded.
+fn read_section<T: Payload>(file: &mut ArtifactFile, kind: ArtifactKind, path: &Path) -> Result<T> {
+    file.read_payload(kind).map_err(|e| index_error(path, &e))
+}
+
+impl IndexReader {
+    /// Opens `path` and reads its catalogue and object table.
+    pub fn open(path: &Path) -> Result<Self> {
+        let mut file = ArtifactFile::open(path).map_err(|e| index_error(path, &e))?;
+        // The catalogue starts with its content version: refuse another one before decoding.
+        let version = file
+            .read_range(ArtifactKind::IndexCatalog, 0, 4)
+            .map_err(|e| index_error(path, &e))?;
+        let version = u32::from_le_bytes([version[0], version[1], version[2], version[3]]);
+        if version != INDEX_VERSION {
+            return Err(Error::input(format!(
+                "{}: an index of format version {version}, this build reads version {INDEX_VERSION}: \
+                 rebuild it with `morphoseg index build`",
+                path.display()
+            )));
+        }
+        let catalog: IndexCatalog = read_section(&mut file, ArtifactKind::IndexCatalog, path)?;
+        catalog.validate().map_err(|e| {
+            Error::input(format!("{}: invalid index catalogue: {e}", path.display()))
+        })?;
+        let objects: IndexObjects = read_section(&mut file, ArtifactKind::IndexObjects, path)?;
+        objects.validate().map_err(|e| {
+            Error::input(format!(
+                "{}: invalid index object table: {e}",
+                path.display()
+            ))
+        })?;
+        morphoseg_retrieval::index::check_sections(&catalog, &objects)
+            .map_err(|e| Error::input(format!("{}: {e}", path.display())))?;
+        let blocks: u64 = catalog.entries.iter().map(|e| u64::from(e.block_len)).sum();
+        let region_section = file
+            .header
+            .section(ArtifactKind::IndexRegions)
+            .map(|s| s.len)
+            .ok_or_else(|| {
+                Error::input(format!(
+                    "{}: damaged index: no region table",
+                    path.display()
+                ))
+            })?;
+        if region_section != IndexRegions::PAYLOAD_PREFIX + blocks {
+            return Err(Error::input(format!(
+                "{}: damaged index: the catalogue's region blocks take {blocks} bytes, the region \
+                 table {}",
+                path.display(),
+                region_section.saturating_sub(IndexRegions::PAYLOAD_PREFIX)
+            )));
+        }
+        Ok(Self {
+            blocks: Blocks { file },
+            catalog,
+            objects,
+        })
+    }
+
+    /// The parameters its objects were processed with.
+    pub fn params(&self) -> Result<PipelineParams> {
+        PipelineParams::from_toml(&self.catalog.pipeline).map_err(|e| {
+            Error::input(format!(
+                "{}: the index's pipeline parameters do not read back ({e}): rebuild it",
+                self.blocks.file.path().display()
+            ))
+        })
+    }
+
+    /// Reads the region table too, for an index that is going to be extended.
+    pub fn into_builder(mut self) -> Result<IndexBuilder> {
+        let path = self.blocks.file.path().to_path_buf();
+        let regions: IndexRegions =
+            read_section(&mut self.blocks.file, ArtifactKind::IndexRegions, &path)?;
+        IndexBuilder::from_sections(self.catalog, self.objects, regions)
+            .map_err(|e| Error::input(format!("{}: {e}", path.display())))
+    }
+}
+
+/// The region table of an open index, read block by block.
+pub struct Blocks {
+    file: ArtifactFile,
+}
+
+impl Blocks {
+    /// Entry `entry`'s region block bytes (checked by the search against their digest).
+    pub fn read(
+        &mut self,
+        catalog: &IndexCatalog,
+        entry: usize,
+    ) -> std::result::Result<Vec<u8>, String> {
+        let info = &catalog.entries[entry];
+        self.file
+            .read_range(
+                ArtifactKind::IndexRegions,
+                IndexRegions::PAYLOAD_PREFIX + info.block_offset,
+                u64::from(info.block_len),
+            )
+            .map_err(|e| e.kind.to_string())
+    }
+}
+
+/// The bytes of the index file `builder` holds.
+pub fn index_bytes(builder: IndexBuilder) -> Result<Vec<u8>> {
+    let (catalog, objects, regions) = builder.finish();
+    let mut bundle = Bundle::new();
+    let key = CacheKey::default();
+    bundle.add_payload(ArtifactKind::IndexCatalog, NO_STAGE, &catalog, key)?;
+    bundle.add_payload(ArtifactKind::IndexObjects, NO_STAGE, &objects, key)?;
+    bundle.add_payload(ArtifactKind::IndexRegions, NO_STAGE, &regions, key)?;
+    Ok(bundle.encode())
+}
+
+/// A mesh file described with `params` (cached in `work` when given), and its file's digest.
+pub fn describe_mesh(
+    path: &Path,
+    params: &PipelineParams,
+    work: Option<&Path>,
+    warn: Warn<'_>,
+) -> Result<(Descriptors, [u8; 32])> {
+    let mut run = Run::open(path, params, work, warn)?;
+    let source = run.key::<stage::Load>()?.input.0;
+    let descriptors = run.output::<stage::Describe>()?;
+    Ok(((*descriptors).clone(), source))
+}

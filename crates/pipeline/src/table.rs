@@ -1,0 +1,475 @@
+//! The per-mesh pipeline, declared once as a table of stages.
+//!
+//! A row names the stage (its id, its name in reports, the stem of its cache file, the stable
+//! code its artifact sections carry), its parent stages, its parameter struct (declared by the
+//! stage crate; the row names the field of [`PipelineParams`] that holds it), its artifact type,
+//! the function that computes it from its parents' outputs, and the crates whose code that is
+//! (their build-time digests are part of its cache key). Everything else is derived from the
+//! rows: [`PipelineParams`] and its keys, the command-line options of every stage command, the
+//! DAG ([`StageId::parents`], [`StageId::ancestors`], [`StageId::descendants`]), keys, records
+//! and reports. The compute functions below only convert between the stages' outputs and call
+//! a stage crate.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use morphoseg_artifact::{
+    Artifact, ArtifactKind, CurvatureArtifact, MeshArtifact, RepairArtifact, SegmentationArtifact,
+};
+use morphoseg_comptree::{
+    CutParams, HierarchyParams, MergeThickness, Ranking, Regions, region_count_warning,
+};
+use morphoseg_curvature::CurvatureParams;
+use morphoseg_descriptors::DescribeParams;
+use morphoseg_graph::GraphParams;
+use morphoseg_io::LoadParams;
+use morphoseg_mesh::descriptors::Descriptors;
+use morphoseg_mesh::graph::DualGraph;
+use morphoseg_mesh::params::StageParams;
+use morphoseg_mesh::thickness::Thickness;
+use morphoseg_mesh::tree::Hierarchy;
+use morphoseg_mesh_repair::RepairParams;
+use morphoseg_thickness::ThicknessParams;
+use morphoseg_watershed::{Algorithm, watershed_cut};
+
+use crate::error::{Error, Result};
+use crate::params::field_names;
+use crate::run::{Parents, Source, Stage};
+
+macro_rules! stage_table {
+    ($(
+        $id:ident: $name:literal, $stem:literal, code $code:literal,
+        [$($parent:ident),*], $field:ident: $params:ty => $output:ty, $compute:path,
+        [$($implementation:path),*];
+    )*) => {
+        /// Every stage of the per-mesh pipeline, in pipeline order.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+        pub enum StageId {
+            $(
+                #[doc = concat!("The `", $name, "` stage.")]
+                $id,
+            )*
+        }
+
+        impl StageId {
+            /// Every stage, in pipeline order (parents before their stages).
+            pub const ALL: &'static [StageId] = &[$(StageId::$id),*];
+
+            /// The stage's name in reports (`stages`, `timings_ms`, `cached_stages`).
+            #[must_use]
+            pub fn name(self) -> &'static str {
+                match self { $(StageId::$id => $name),* }
+            }
+
+            /// The stem of its cache file in a work directory (`<mesh>.<stem>.art`).
+            #[must_use]
+            pub fn file_stem(self) -> &'static str {
+                match self { $(StageId::$id => $stem),* }
+            }
+
+            /// The code its artifact sections carry (stable: it is written into files).
+            #[must_use]
+            pub fn code(self) -> u32 {
+                match self { $(StageId::$id => $code),* }
+            }
+
+            /// The stages whose outputs it reads.
+            #[must_use]
+            pub fn parents(self) -> &'static [StageId] {
+                match self { $(StageId::$id => &[$(StageId::$parent),*]),* }
+            }
+
+            /// The kind of its artifact section.
+            #[must_use]
+            pub fn kind(self) -> ArtifactKind {
+                match self { $(StageId::$id => <$output as Artifact>::KIND),* }
+            }
+
+            /// The keys of its parameters (`--key` on the command line, `key =` in a file).
+            #[must_use]
+            pub fn param_keys(self) -> &'static [&'static str] {
+                match self { $(StageId::$id => field_names::<$params>()),* }
+            }
+
+            /// The code it runs, as its cache key names it: each crate's version and source
+            /// digest, and this table's (the compute functions are glue, but glue too).
+            #[must_use]
+            pub fn implementation(self) -> String {
+                let crates: &[&str] = match self {
+                    $(StageId::$id => &[$($implementation),*]),*
+                };
+                let mut text = crates.join(" ");
+                text.push(' ');
+                text.push_str(crate::IMPLEMENTATION);
+                text
+            }
+        }
+
+        /// One type per row, implementing [`Stage`].
+        pub mod stage {
+            $(
+                #[doc = concat!("The `", $name, "` stage.")]
+                pub struct $id;
+            )*
+        }
+
+        $(
+            impl Stage for stage::$id {
+                const ID: StageId = StageId::$id;
+                type Params = $params;
+                type Output = $output;
+                type Parents = ($(stage::$parent,)*);
+
+                fn params(all: &PipelineParams) -> &$params {
+                    &all.$field
+                }
+
+                fn compute(
+                    source: &Source<'_>,
+                    parents: &<Self::Parents as Parents>::Outputs,
+                    params: &$params,
+                ) -> Result<$output> {
+                    $compute(source, parents, params)
+                }
+            }
+        )*
+
+        /// Every parameter of the pipeline: the parameter struct of each stage, as the stage
+        /// crate declares it, one field per row. Keys are flat (`--rings`, `rings = 6`) and
+        /// unique across stages (a test checks).
+        #[derive(Clone, Debug, Default, PartialEq)]
+        #[cfg_attr(feature = "clap", derive(clap::Args))]
+        pub struct PipelineParams {
+            $(
+                #[doc = concat!("The `", $name, "` stage's parameters.")]
+                #[cfg_attr(feature = "clap", command(flatten))]
+                pub $field: $params,
+            )*
+        }
+
+        impl PipelineParams {
+            /// The effective parameters of stage `id` as a JSON object.
+            pub(crate) fn effective_json(&self, id: StageId) -> serde_json::Value {
+                match id {
+                    $(StageId::$id => {
+                        serde_json::to_value(self.$field.effective()).unwrap_or_default()
+                    })*
+                }
+            }
+
+            /// Stage `id`'s rules that involve two of its options.
+            pub(crate) fn check_stage(&self, id: StageId) -> Result<(), String> {
+                match id {
+                    $(StageId::$id => self.$field.check()),*
+                }
+            }
+
+            /// Stage `id`'s own label, when it has one.
+            pub(crate) fn stage_label(&self, id: StageId) -> Option<String> {
+                match id {
+                    $(StageId::$id => self.$field.label()),*
+                }
+            }
+
+            /// Moves the keys of stage `id` out of `table` into its parameters.
+            pub(crate) fn take_stage(
+                &mut self,
+                id: StageId,
+                table: &mut toml::de::DeTable<'_>,
+                table_span: &std::ops::Range<usize>,
+            ) -> Result<(), crate::params::TableError> {
+                match id {
+                    $(StageId::$id => {
+                        self.$field = crate::params::take_stage(table, table_span)?;
+                    })*
+                }
+                Ok(())
+            }
+
+            /// Reads stage `id`'s parameters from a JSON object of its keys.
+            pub(crate) fn set_stage_json(
+                &mut self,
+                id: StageId,
+                value: serde_json::Value,
+            ) -> Result<(), serde_json::Error> {
+                match id {
+                    $(StageId::$id => {
+                        self.$field = serde_json::from_value(value)?;
+                    })*
+                }
+                Ok(())
+            }
+        }
+
+        /// Adds stage `id`'s options to `command`.
+        #[cfg(feature = "clap")]
+        pub(crate) fn augment_stage(id: StageId, command: clap::Command) -> clap::Command {
+            match id {
+                $(StageId::$id => <$params as clap::Args>::augment_args(command)),*
+            }
+        }
+
+        /// Reads stage `id`'s options from `matches` into `params`.
+        #[cfg(feature = "clap")]
+        pub(crate) fn stage_from_matches(
+            id: StageId,
+            matches: &clap::ArgMatches,
+            params: &mut PipelineParams,
+        ) -> Result<(), clap::Error> {
+            match id {
+                $(StageId::$id => {
+                    params.$field = <$params as clap::FromArgMatches>::from_arg_matches(matches)?;
+                })*
+            }
+            Ok(())
+        }
+    };
+}
+
+stage_table! {
+    // id:     name,        stem,     code,   parents,                 params field => artifact,         compute,   crates
+    Load:      "load",      "mesh",   code 1, [],                      load: LoadParams => MeshArtifact,  load,
+        [morphoseg_io::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
+    Repair:    "repair",    "repair", code 2, [Load],                  repair: RepairParams => RepairArtifact, repair,
+        [morphoseg_mesh_repair::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
+    Curvature: "curvature", "curv",   code 3, [Load, Repair],          curvature: CurvatureParams => CurvatureArtifact, curvature,
+        [morphoseg_curvature::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
+    Graph:     "graph",     "graph",  code 4, [Load, Repair, Curvature], graph: GraphParams => DualGraph, graph,
+        [morphoseg_graph::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
+    Thickness: "thickness", "sdf",    code 5, [Load, Repair],          thickness: ThicknessParams => Thickness, thickness,
+        [morphoseg_thickness::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
+    Hierarchy: "tree",      "hier",   code 6, [Graph, Thickness],      hierarchy: HierarchyParams => Hierarchy, hierarchy,
+        [morphoseg_comptree::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
+    Cut:       "watershed", "seg",    code 7, [Hierarchy],             cut: CutParams => SegmentationArtifact, cut,
+        [morphoseg_comptree::IMPLEMENTATION, morphoseg_watershed::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
+    Describe:  "describe",  "desc",   code 8, [Load, Repair, Curvature, Cut], describe: DescribeParams => Descriptors, describe,
+        [morphoseg_descriptors::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
+}
+
+/// A row that only feeds an optional term of a later stage: off (never read or computed; its
+/// output the artifact type's empty value, its key a constant, its status `unused`) unless the
+/// term is on. `switch` is the key of the option that turns it on; a command whose input cannot
+/// provide the row (a plain graph has no thickness) does not accept that option.
+pub struct OptionalRow {
+    /// The row.
+    pub id: StageId,
+    /// The option that turns it on.
+    pub switch: &'static str,
+    /// Whether it is on.
+    pub on: fn(&PipelineParams) -> bool,
+    /// Turns it off (for inputs that cannot provide it).
+    pub off: fn(&mut PipelineParams),
+}
+
+/// The optional rows.
+pub const OPTIONAL_ROWS: &[OptionalRow] = &[OptionalRow {
+    id: StageId::Thickness,
+    switch: HierarchyParams::CONTRAST_KEY,
+    on: |params| params.hierarchy.contrast_weight().is_some(),
+    off: |params| params.hierarchy.merge_thickness = MergeThickness::OFF,
+}];
+
+impl StageId {
+    /// Whether the stage is needed with `params` (see [`OptionalRow`]).
+    #[must_use]
+    pub fn is_on(self, params: &PipelineParams) -> bool {
+        OPTIONAL_ROWS
+            .iter()
+            .find(|row| row.id == self)
+            .is_none_or(|row| (row.on)(params))
+    }
+
+    /// The stage with the given section code.
+    #[must_use]
+    pub fn from_code(code: u32) -> Option<Self> {
+        Self::ALL.iter().copied().find(|id| id.code() == code)
+    }
+
+    /// Position in [`StageId::ALL`].
+    #[must_use]
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// Every stage whose output this one reads, directly or not, in pipeline order.
+    #[must_use]
+    pub fn ancestors(self) -> Vec<Self> {
+        let mut found = vec![false; Self::ALL.len()];
+        let mut stack = self.parents().to_vec();
+        while let Some(id) = stack.pop() {
+            if !found[id.index()] {
+                found[id.index()] = true;
+                stack.extend_from_slice(id.parents());
+            }
+        }
+        Self::ALL
+            .iter()
+            .copied()
+            .filter(|id| found[id.index()])
+            .collect()
+    }
+
+    /// Every stage that reads this one's output, directly or not, in pipeline order.
+    #[must_use]
+    pub fn descendants(self) -> Vec<Self> {
+        Self::ALL
+            .iter()
+            .copied()
+            .filter(|id| id.ancestors().contains(&self))
+            .collect()
+    }
+
+    /// This stage and its ancestors, in pipeline order: what a command that asks for its
+    /// output runs.
+    #[must_use]
+    pub fn with_ancestors(self) -> Vec<Self> {
+        let mut stages = self.ancestors();
+        stages.push(self);
+        stages
+    }
+}
+
+/// Parses the source file (a mesh file in any supported format).
+#[allow(clippy::trivially_copy_pass_by_ref)] // every compute function takes its parents by reference
+fn load(source: &Source<'_>, (): &(), _: &LoadParams) -> Result<MeshArtifact> {
+    let mut loaded = morphoseg_io::parse_mesh_file(source.path, source.bytes()?)?;
+    for warning in std::mem::take(&mut loaded.warnings) {
+        source.warn(&format!("{}: {warning}", source.path.display()));
+    }
+    Ok(MeshArtifact::from(loaded))
+}
+
+/// The repair stage's row.
+fn repair(
+    source: &Source<'_>,
+    (load,): &(Arc<MeshArtifact>,),
+    params: &RepairParams,
+) -> Result<RepairArtifact> {
+    Ok(repair_mesh(source.path, load, params)?.0)
+}
+
+/// Repairs a loaded mesh as asked, composing the repair's face map onto the load's; also
+/// returns the repair's own report (counts and step timings, which the artifact leaves out so
+/// that it stays the same from run to run). `path` names the file in errors.
+pub fn repair_mesh(
+    path: &Path,
+    load: &MeshArtifact,
+    params: &RepairParams,
+) -> Result<(RepairArtifact, morphoseg_mesh_repair::RepairReport)> {
+    let outcome = morphoseg_mesh_repair::repair(&load.mesh, params)
+        .map_err(|e| Error::stage(path, "repair", e))?;
+    let artifact = RepairArtifact {
+        method: outcome.method.to_owned(),
+        reason: outcome.reason,
+        repaired: outcome.repaired.map(|(mesh, provenance)| MeshArtifact {
+            mesh,
+            provenance: load.provenance.then(&provenance),
+            welded_vertices: load.welded_vertices,
+        }),
+    };
+    Ok((artifact, outcome.report))
+}
+
+fn curvature(
+    source: &Source<'_>,
+    (load, repair): &(Arc<MeshArtifact>, Arc<RepairArtifact>),
+    params: &CurvatureParams,
+) -> Result<CurvatureArtifact> {
+    let mesh = repair.working(load);
+    let field = morphoseg_curvature::compute_curvature(&mesh.mesh, params)
+        .map_err(|e| Error::stage(source.path, "curvature", e))?;
+    Ok(CurvatureArtifact {
+        field,
+        method: params.label().unwrap_or_default(),
+    })
+}
+
+fn graph(
+    source: &Source<'_>,
+    (load, repair, curvature): &(
+        Arc<MeshArtifact>,
+        Arc<RepairArtifact>,
+        Arc<CurvatureArtifact>,
+    ),
+    params: &GraphParams,
+) -> Result<DualGraph> {
+    let mesh = repair.working(load);
+    morphoseg_graph::dual_graph(&mesh.mesh, &curvature.field, params)
+        .map_err(|e| Error::stage(source.path, "dual graph", e))
+}
+
+/// The shape diameter at a sample of faces, when a term reads it.
+fn thickness(
+    source: &Source<'_>,
+    (load, repair): &(Arc<MeshArtifact>, Arc<RepairArtifact>),
+    params: &ThicknessParams,
+) -> Result<Thickness> {
+    let mesh = repair.working(load);
+    morphoseg_thickness::shape_diameter(&mesh.mesh, params)
+        .map_err(|e| Error::stage(source.path, "thickness", e))
+}
+
+fn hierarchy(
+    source: &Source<'_>,
+    (graph, thickness): &(Arc<DualGraph>, Arc<Thickness>),
+    params: &HierarchyParams,
+) -> Result<Hierarchy> {
+    let weight = params.contrast_weight();
+    let log_thickness = match weight {
+        Some(_) => thickness.log_diameter_per_face(),
+        None => Vec::new(),
+    };
+    let ranking = Ranking {
+        attribute: params.attribute,
+        contrast: weight.map(|w| (log_thickness.as_slice(), w)),
+    };
+    morphoseg_comptree::hierarchy(&graph.graph, Some(&graph.face_areas), &ranking)
+        .map_err(|e| Error::stage(source.path, "component tree", e))
+}
+
+/// Keeps the requested minima and cuts the watershed of F′ on the spanning forest (the edges
+/// off it are +∞ in F′ and never join two regions).
+fn cut(
+    source: &Source<'_>,
+    (hierarchy,): &(Arc<Hierarchy>,),
+    params: &CutParams,
+) -> Result<SegmentationArtifact> {
+    let selected = morphoseg_comptree::select(hierarchy, params.selection());
+    let minima = hierarchy.minima.len() as u32;
+    if let Some(Regions::Exact(n)) = params.regions
+        && let Some(warning) = region_count_warning(n, minima, selected.kept, hierarchy.components)
+    {
+        source.warn(&format!("{}: {warning}", source.path.display()));
+    }
+    let forest = hierarchy
+        .forest_graph(selected.forest_weights)
+        .map_err(|e| Error::stage(source.path, "spanning forest", e))?;
+    let cut = watershed_cut(&forest, &forest.weights, Algorithm::SpanningForest)
+        .map_err(|e| Error::stage(source.path, "watershed", e))?;
+    Ok(SegmentationArtifact {
+        segmentation: cut.segmentation,
+        minima_before_filtering: minima,
+    })
+}
+
+/// Shape descriptors of the object and of each region, on the working mesh.
+fn describe(
+    source: &Source<'_>,
+    (load, repair, curvature, cut): &(
+        Arc<MeshArtifact>,
+        Arc<RepairArtifact>,
+        Arc<CurvatureArtifact>,
+        Arc<SegmentationArtifact>,
+    ),
+    params: &DescribeParams,
+) -> Result<Descriptors> {
+    let mesh = repair.working(load);
+    morphoseg_descriptors::describe(
+        &mesh.mesh,
+        &curvature.field,
+        &cut.segmentation.labels,
+        cut.segmentation.region_count,
+        params,
+    )
+    .map_err(|e| Error::stage(source.path, "descriptors", e))
+}

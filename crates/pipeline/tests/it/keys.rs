@@ -1,0 +1,252 @@
+//! Cache keys: computed from keys alone, changed by a stage's parameters and code for that
+//! stage and its descendants only; the thickness stage off without its term.
+
+use std::path::{Path, PathBuf};
+
+use morphoseg_artifact::CacheKey;
+use morphoseg_comptree::{Attribute, CutParams, HierarchyParams, MergeThickness};
+use morphoseg_curvature::{CurvatureParams, Method};
+use morphoseg_graph::GraphParams;
+use morphoseg_graph::maps::CurvatureMap;
+use morphoseg_mesh_repair::{RepairMode, RepairParams};
+use morphoseg_pipeline::{PipelineParams, Reason, Run, StageId, Status, stage};
+use morphoseg_thickness::ThicknessParams;
+
+/// Every stage's key, in table order, computed without running anything.
+fn all_keys(path: &Path, params: &PipelineParams) -> Vec<CacheKey> {
+    let warn = |_: &str| {};
+    let mut run = Run::open(path, params, None, &warn).unwrap();
+    let keys = vec![
+        run.key::<stage::Load>().unwrap(),
+        run.key::<stage::Repair>().unwrap(),
+        run.key::<stage::Curvature>().unwrap(),
+        run.key::<stage::Graph>().unwrap(),
+        run.key::<stage::Thickness>().unwrap(),
+        run.key::<stage::Hierarchy>().unwrap(),
+        run.key::<stage::Cut>().unwrap(),
+        run.key::<stage::Describe>().unwrap(),
+    ];
+    assert_eq!(keys.len(), StageId::ALL.len(), "a stage is missing here");
+    assert!(run.records.iter().all(|r| r.status == Status::Unused));
+    keys
+}
+
+/// A tetrahedron as an OBJ file in `dir`.
+fn tetrahedron_file(dir: &Path) -> PathBuf {
+    let mesh = dir.join("tet.obj");
+    std::fs::write(
+        &mesh,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+    )
+    .unwrap();
+    mesh
+}
+
+#[test]
+fn the_table_lists_parents_before_their_stages_and_walks_both_ways() {
+    for &id in StageId::ALL {
+        assert!(
+            id.parents().iter().all(|p| p.index() < id.index()),
+            "{id:?}"
+        );
+        assert_eq!(StageId::ALL[id.index()], id);
+        assert_eq!(StageId::from_code(id.code()), Some(id));
+        for ancestor in id.ancestors() {
+            assert!(ancestor.descendants().contains(&id), "{ancestor:?} {id:?}");
+        }
+    }
+    assert_eq!(
+        StageId::Hierarchy.ancestors(),
+        [
+            StageId::Load,
+            StageId::Repair,
+            StageId::Curvature,
+            StageId::Graph,
+            StageId::Thickness
+        ]
+    );
+    assert_eq!(
+        StageId::Thickness.descendants(),
+        [StageId::Hierarchy, StageId::Cut, StageId::Describe]
+    );
+}
+
+#[test]
+fn a_parameter_changes_the_keys_of_its_stage_and_descendants_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = tetrahedron_file(dir.path());
+    let base = PipelineParams::default();
+    let base_keys = all_keys(&mesh, &base);
+    let variations = [
+        (
+            StageId::Repair,
+            PipelineParams {
+                repair: RepairParams::mode(RepairMode::Voxel),
+                ..base.clone()
+            },
+        ),
+        (
+            StageId::Curvature,
+            PipelineParams {
+                curvature: CurvatureParams {
+                    method: Method::Quadric,
+                    ..CurvatureParams::default()
+                },
+                ..base.clone()
+            },
+        ),
+        (
+            StageId::Graph,
+            PipelineParams {
+                graph: GraphParams {
+                    map: CurvatureMap::InverseMean,
+                    ..GraphParams::default()
+                },
+                ..base.clone()
+            },
+        ),
+        (
+            StageId::Thickness,
+            PipelineParams {
+                thickness: ThicknessParams {
+                    sdf_rays: 8.try_into().unwrap(),
+                    ..ThicknessParams::default()
+                },
+                ..base.clone()
+            },
+        ),
+        (
+            StageId::Hierarchy,
+            PipelineParams {
+                hierarchy: HierarchyParams {
+                    attribute: Attribute::Area,
+                    ..HierarchyParams::default()
+                },
+                ..base.clone()
+            },
+        ),
+        (
+            StageId::Cut,
+            PipelineParams {
+                cut: CutParams::exact(3),
+                ..base.clone()
+            },
+        ),
+    ];
+    for (changed, params) in &variations {
+        let keys = all_keys(&mesh, params);
+        let affected = changed.descendants();
+        for &id in StageId::ALL {
+            assert_eq!(
+                keys[id.index()] != base_keys[id.index()],
+                id == *changed || affected.contains(&id),
+                "changing {changed:?} and {id:?}"
+            );
+        }
+    }
+    // The load stage has no parameters: its input is the file, and a new file changes
+    // every key.
+    assert!(StageId::Load.param_keys().is_empty());
+    std::fs::write(
+        &mesh,
+        "v 0 0 0\nv 2 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+    )
+    .unwrap();
+    let keys = all_keys(&mesh, &base);
+    assert!(keys.iter().zip(&base_keys).all(|(a, b)| a != b));
+}
+
+#[test]
+fn the_thickness_stage_is_off_without_the_contrast() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = tetrahedron_file(dir.path());
+    let base = PipelineParams::default();
+    let base_keys = all_keys(&mesh, &base);
+    // Its parameters change no key, and it is never computed.
+    let off = PipelineParams {
+        hierarchy: HierarchyParams {
+            merge_thickness: MergeThickness::OFF,
+            ..HierarchyParams::default()
+        },
+        ..base.clone()
+    };
+    let off_rays = PipelineParams {
+        thickness: ThicknessParams {
+            sdf_rays: 8.try_into().unwrap(),
+            ..ThicknessParams::default()
+        },
+        ..off.clone()
+    };
+    assert_eq!(all_keys(&mesh, &off), all_keys(&mesh, &off_rays));
+    assert_ne!(
+        all_keys(&mesh, &off)[StageId::Thickness.index()],
+        base_keys[StageId::Thickness.index()]
+    );
+    let warn = |_: &str| {};
+    let mut run = Run::open(&mesh, &off, None, &warn).unwrap();
+    assert!(run.output::<stage::Thickness>().unwrap().faces.is_empty());
+    run.output::<stage::Cut>().unwrap();
+    assert_eq!(
+        run.records[StageId::Thickness.index()].status,
+        Status::Unused
+    );
+}
+
+/// Issue 18: keys name the code of a stage; a new build of one stage's crate recomputes that
+/// stage and its descendants, and the work directory serves the rest.
+#[test]
+fn changed_code_recomputes_the_stage_and_its_descendants_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = morphoseg_test_support::repo_testdata("meshes/figure.obj");
+    let work = dir.path().join("work");
+    let params = PipelineParams::default();
+    let warn = |_: &str| {};
+    let statuses = |pretend: Option<(StageId, &str)>| {
+        let mut run = Run::open(&mesh, &params, Some(&work), &warn).unwrap();
+        if let Some((id, implementation)) = pretend {
+            run.pretend_implementation(id, implementation);
+        }
+        run.output::<stage::Describe>().unwrap();
+        run.records.map(|r| r.status)
+    };
+    let first = statuses(None);
+    assert!(
+        first
+            .iter()
+            .all(|s| *s == Status::Computed(Reason::NotCached))
+    );
+    // Unchanged: the asked-for stage comes from the cache, and nothing is computed.
+    let again = statuses(None);
+    assert_eq!(again[StageId::Describe.index()], Status::Cached);
+    assert!(again.iter().all(|s| !matches!(s, Status::Computed(_))));
+    let changed = statuses(Some((
+        StageId::Graph,
+        "morphoseg-graph 9.9.9+0123456789abcdef",
+    )));
+    for &id in StageId::ALL {
+        let recomputed = id == StageId::Graph || StageId::Graph.descendants().contains(&id);
+        let expected = if recomputed {
+            Status::Computed(Reason::Changed)
+        } else {
+            Status::Cached
+        };
+        assert_eq!(changed[id.index()], expected, "{id:?}");
+    }
+    // Every row's key names its crates' build-time digests.
+    for &id in StageId::ALL {
+        let implementation = id.implementation();
+        assert!(
+            implementation.contains("morphoseg-mesh 0."),
+            "{implementation}"
+        );
+        assert!(
+            implementation.contains("morphoseg-pipeline"),
+            "{implementation}"
+        );
+    }
+    assert!(
+        StageId::Curvature
+            .implementation()
+            .contains("morphoseg-curvature")
+    );
+}

@@ -1,0 +1,117 @@
+//! The pipeline as a library: a mesh in memory segments as its file does, stage artifacts
+//! name their stages, and the report says what ran.
+
+use std::path::Path;
+
+use morphoseg_artifact::{ArtifactFile, ArtifactKind, MeshArtifact};
+use morphoseg_pipeline::{PipelineParams, Report, Run, Segmented, StageId, Status, stage};
+
+fn figure() -> std::path::PathBuf {
+    morphoseg_test_support::repo_testdata("meshes/figure.obj")
+}
+
+#[test]
+fn a_mesh_in_memory_segments_as_its_file_does() {
+    let params = PipelineParams {
+        cut: morphoseg_comptree::CutParams::exact(4),
+        ..PipelineParams::default()
+    };
+    let warn = |_: &str| {};
+    let path = figure();
+    let mut from_file = Run::open(&path, &params, None, &warn).unwrap();
+    let file_labels = Segmented::of(&mut from_file).unwrap().per_input_face();
+    let loaded = morphoseg_io::read_mesh(&path).unwrap();
+    let mut in_memory = Run::of_mesh(
+        Path::new("figure"),
+        MeshArtifact::from(loaded),
+        &params,
+        None,
+        &warn,
+    )
+    .unwrap();
+    let result = Segmented::of(&mut in_memory).unwrap();
+    assert_eq!(result.per_input_face(), file_labels);
+    assert_eq!(result.regions(), 4, "the figure's four parts");
+    assert_eq!(
+        in_memory.records[StageId::Load.index()].status,
+        Status::Given
+    );
+    // Its cache slot is the mesh's: a second run reuses every stage.
+    let dir = tempfile::tempdir().unwrap();
+    for expected_cached in [false, true] {
+        let loaded = morphoseg_io::read_mesh(&path).unwrap();
+        let mut run = Run::of_mesh(
+            Path::new("figure"),
+            MeshArtifact::from(loaded),
+            &params,
+            Some(dir.path()),
+            &warn,
+        )
+        .unwrap();
+        Segmented::of(&mut run).unwrap();
+        assert_eq!(
+            run.records[StageId::Cut.index()].status == Status::Cached,
+            expected_cached
+        );
+    }
+}
+
+#[test]
+fn stage_artifacts_hold_the_mesh_and_name_each_section_by_its_stage() {
+    let params = PipelineParams::default();
+    let warn = |_: &str| {};
+    let path = figure();
+    let mut run = Run::open(&path, &params, None, &warn).unwrap();
+    let bytes = run.stage_artifact::<stage::Graph>().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let artifact = dir.path().join("graph.art");
+    std::fs::write(&artifact, &bytes).unwrap();
+    let header = ArtifactFile::open(&artifact).unwrap().header;
+    let sections: Vec<(ArtifactKind, Option<StageId>)> = header
+        .sections
+        .iter()
+        .map(|s| (s.kind, StageId::from_code(s.stage)))
+        .collect();
+    assert_eq!(
+        sections,
+        [
+            (ArtifactKind::Mesh, Some(StageId::Load)),
+            (ArtifactKind::Repair, Some(StageId::Repair)),
+            (ArtifactKind::Graph, Some(StageId::Graph)),
+        ]
+    );
+    // The artifact stands in for its stages: only the later ones run.
+    let mut again = Run::open(&artifact, &params, None, &warn).unwrap();
+    assert_eq!(
+        again.given(),
+        [StageId::Load, StageId::Repair, StageId::Graph]
+    );
+    Segmented::of(&mut again).unwrap();
+    assert_eq!(
+        again.records[StageId::Curvature.index()].status,
+        Status::Unused
+    );
+    assert_eq!(again.records[StageId::Graph.index()].status, Status::Given);
+}
+
+#[test]
+fn the_report_says_what_ran_with_which_parameters() {
+    let params = PipelineParams::default();
+    let warn = |_: &str| {};
+    let path = figure();
+    let mut run = Run::open(&path, &params, None, &warn).unwrap();
+    run.output::<stage::Curvature>().unwrap();
+    let report = Report::of_run("curvature", &run, &StageId::Curvature.with_ancestors());
+    let json: serde_json::Value = serde_json::from_str(&report.to_json()).unwrap();
+    assert_eq!(json["command"], "curvature");
+    assert_eq!(json["parameters"]["method"], "rusinkiewicz");
+    assert!(
+        json["parameters"].get("map").is_none(),
+        "not a stage it ran"
+    );
+    assert_eq!(json["stages"]["curvature"]["status"], "computed");
+    assert_eq!(json["stages"]["curvature"]["reason"], "no_cache");
+    assert_eq!(json["stages"]["graph"]["status"], "unused");
+    assert!(json["timings_ms"]["curvature"].as_f64().unwrap() >= 0.0);
+    assert_eq!(json["warnings"], serde_json::json!([]));
+}
