@@ -15,13 +15,6 @@ pub fn write_index(staged: &mut Staged, path: &Path, builder: IndexBuilder) -> R
     Ok(bytes.len() as u64)
 }
 
-/// Writes a mesh a command makes for itself and reads back (a fragment to describe), not a
-/// user output: it needs no claim, only an atomic write.
-pub fn write_scratch_mesh(path: &Path, mesh: &morphoseg_mesh::Mesh) -> Result<()> {
-    morphoseg_io::write_mesh(path, mesh, &morphoseg_io::WriteOptions::default())?;
-    Ok(())
-}
-
 /// The meshes named on the command line and, one a line, in `list` (blank lines and lines
 /// starting with `#` skipped; paths relative to the current directory).
 pub fn mesh_paths(meshes: &[PathBuf], list: Option<&Path>) -> Result<Vec<PathBuf>> {

@@ -77,17 +77,7 @@ fn labels_are_split_into_connected_components_and_degenerate_cases_hold() {
 }
 
 fn psb() -> Option<PathBuf> {
-    let root = std::env::var_os("MORPHOSEG_TESTDATA").map_or_else(
-        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/testdata"),
-        PathBuf::from,
-    );
-    let psb = root.join("psb");
-    if psb.is_dir() {
-        Some(psb)
-    } else {
-        eprintln!("skipped: no {}", psb.display());
-        None
-    }
+    morphoseg_test_support::shared_testdata("psb")
 }
 
 fn close(ours: &Metrics, reference: &serde_json::Value, model: &str, row: &str) {

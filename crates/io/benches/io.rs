@@ -110,11 +110,7 @@ fn read_plus_info_ply_faces_1310720(bencher: divan::Bencher<'_, '_>) {
 /// Shared models, when `../shared/testdata` is present (skipped otherwise).
 #[divan::bench(args = ["models/igea.ply", "models/nefertiti.obj", "broken/StanfordBunny.ply", "models/fertility.off", "models/torus.stl"], sample_count = 5)]
 fn shared_model(bencher: divan::Bencher<'_, '_>, name: &str) {
-    let root = std::env::var_os("MORPHOSEG_TESTDATA").map_or_else(
-        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/testdata"),
-        PathBuf::from,
-    );
-    let path = root.join(name);
+    let path = morphoseg_test_support::data::shared_root().join(name);
     let Ok(bytes) = std::fs::read(&path) else {
         eprintln!("skipping {name}: {} not found", path.display());
         return;

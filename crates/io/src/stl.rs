@@ -66,7 +66,7 @@ impl Welder {
 
     fn vertex(&mut self, p: [f64; 3], at: Location) -> FormatResult<u32> {
         self.corners += 1;
-        let key = p.map(|c| if c == 0.0 { 0 } else { c.to_bits() });
+        let key = morphoseg_mesh::geometry::weld_key(p);
         if let Some(&index) = self.index_of.get(&key) {
             return Ok(index);
         }

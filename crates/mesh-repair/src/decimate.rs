@@ -71,29 +71,18 @@ impl Quadric {
             + q[9]
     }
 
-    /// The minimiser of the error, when the 3×3 system is well conditioned.
+    /// The minimiser of the error, when the 3×3 system is well conditioned (its determinant
+    /// not below 1e-10 of its largest entry cubed).
     fn optimum(&self) -> Option<[f64; 3]> {
         let q = &self.0;
-        let m = [[q[0], q[1], q[2]], [q[1], q[4], q[5]], [q[2], q[5], q[7]]];
-        let rhs = [-q[3], -q[6], -q[8]];
-        let det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-        let scale = m.iter().flatten().map(|x| x.abs()).fold(0.0, f64::max);
+        let m = nalgebra::Matrix3::new(q[0], q[1], q[2], q[1], q[4], q[5], q[2], q[5], q[7]);
+        let scale = m.amax();
+        let det = m.determinant();
         if det.is_nan() || det.abs() <= 1e-10 * scale * scale * scale {
             return None;
         }
-        let solve = |col: usize| {
-            let mut n = m;
-            for r in 0..3 {
-                n[r][col] = rhs[r];
-            }
-            (n[0][0] * (n[1][1] * n[2][2] - n[1][2] * n[2][1])
-                - n[0][1] * (n[1][0] * n[2][2] - n[1][2] * n[2][0])
-                + n[0][2] * (n[1][0] * n[2][1] - n[1][1] * n[2][0]))
-                / det
-        };
-        Some([solve(0), solve(1), solve(2)])
+        let x = m.lu().solve(&nalgebra::Vector3::new(-q[3], -q[6], -q[8]))?;
+        Some([x[0], x[1], x[2]])
     }
 }
 
@@ -178,10 +167,7 @@ impl HalfEdges {
             ring_v: Vec::new(),
             slack: vec![0.0; n],
             max_error: f64::INFINITY,
-            min_double_area: 2e-10
-                * mesh
-                    .bounding_box()
-                    .map_or(0.0, |(lo, hi)| dot(sub(hi, lo), sub(hi, lo))),
+            min_double_area: 2e-10 * mesh.diagonal_squared(),
         }
     }
 

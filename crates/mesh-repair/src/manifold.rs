@@ -3,10 +3,8 @@
 //! coincident positions, so two copies of a point count as one (position-manifold).
 
 use morphoseg_mesh::Mesh;
-use morphoseg_mesh::mesh::{cross, dot, sub};
 use morphoseg_mesh::topology;
 use morphoseg_mesh::topology::TopologyReport;
-use morphoseg_mesh::union_find::UnionFind;
 
 use crate::weld::weld;
 
@@ -68,22 +66,8 @@ pub fn check_manifold(mesh: &Mesh) -> ManifoldCheck {
 /// Signed volume of every edge-connected component (divergence theorem, about the first
 /// vertex of the mesh to keep the sums well conditioned).
 pub fn component_volumes(mesh: &Mesh) -> Vec<f64> {
-    let table = topology::EdgeTable::new(mesh);
-    let mut components = UnionFind::new(mesh.faces.len());
-    for e in 0..table.len() {
-        let sides = table.sides(e);
-        for pair in sides.windows(2) {
-            components.union(pair[0] / 3, pair[1] / 3);
-        }
-    }
-    let (labels, count) = components.labels();
-    let origin = mesh.positions.first().copied().unwrap_or([0.0; 3]);
-    let mut volumes = vec![0.0; count];
-    for (f, &label) in labels.iter().enumerate() {
-        let [a, b, c] = mesh.triangle(f).map(|p| sub(p, origin));
-        volumes[label as usize] += dot(a, cross(b, c)) / 6.0;
-    }
-    volumes
+    let (labels, count) = topology::EdgeTable::new(mesh).face_components();
+    morphoseg_mesh::geometry::component_volumes(mesh, &labels, count)
 }
 
 #[cfg(test)]

@@ -2,6 +2,7 @@
 //! methods start with.
 
 use morphoseg_mesh::Mesh;
+use morphoseg_mesh::geometry::weld_key;
 use morphoseg_mesh::topology::DEGENERATE_AREA_FRACTION;
 use rustc_hash::FxHashMap;
 
@@ -69,10 +70,7 @@ pub fn clean(mesh: &Mesh, tolerance: f64) -> Cleaned {
 /// The area under which a face counts as degenerate: `core`'s definition (a fraction of the
 /// squared bounding-box diagonal), so repair and `info` agree.
 pub fn degenerate_area(mesh: &Mesh) -> f64 {
-    let diagonal_sq = mesh.bounding_box().map_or(0.0, |(lo, hi)| {
-        (0..3).map(|k| (hi[k] - lo[k]) * (hi[k] - lo[k])).sum()
-    });
-    DEGENERATE_AREA_FRACTION * diagonal_sq
+    DEGENERATE_AREA_FRACTION * mesh.diagonal_squared()
 }
 
 /// A repeated index or an area at most `threshold`.
@@ -88,13 +86,12 @@ pub fn weld(positions: &[[f64; 3]], tolerance: f64) -> Vec<u32> {
     if tolerance > 0.0 {
         return weld_within(positions, tolerance);
     }
-    let key = |p: [f64; 3]| p.map(|c| (c + 0.0).to_bits());
     let mut first: FxHashMap<[u64; 3], u32> = FxHashMap::default();
     first.reserve(positions.len());
     positions
         .iter()
         .enumerate()
-        .map(|(v, &p)| *first.entry(key(p)).or_insert(v as u32))
+        .map(|(v, &p)| *first.entry(weld_key(p)).or_insert(v as u32))
         .collect()
 }
 

@@ -13,6 +13,7 @@
 
 pub mod curvature;
 pub mod descriptors;
+pub mod geometry;
 pub mod graph;
 pub mod mesh;
 pub mod params;

@@ -185,8 +185,16 @@ impl Mesh {
     /// length given as a fraction is a fraction of (0 without vertices).
     #[must_use]
     pub fn diagonal(&self) -> f64 {
-        self.bounding_box()
-            .map_or(0.0, |(lo, hi)| norm(sub(hi, lo)))
+        self.diagonal_squared().sqrt()
+    }
+
+    /// The squared length of the bounding box's diagonal (what area thresholds scale with).
+    #[must_use]
+    pub fn diagonal_squared(&self) -> f64 {
+        self.bounding_box().map_or(0.0, |(lo, hi)| {
+            let d = sub(hi, lo);
+            dot(d, d)
+        })
     }
 }
 

@@ -116,6 +116,20 @@ impl EdgeTable {
     pub fn sides(&self, edge: usize) -> &[u32] {
         &self.edge_sides[self.offsets[edge] as usize..self.offsets[edge + 1] as usize]
     }
+
+    /// Edge-connected components of the faces (through edges with any number of faces): the
+    /// component of each face, numbered by first face, and their count.
+    #[must_use]
+    pub fn face_components(&self) -> (Vec<u32>, usize) {
+        let faces = self.face_edges.len();
+        let mut sets = UnionFind::new(faces);
+        for e in 0..self.len() {
+            for pair in self.sides(e).windows(2) {
+                sets.union(pair[0] / 3, pair[1] / 3);
+            }
+        }
+        sets.labels()
+    }
 }
 
 /// Counts and flags reported by `morphoseg info`, all on the mesh's own indices.
@@ -196,14 +210,10 @@ pub fn analyze_with(mesh: &Mesh, table: &EdgeTable) -> TopologyReport {
     let vertex_count = mesh.positions.len();
     let face_count = mesh.faces.len();
     let bbox = mesh.bounding_box();
-    let diagonal_sq = bbox.map_or(0.0, |(lo, hi)| {
-        (0..3)
-            .map(|k| (hi[k] - lo[k]) * (hi[k] - lo[k]))
-            .sum::<f64>()
-    });
+    let diagonal_sq = mesh.diagonal_squared();
     // The edge pass is sequential (union-find); the per-face counts run beside it.
     let (
-        (mut edges, (nonmanifold_vertices, referenced_vertices)),
+        (edges, (nonmanifold_vertices, referenced_vertices)),
         (area, degenerate_faces, duplicate_faces),
     ) = rayon::join(
         || {
@@ -217,7 +227,7 @@ pub fn analyze_with(mesh: &Mesh, table: &EdgeTable) -> TopologyReport {
     let component_count = if face_count == 0 {
         0
     } else {
-        edges.components.labels().1
+        table.face_components().1
     };
     let euler = referenced_vertices as i64 - table.len() as i64 + face_count as i64;
     let closed = face_count > 0 && edges.boundary == 0;
@@ -277,8 +287,6 @@ struct EdgeDefects {
     /// Over corners `3f + c`: corners of one vertex joined across its manifold edges, so each
     /// remaining root is one fan of faces around that vertex.
     fans: UnionFind,
-    /// Over faces, joined through shared edges.
-    components: UnionFind,
 }
 
 fn edge_defects(mesh: &Mesh, table: &EdgeTable) -> EdgeDefects {
@@ -289,7 +297,6 @@ fn edge_defects(mesh: &Mesh, table: &EdgeTable) -> EdgeDefects {
         inconsistent: 0,
         on_nonmanifold_edge: vec![false; mesh.positions.len()],
         fans: UnionFind::new(face_count * 3),
-        components: UnionFind::new(face_count),
     };
     let corner_of = |face: u32, vertex: u32| -> u32 {
         let c = mesh.faces[face as usize]
@@ -301,9 +308,6 @@ fn edge_defects(mesh: &Mesh, table: &EdgeTable) -> EdgeDefects {
     let first_vertex_of_side = |side: u32| mesh.faces[side as usize / 3][side as usize % 3];
     for (edge, &[a, b]) in table.edges.iter().enumerate() {
         let sides = table.sides(edge);
-        for pair in sides.windows(2) {
-            d.components.union(pair[0] / 3, pair[1] / 3);
-        }
         match sides.len() {
             1 => d.boundary += 1,
             2 => {

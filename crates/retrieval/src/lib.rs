@@ -9,13 +9,17 @@
 //!   query regions to object regions, weighted by area);
 //! - [`index`]: building and extending an index (its three artifact sections) and searching it,
 //!   reading region blocks only for the candidates;
-//! - [`metrics`]: the Princeton Shape Benchmark's NN, FT, ST, E and DCG.
+//! - [`metrics`]: the Princeton Shape Benchmark's NN, FT, ST, E and DCG;
+//! - [`evaluation`]: retrieval scores of a labelled collection (whole objects and fragments),
+//!   the fit of the distance weights and its 5-fold cross-validation;
+//! - [`sections`]: the index file's sections as data (the artifact container stores them).
 //!
-//! This crate depends on `morphoseg-core` only; it reads no files (a search asks its caller for
+//! This crate depends on `morphoseg-mesh` only; it reads no files (a search asks its caller for
 //! the region blocks it needs) and prints nothing.
 
 pub mod distance;
 pub mod encode;
+pub mod evaluation;
 pub mod index;
 pub mod metrics;
 pub mod sections;

@@ -19,6 +19,7 @@
 
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::checked_number;
+use morphoseg_mesh::geometry::signed_volume;
 use morphoseg_mesh::mesh::{cross, dot, normalize, sub};
 use morphoseg_mesh::params::StageParams;
 use morphoseg_mesh::spatial::FaceIndex;
@@ -127,18 +128,6 @@ pub fn shape_diameter(mesh: &Mesh, params: &ThicknessParams) -> Result<Thickness
 fn face_normal(mesh: &Mesh, f: usize, outward: f64) -> [f64; 3] {
     let [a, b, c] = mesh.triangle(f);
     normalize(cross(sub(b, a), sub(c, a))).map(|x| x * outward)
-}
-
-/// Six times the signed volume the faces enclose (positive when they face outwards).
-fn signed_volume(mesh: &Mesh) -> f64 {
-    (0..mesh.faces.len())
-        .into_par_iter()
-        .with_min_len(1 << 14)
-        .map(|f| {
-            let [a, b, c] = mesh.triangle(f);
-            dot(a, cross(b, c))
-        })
-        .sum()
 }
 
 /// `max` face indices spread evenly over `0..faces` (all of them when `max` is 0 or enough).

@@ -11,8 +11,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::Global;
-use morphoseg_pipeline::PipelineParams;
+use crate::commands::plural;
 use morphoseg_pipeline::index::{IndexReader, describe_mesh};
+use morphoseg_pipeline::{PipelineParams, Report};
 
 use crate::index_file::{mesh_paths, write_index};
 use crate::progress;
@@ -118,14 +119,16 @@ struct Failure {
     error: String,
 }
 
-#[derive(Serialize)]
+/// What `index build` and `index add` did.
 struct Summary {
+    command: &'static str,
     index: String,
+    parameters: serde_json::Value,
     objects: usize,
     added: usize,
     failed: Vec<Failure>,
     bytes: u64,
-    seconds: f64,
+    started: Instant,
 }
 
 type Described = Result<(Descriptors, [u8; 32])>;
@@ -189,22 +192,39 @@ fn index_output(output: &Path, meshes: &[PathBuf]) -> Result<Staged> {
     Ok(staged)
 }
 
-fn report(summary: &Summary, json: bool) -> Result<()> {
+fn report(summary: &Summary, json: bool, global: Global) -> Result<()> {
     if json {
-        crate::outln!("{}", serde_json::to_string_pretty(summary)?)?;
-    } else {
+        let mut report = Report {
+            command: summary.command,
+            file: summary.index.clone(),
+            parameters: summary.parameters.clone(),
+            warnings: summary
+                .failed
+                .iter()
+                .map(|f| format!("{}: {}", f.path, f.error))
+                .collect(),
+            ..Report::default()
+        };
+        report.count("objects", summary.objects);
+        report.count("added", summary.added);
+        report.count("failed", summary.failed.len());
+        report.count("bytes", summary.bytes);
+        report.detail("failed", &summary.failed);
+        report.finish(summary.started);
+        crate::outln!("{}", report.to_json())?;
+    } else if !global.quiet {
         let failed = if summary.failed.is_empty() {
             String::new()
         } else {
             format!(", {} failed", summary.failed.len())
         };
         crate::outln!(
-            "{}: {} objects ({} added{failed}), {:.1} MB, {:.1} s",
+            "{}: {} ({} added{failed}), {}, {:.1} s",
             summary.index,
-            summary.objects,
+            plural(summary.objects, "object", "objects"),
             summary.added,
-            summary.bytes as f64 / 1e6,
-            summary.seconds
+            human_bytes(summary.bytes),
+            summary.started.elapsed().as_secs_f64()
         )?;
     }
     if summary.failed.is_empty() {
@@ -218,9 +238,18 @@ fn report(summary: &Summary, json: bool) -> Result<()> {
     }
 }
 
+/// `42 kB`, `3.1 MB`.
+fn human_bytes(bytes: u64) -> String {
+    match bytes {
+        b if b < 1_000 => format!("{b} bytes"),
+        b if b < 1_000_000 => format!("{:.0} kB", b as f64 / 1e3),
+        b => format!("{:.1} MB", b as f64 / 1e6),
+    }
+}
+
 fn build(args: &BuildArgs, global: Global) -> Result<()> {
     let started = Instant::now();
-    args.params.check().map_err(anyhow::Error::msg)?;
+    args.params.check()?;
     let paths = mesh_paths(&args.meshes, args.list.as_deref())?;
     let mut staged = index_output(&args.output, &paths)?;
     let described = describe_all(&paths, &args.params, args.work.as_deref(), global);
@@ -242,14 +271,17 @@ fn build(args: &BuildArgs, global: Global) -> Result<()> {
     staged.finish()?;
     report(
         &Summary {
+            command: "index build",
             index: args.output.display().to_string(),
+            parameters: args.params.to_json(),
             objects,
             added: objects,
             failed,
             bytes,
-            seconds: started.elapsed().as_secs_f64(),
+            started,
         },
         args.json,
+        global,
     )
 }
 
@@ -281,14 +313,17 @@ fn add(args: &AddArgs, global: Global) -> Result<()> {
     staged.finish()?;
     report(
         &Summary {
+            command: "index add",
             index: args.index.display().to_string(),
+            parameters: params.to_json(),
             objects,
             added: objects - before,
             failed,
             bytes,
-            seconds: started.elapsed().as_secs_f64(),
+            started,
         },
         args.json,
+        global,
     )
 }
 

@@ -3,7 +3,7 @@
 // Test helpers unwrap: a failure there is a failed test, not a crash on user data.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 mod bad_input;
@@ -17,19 +17,7 @@ fn morphoseg(args: &[&str]) -> Output {
         .unwrap()
 }
 
-fn testdata(relative: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../testdata")
-        .join(relative)
-}
-
-fn shared(relative: &str) -> Option<PathBuf> {
-    let root = std::env::var_os("MORPHOSEG_TESTDATA").map_or_else(
-        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/testdata"),
-        PathBuf::from,
-    );
-    root.is_dir().then(|| root.join(relative))
-}
+use morphoseg_test_support::{repo_testdata as testdata, shared_testdata as shared};
 
 /// Asserts that a run succeeded, showing its stderr otherwise.
 fn succeeded(out: &Output) {

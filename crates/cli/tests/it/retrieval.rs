@@ -61,7 +61,8 @@ fn an_index_finds_each_of_its_meshes_first_and_grows_with_add() {
     let out = morphoseg(&args);
     succeeded(&out);
     let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(summary["objects"], 3);
+    assert_eq!(summary["counts"]["objects"], 3);
+    assert_eq!(summary["command"], "index build");
 
     let add = morphoseg(&["index", "add", s(&index), s(&paths[3]), s(&paths[0])]);
     succeeded(&add);

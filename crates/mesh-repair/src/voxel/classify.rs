@@ -7,6 +7,7 @@
 //! number of its crossings lie before the voxel, *out* when an even number do (none at all
 //! included), and abstains when the ray crosses it an odd number of times (through a hole).
 
+use morphoseg_mesh::mesh::{cross, dot, sub};
 use rayon::prelude::*;
 
 use super::grid::Direction;
@@ -307,22 +308,6 @@ pub fn triangle_overlaps_cell(t: [[f64; 3]; 3], c: [f64; 3]) -> bool {
         }
     }
     true
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 #[cfg(test)]

@@ -33,7 +33,6 @@ use morphoseg_mesh::mesh::{add, scale};
 use morphoseg_mesh::provenance::FaceProvenance;
 use morphoseg_mesh::spatial::FaceIndex;
 use morphoseg_mesh::topology::EdgeTable;
-use morphoseg_mesh::union_find::UnionFind;
 use rayon::prelude::*;
 
 use crate::weld::clean;
@@ -143,9 +142,7 @@ pub const MAX_HOLE_RADIUS: f64 = 0.04;
 fn wide_open_components(mesh: &Mesh, component: &[u32], count: usize) -> Vec<bool> {
     use morphoseg_mesh::mesh::{cross, norm, sub};
     let table = EdgeTable::new(mesh);
-    let diagonal = mesh
-        .bounding_box()
-        .map_or(0.0, |(lo, hi)| norm(sub(hi, lo)));
+    let diagonal = mesh.diagonal();
     let side = |s: u32| {
         let f = mesh.faces[s as usize / 3];
         let k = s as usize % 3;
@@ -264,14 +261,7 @@ fn extract(grid: &Grid, classifier: &Classifier, closing_radius: usize) -> Mesh 
 /// closed (every edge of it has exactly two faces).
 fn components(mesh: &Mesh) -> (Vec<u32>, Vec<bool>) {
     let table = EdgeTable::new(mesh);
-    let mut sets = UnionFind::new(mesh.faces.len());
-    for e in 0..table.len() {
-        let sides = table.sides(e);
-        for pair in sides.windows(2) {
-            sets.union(pair[0] / 3, pair[1] / 3);
-        }
-    }
-    let (labels, count) = sets.labels();
+    let (labels, count) = table.face_components();
     let mut closed = vec![true; count];
     for e in 0..table.len() {
         let sides = table.sides(e);
@@ -290,16 +280,9 @@ fn components(mesh: &Mesh) -> (Vec<u32>, Vec<bool>) {
 /// farther than two cells from every input face are voxel noise. Returns the surface without
 /// them and how many were dropped.
 fn drop_specks(surface: &Mesh, cell: f64, input: &FaceIndex) -> (Mesh, usize) {
-    let table = EdgeTable::new(surface);
-    let mut sets = UnionFind::new(surface.faces.len());
-    for e in 0..table.len() {
-        for pair in table.sides(e).windows(2) {
-            sets.union(pair[0] / 3, pair[1] / 3);
-        }
-    }
-    let (labels, count) = sets.labels();
+    let (labels, count) = EdgeTable::new(surface).face_components();
+    let volume = morphoseg_mesh::geometry::component_volumes(surface, &labels, count);
     let origin = surface.positions.first().copied().unwrap_or([0.0; 3]);
-    let mut volume = vec![0.0; count];
     let mut centre = vec![[0.0; 3]; count];
     let mut faces = vec![0usize; count];
     for (f, &label) in labels.iter().enumerate() {
@@ -307,7 +290,6 @@ fn drop_specks(surface: &Mesh, cell: f64, input: &FaceIndex) -> (Mesh, usize) {
             .triangle(f)
             .map(|p| morphoseg_mesh::mesh::sub(p, origin));
         let l = label as usize;
-        volume[l] += morphoseg_mesh::mesh::dot(a, morphoseg_mesh::mesh::cross(b, c)) / 6.0;
         centre[l] = add(centre[l], scale(add(add(a, b), c), 1.0 / 3.0));
         faces[l] += 1;
     }

@@ -1,0 +1,74 @@
+//! The geometry kernel the stages share, each rule in one place: the key that welds vertices at
+//! bit-identical positions, and signed volumes (whole and per component).
+//!
+//! Vector arithmetic on `[f64; 3]` is in [`crate::mesh`] (`sub`, `cross`, `dot`, …), the
+//! bounding-box diagonal is [`Mesh::diagonal`], face components are
+//! [`crate::topology::EdgeTable::face_components`], small linear solves use nalgebra.
+
+use crate::Mesh;
+use crate::mesh::{cross, dot, sub};
+
+/// The key two vertices share exactly when their positions are bit-identical, with `-0.0` and
+/// `+0.0` alike: what "the same position" means for STL loading and the exact weld.
+#[must_use]
+pub fn weld_key(p: [f64; 3]) -> [u64; 3] {
+    p.map(|c| (c + 0.0).to_bits())
+}
+
+/// The signed volume the faces enclose (positive when they face outwards; a closed surface's
+/// volume), by the divergence theorem about the first vertex, which keeps the sums well
+/// conditioned far from the origin. Summed in face order: the same at any thread count.
+#[must_use]
+pub fn signed_volume(mesh: &Mesh) -> f64 {
+    let origin = mesh.positions.first().copied().unwrap_or([0.0; 3]);
+    (0..mesh.faces.len())
+        .map(|f| tetrahedron_volume(mesh, f, origin))
+        .sum()
+}
+
+/// The signed volume of each component: `labels` gives each face's component (of `count`).
+#[must_use]
+pub fn component_volumes(mesh: &Mesh, labels: &[u32], count: usize) -> Vec<f64> {
+    let origin = mesh.positions.first().copied().unwrap_or([0.0; 3]);
+    let mut volumes = vec![0.0; count];
+    for (f, &label) in labels.iter().enumerate() {
+        volumes[label as usize] += tetrahedron_volume(mesh, f, origin);
+    }
+    volumes
+}
+
+/// The signed volume of the tetrahedron of face `f` and `origin`.
+fn tetrahedron_volume(mesh: &Mesh, f: usize, origin: [f64; 3]) -> f64 {
+    let [a, b, c] = mesh.triangle(f).map(|p| sub(p, origin));
+    dot(a, cross(b, c)) / 6.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn volumes_of_a_unit_cube_corner_tetrahedron() {
+        let tet = Mesh {
+            positions: vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, 0.0, 1.0],
+            ],
+            faces: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+        };
+        assert!((signed_volume(&tet) - 1.0 / 6.0).abs() < 1e-15);
+        let inward = Mesh {
+            faces: tet.faces.iter().map(|&[a, b, c]| [a, c, b]).collect(),
+            ..tet.clone()
+        };
+        assert!((signed_volume(&inward) + 1.0 / 6.0).abs() < 1e-15);
+        assert_eq!(component_volumes(&tet, &[0, 0, 1, 1], 2).len(), 2);
+        assert_eq!(weld_key([-0.0, 1.0, 2.0]), weld_key([0.0, 1.0, 2.0]));
+        assert_ne!(
+            weld_key([1.0, 1.0, 2.0]),
+            weld_key([1.0 + f64::EPSILON, 1.0, 2.0])
+        );
+    }
+}

@@ -1,0 +1,501 @@
+//! Retrieval scores on a labelled collection: every model queries the others (whole objects,
+//! leave-one-out), fragments query the models they were cut from, per descriptor and combined,
+//! and the distance weights fitted by coordinate search with 5-fold cross-validation.
+//!
+//! The caller describes the models and fragments (the pipeline) and prints the scores; this
+//! module only compares descriptors: no files, no printing.
+
+use morphoseg_mesh::descriptors::Descriptors;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::distance::{Geometry, QueryRegions, RegionSetDistance, region_set};
+use crate::encode::{Block, quantise};
+use crate::index::{SearchError, SearchParams, combine, query_block, resolve_mode};
+use crate::metrics::{Scores, evaluate_subset};
+use crate::{Mode, Query, Weights};
+
+/// Everything the scores need about one query or model, quantised as the index stores it.
+struct Encoded {
+    descriptors: Descriptors,
+    row: Vec<u8>,
+    block: Block,
+}
+
+impl Encoded {
+    fn new(descriptors: Descriptors) -> Result<Self, SearchError> {
+        let block = query_block(&descriptors, None)?;
+        Ok(Self {
+            row: quantise(&descriptors.object),
+            block,
+            descriptors,
+        })
+    }
+}
+
+/// Distances of queries to models, by part and by region set, for one choice of region
+/// weights.
+struct Distances {
+    /// Per query and model (row-major), the six part distances of the object descriptors.
+    parts: Vec<[f32; 6]>,
+    /// Per query and model, the region-set distances.
+    sets: Vec<RegionSetDistance>,
+    /// Each query's mode (auto resolved).
+    modes: Vec<Mode>,
+    models: usize,
+}
+
+impl Distances {
+    fn new(
+        queries: &[Encoded],
+        models: &[Encoded],
+        object: &Geometry,
+        region: &Geometry,
+        weights: &Weights,
+    ) -> Self {
+        let n = models.len();
+        let prepared: Vec<_> = queries.iter().map(|q| object.prepare(&q.row)).collect();
+        let parts = (0..queries.len() * n)
+            .into_par_iter()
+            .map(|i| object.parts(&prepared[i / n], &models[i % n].row))
+            .collect();
+        let mut distances = Self {
+            parts,
+            sets: Vec::new(),
+            modes: queries
+                .iter()
+                .map(|q| {
+                    let query = Query {
+                        descriptors: &q.descriptors,
+                        regions: None,
+                        mode: Mode::Auto,
+                    };
+                    resolve_mode(&query, &SearchParams::default())
+                })
+                .collect(),
+            models: n,
+        };
+        distances.update_sets(queries, models, region, weights);
+        distances
+    }
+
+    fn update_sets(
+        &mut self,
+        queries: &[Encoded],
+        models: &[Encoded],
+        region: &Geometry,
+        weights: &Weights,
+    ) {
+        let n = models.len();
+        let regions: Vec<QueryRegions> = queries
+            .iter()
+            .map(|q| QueryRegions::new(region, &q.block, None))
+            .collect();
+        self.sets = (0..queries.len() * n)
+            .into_par_iter()
+            .map(|i| region_set(region, weights, &regions[i / n], &models[i % n].block))
+            .collect();
+    }
+
+    /// The query-by-model matrix for `weights`, each query in `mode` (`None`: its own).
+    fn matrix(&self, weights: &Weights, mode: Option<Mode>) -> Vec<f32> {
+        self.parts
+            .iter()
+            .zip(&self.sets)
+            .enumerate()
+            .map(|(i, (parts, set))| {
+                let mode = mode.unwrap_or(self.modes[i / self.models]);
+                combine(mode, weights, parts, *set)
+            })
+            .collect()
+    }
+}
+
+/// Scores of one configuration.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct Row {
+    /// Whole objects, leave-one-out (micro averages).
+    pub whole: Scores,
+    /// Share of fragments whose source ranks first (`None` without fragments).
+    pub source_first: Option<f64>,
+    /// Share of fragments whose first result other than the source has its class.
+    pub class_first: Option<f64>,
+}
+
+impl Row {
+    /// What the fit maximises: the mean of DCG, NN and (with fragments) both fragment shares.
+    #[must_use]
+    pub fn objective(&self) -> f64 {
+        let fragments = self.source_first.unwrap_or(0.0) + self.class_first.unwrap_or(0.0);
+        (self.whole.dcg + self.whole.nn + fragments)
+            / if self.source_first.is_some() {
+                4.0
+            } else {
+                2.0
+            }
+    }
+}
+
+/// Fragment scores: for each fragment query in `queries` (its source model's index), the
+/// share whose source ranks first among `database`, and the share whose first result other
+/// than the source has the source's class.
+fn fragment_scores(
+    matrix: &[f32],
+    n: usize,
+    sources: &[usize],
+    classes: &[u32],
+    queries: &[usize],
+    database: &[usize],
+) -> (f64, f64) {
+    let (mut source_first, mut class_first, mut count) = (0usize, 0usize, 0usize);
+    for (f, &source) in sources.iter().enumerate() {
+        if !queries.contains(&source) {
+            continue;
+        }
+        let row = &matrix[f * n..(f + 1) * n];
+        let best = |exclude: Option<usize>| {
+            database
+                .iter()
+                .copied()
+                .filter(|&m| Some(m) != exclude)
+                .min_by(|&a, &b| row[a].total_cmp(&row[b]).then(a.cmp(&b)))
+        };
+        count += 1;
+        source_first += usize::from(best(None) == Some(source));
+        class_first +=
+            usize::from(best(Some(source)).is_some_and(|m| classes[m] == classes[source]));
+    }
+    let share = |k: usize| k as f64 / count.max(1) as f64;
+    (share(source_first), share(class_first))
+}
+
+/// A labelled collection's descriptors and their distances, ready to score.
+pub struct Collection {
+    classes: Vec<u32>,
+    whole: Distances,
+    fragments: Option<(Distances, Vec<usize>)>,
+    encoded_models: Vec<Encoded>,
+    encoded_fragments: Vec<Encoded>,
+    region: Geometry,
+}
+
+impl Collection {
+    /// Encodes every model (`classes[i]` is model `i`'s class) and fragment (with the index of
+    /// the model it was cut from) as the index stores them, and computes the distances for the
+    /// default weights. `described` must not be empty.
+    pub fn new(
+        classes: Vec<u32>,
+        described: Vec<Descriptors>,
+        fragments: Vec<(usize, Descriptors)>,
+    ) -> Result<Self, SearchError> {
+        let (object_layout, region_layout) =
+            (described[0].object_layout, described[0].region_layout);
+        let object = Geometry::new(&object_layout);
+        let region = Geometry::new(&region_layout);
+        let encoded_models: Vec<Encoded> = described
+            .into_iter()
+            .map(Encoded::new)
+            .collect::<Result<_, _>>()?;
+        let sources: Vec<usize> = fragments.iter().map(|(i, _)| *i).collect();
+        let encoded_fragments: Vec<Encoded> = fragments
+            .into_iter()
+            .map(|(_, d)| Encoded::new(d))
+            .collect::<Result<_, _>>()?;
+        let defaults = Weights::default();
+        let whole = Distances::new(
+            &encoded_models,
+            &encoded_models,
+            &object,
+            &region,
+            &defaults,
+        );
+        let fragments = (!encoded_fragments.is_empty()).then(|| {
+            let d = Distances::new(
+                &encoded_fragments,
+                &encoded_models,
+                &object,
+                &region,
+                &defaults,
+            );
+            (d, sources)
+        });
+        Ok(Self {
+            classes,
+            whole,
+            fragments,
+            encoded_models,
+            encoded_fragments,
+            region,
+        })
+    }
+
+    /// Models in the collection.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.classes.len()
+    }
+
+    /// True without models.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.classes.is_empty()
+    }
+
+    /// Fragments in the collection.
+    #[must_use]
+    pub fn fragments(&self) -> usize {
+        self.encoded_fragments.len()
+    }
+
+    /// Per-class scores of whole objects with the default weights (all models query all).
+    #[must_use]
+    pub fn per_class(&self) -> Vec<(u32, Scores)> {
+        let all: Vec<usize> = (0..self.len()).collect();
+        let combined = self.whole.matrix(&Weights::default(), None);
+        evaluate_subset(&combined, &self.classes, &all, &all).per_class
+    }
+
+    /// The scores of `weights` for the queries `queries` against the models `database`
+    /// (fragments compared in `fragment_mode`, or each in its own).
+    #[must_use]
+    pub fn score(
+        &self,
+        weights: &Weights,
+        fragment_mode: Option<Mode>,
+        queries: &[usize],
+        database: &[usize],
+    ) -> Row {
+        let n = self.classes.len();
+        let whole = self.whole.matrix(weights, None);
+        let eval = evaluate_subset(&whole, &self.classes, queries, database);
+        let (source_first, class_first) = match &self.fragments {
+            Some((distances, sources)) => {
+                let matrix = distances.matrix(weights, fragment_mode);
+                let (s, c) = fragment_scores(&matrix, n, sources, &self.classes, queries, database);
+                (Some(s), Some(c))
+            }
+            None => (None, None),
+        };
+        Row {
+            whole: eval.micro,
+            source_first,
+            class_first,
+        }
+    }
+
+    fn set_region_weights(&mut self, weights: &Weights) {
+        self.whole.update_sets(
+            &self.encoded_models,
+            &self.encoded_models,
+            &self.region,
+            weights,
+        );
+        if let Some((distances, _)) = &mut self.fragments {
+            distances.update_sets(
+                &self.encoded_fragments,
+                &self.encoded_models,
+                &self.region,
+                weights,
+            );
+        }
+    }
+
+    /// Coordinate search for the weights with the best objective on `queries` against
+    /// `database`, from [`starting_weights`] (never from the defaults, which were fitted on
+    /// all the data): each weight in turn tries a few values, twice over.
+    pub fn fit(&mut self, queries: &[usize], database: &[usize]) -> Weights {
+        const VALUES: [f32; 7] = [0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0];
+        const UNMATCHED: [f32; 4] = [1.0, 2.0, 4.0, 8.0];
+        let mut best = starting_weights();
+        self.set_region_weights(&best);
+        let mut best_score = self.score(&best, None, queries, database).objective();
+        for _round in 0..2 {
+            for knob in 0..KNOBS {
+                let values: &[f32] = if knob == KNOBS - 1 {
+                    &UNMATCHED
+                } else {
+                    &VALUES
+                };
+                let regional = regional(knob);
+                for &value in values {
+                    let mut trial = best.clone();
+                    *knob_of(&mut trial, knob) = value;
+                    if trial == best {
+                        continue;
+                    }
+                    if regional {
+                        self.set_region_weights(&trial);
+                    }
+                    let score = self.score(&trial, None, queries, database).objective();
+                    if score > best_score + 1e-9 {
+                        (best, best_score) = (trial, score);
+                    }
+                }
+                if regional {
+                    self.set_region_weights(&best);
+                }
+            }
+        }
+        best
+    }
+}
+
+/// Where a fit starts: every part weighed alike, no partial-query parts, the region set
+/// and the area term at weight 1, no layout term.
+fn starting_weights() -> Weights {
+    Weights {
+        object: [1.0; 6],
+        partial: [0.0; 6],
+        region: [1.0; 6],
+        region_set: 1.0,
+        area: 1.0,
+        layout: 0.0,
+        unmatched: 4.0,
+    }
+}
+
+/// Weights the fit can change.
+const KNOBS: usize = 22;
+
+/// The `knob`-th weight: object parts 0–5, partial-query parts 6–11, region parts 12–17,
+/// region-set weight 18, area 19, layout 20, unmatched 21.
+fn knob_of(weights: &mut Weights, knob: usize) -> &mut f32 {
+    match knob {
+        0..6 => &mut weights.object[knob],
+        6..12 => &mut weights.partial[knob - 6],
+        12..18 => &mut weights.region[knob - 12],
+        18 => &mut weights.region_set,
+        19 => &mut weights.area,
+        20 => &mut weights.layout,
+        _ => &mut weights.unmatched,
+    }
+}
+
+/// Whether changing the knob changes the region-set distances.
+fn regional(knob: usize) -> bool {
+    (12..18).contains(&knob) || knob >= 19
+}
+
+/// What [`cross_validate`] measured.
+#[derive(Serialize)]
+pub struct CrossValidation {
+    /// Per fold, the weights fitted on the other four and the fold's scores with them.
+    pub folds: Vec<(Vec<f32>, Row)>,
+    /// The five folds' held-out scores, weighted by their query counts.
+    pub held_out: Row,
+    /// The fit on every model, scored in sample.
+    pub in_sample: Row,
+    /// That fit's weights ([`weights_vector`]).
+    pub in_sample_weights: Vec<f32>,
+}
+
+/// The weights the fit can change, in [`knob_of`]'s order: object parts 0–5, partial-query
+/// parts 6–11, region parts 12–17, region-set weight 18, area 19, layout 20, unmatched 21.
+#[must_use]
+pub fn weights_vector(weights: &Weights) -> Vec<f32> {
+    let mut w = weights.clone();
+    (0..KNOBS).map(|k| *knob_of(&mut w, k)).collect()
+}
+
+/// One row per descriptor alone (fragments queried with it as a global descriptor), the
+/// global ones together, the regions alone, and the default combination.
+#[must_use]
+pub fn descriptor_rows(collection: &Collection) -> Vec<(String, Row)> {
+    let all: Vec<usize> = (0..collection.len()).collect();
+    let all = all.as_slice();
+    let defaults = Weights::default();
+    let only = |parts: &[usize]| Weights {
+        object: std::array::from_fn(|p| if parts.contains(&p) { 1.0 } else { 0.0 }),
+        region_set: 0.0,
+        ..defaults.clone()
+    };
+    let configurations: Vec<(&str, Weights, Option<Mode>)> = vec![
+        ("cords", only(&[0, 1, 2]), Some(Mode::Object)),
+        ("egi", only(&[3]), Some(Mode::Object)),
+        ("shape index", only(&[4]), Some(Mode::Object)),
+        ("d2", only(&[5]), Some(Mode::Object)),
+        (
+            "global (all four)",
+            Weights {
+                region_set: 0.0,
+                ..defaults.clone()
+            },
+            Some(Mode::Object),
+        ),
+        (
+            "regions",
+            Weights {
+                object: [0.0; 6],
+                partial: [0.0; 6],
+                ..defaults.clone()
+            },
+            None,
+        ),
+        ("combined (default)", defaults.clone(), None),
+    ];
+    configurations
+        .iter()
+        .map(|(name, weights, mode)| {
+            (
+                (*name).to_owned(),
+                collection.score(weights, *mode, all, all),
+            )
+        })
+        .collect()
+}
+
+/// Five folds (the k-th model of every class in fold k): weights fitted on four, scored on
+/// the fifth's queries against all models; then the fit on everything, scored in sample.
+/// `classes` is the number of classes.
+pub fn cross_validate(collection: &mut Collection, classes: usize) -> CrossValidation {
+    const FOLDS: usize = 5;
+    let n = collection.classes.len();
+    let all: Vec<usize> = (0..n).collect();
+    let mut rank_in_class = vec![0usize; n];
+    let mut seen = vec![0usize; classes];
+    for (i, &class) in collection.classes.iter().enumerate() {
+        rank_in_class[i] = seen[class as usize];
+        seen[class as usize] += 1;
+    }
+    let mut held_out_rows = Vec::new();
+    let mut folds = Vec::new();
+    for fold in 0..FOLDS {
+        let (test, train): (Vec<usize>, Vec<usize>) =
+            all.iter().partition(|&&i| rank_in_class[i] % FOLDS == fold);
+        let weights = collection.fit(&train, &train);
+        collection.set_region_weights(&weights);
+        let row = collection.score(&weights, None, &test, &all);
+        held_out_rows.push((test.len(), row));
+        folds.push((weights_vector(&weights), row));
+    }
+    let total: usize = held_out_rows.iter().map(|(k, _)| k).sum();
+    let mean = |f: &dyn Fn(&Row) -> f64| {
+        held_out_rows
+            .iter()
+            .map(|(k, r)| *k as f64 * f(r))
+            .sum::<f64>()
+            / total.max(1) as f64
+    };
+    let with_fragments = collection.fragments.is_some();
+    let held_out = Row {
+        whole: Scores {
+            nn: mean(&|r| r.whole.nn),
+            ft: mean(&|r| r.whole.ft),
+            st: mean(&|r| r.whole.st),
+            e: mean(&|r| r.whole.e),
+            dcg: mean(&|r| r.whole.dcg),
+        },
+        source_first: with_fragments.then(|| mean(&|r| r.source_first.unwrap_or(0.0))),
+        class_first: with_fragments.then(|| mean(&|r| r.class_first.unwrap_or(0.0))),
+    };
+    let weights = collection.fit(&all, &all);
+    collection.set_region_weights(&weights);
+    let in_sample = collection.score(&weights, None, &all, &all);
+    collection.set_region_weights(&Weights::default());
+    CrossValidation {
+        folds,
+        held_out,
+        in_sample,
+        in_sample_weights: weights_vector(&weights),
+    }
+}
