@@ -275,7 +275,7 @@ fn check_source(file: &Path, crate_name: &str, problems: &mut Vec<String>) {
             file.display()
         ));
     }
-    let (forbidden, why) = if ["xtask", "cli", "test-support"].contains(&crate_name) {
+    let (forbidden, why) = if ["xtask", "cli", "test-support", "build-id"].contains(&crate_name) {
         return;
     } else if DOES_IO.contains(&crate_name) {
         (PRINTING, "libraries print nothing: return the message")

@@ -436,7 +436,10 @@ impl<'a> Run<'a> {
         let key = if let Some(key) = self.source.given(S::ID) {
             key
         } else if !S::ID.is_on(self.params) {
-            CacheKey::derive(&[], &format!("morphoseg {} off", S::ID.name()))
+            match S::ID.passes_on() {
+                Some(parent) => crate::table::key_of(self, parent)?,
+                None => CacheKey::derive(&[], &format!("morphoseg {} off", S::ID.name())),
+            }
         } else {
             let text = format!(
                 "morphoseg {} [{}] {}",
@@ -464,6 +467,21 @@ impl<'a> Run<'a> {
                 .map_err(|_| Error::input(format!("stage {} stored another type", S::ID.name())));
         }
         let started = Instant::now();
+        if !S::ID.is_on(self.params)
+            && let Some(parent) = S::ID.passes_on()
+        {
+            let value = crate::table::output_of(self, parent)?
+                .downcast::<S::Output>()
+                .map_err(|_| {
+                    Error::input(format!(
+                        "stage {} passes on {}, of another type",
+                        S::ID.name(),
+                        parent.name()
+                    ))
+                })?;
+            self.outputs[i] = Some(Arc::clone(&value) as Arc<dyn Any + Send + Sync>);
+            return Ok(value);
+        }
         let (value, status) = if !S::ID.is_on(self.params) {
             (S::Output::default(), Status::Unused)
         } else if self.source.given(S::ID).is_some() {

@@ -12,7 +12,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::run::Run;
-use crate::table::stage;
+use crate::table::{Segmentation, stage};
 
 /// A segmentation with the meshes it refers to.
 pub struct Segmented {
@@ -38,7 +38,7 @@ impl Segmented {
     }
 
     fn try_of(run: &mut Run<'_>) -> Result<Self> {
-        let segmentation = run.output::<stage::Cut>()?;
+        let segmentation = run.output::<Segmentation>()?;
         let input = run.output::<stage::Load>()?;
         let repair = run.output::<stage::Repair>()?;
         let faces = repair.working(&input).mesh.faces.len();

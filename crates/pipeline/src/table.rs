@@ -14,7 +14,8 @@ use std::path::Path;
 use std::sync::Arc;
 
 use morphoseg_artifact::{
-    Artifact, ArtifactKind, CurvatureArtifact, MeshArtifact, RepairArtifact, SegmentationArtifact,
+    Artifact, ArtifactKind, CacheKey, CurvatureArtifact, MeshArtifact, RepairArtifact,
+    SegmentationArtifact,
 };
 use morphoseg_comptree::{
     CutParams, HierarchyParams, MergeThickness, Ranking, Regions, region_count_warning,
@@ -34,7 +35,7 @@ use morphoseg_watershed::{Algorithm, watershed_cut};
 
 use crate::error::{Error, Result};
 use crate::params::field_names;
-use crate::run::{Parents, Source, Stage};
+use crate::run::{Parents, Run, Source, Stage};
 
 macro_rules! stage_table {
     ($(
@@ -201,6 +202,23 @@ macro_rules! stage_table {
             }
         }
 
+        /// The cache key of stage `id`'s output in `run` (computed from keys alone).
+        pub fn key_of(run: &mut Run<'_>, id: StageId) -> Result<CacheKey> {
+            match id {
+                $(StageId::$id => run.key::<stage::$id>()),*
+            }
+        }
+
+        /// Stage `id`'s output in `run`, untyped.
+        pub(crate) fn output_of(
+            run: &mut Run<'_>,
+            id: StageId,
+        ) -> Result<Arc<dyn std::any::Any + Send + Sync>> {
+            match id {
+                $(StageId::$id => Ok(run.output::<stage::$id>()?)),*
+            }
+        }
+
         /// Adds stage `id`'s options to `command`.
         #[cfg(feature = "clap")]
         pub(crate) fn augment_stage(id: StageId, command: clap::Command) -> clap::Command {
@@ -246,15 +264,24 @@ stage_table! {
         [morphoseg_descriptors::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
 }
 
-/// A row that only feeds an optional term of a later stage: off (never read or computed; its
-/// output the artifact type's empty value, its key a constant, its status `unused`) unless the
-/// term is on. `switch` is the key of the option that turns it on; a command whose input cannot
-/// provide the row (a plain graph has no thickness) does not accept that option.
+/// The row whose output is the segmentation every consumer reads (the per-face outputs, the
+/// report, the descriptors): an alternative segmentation method is one more row, and this
+/// alias names the one in use.
+pub type Segmentation = stage::Cut;
+
+/// A row that is off unless an option turns it on: never read or computed, its status
+/// `unused`. Its output is then the artifact type's empty value and its key a constant (a row
+/// that only feeds an optional term of a later stage), or, when it `passes_on` a parent, that
+/// parent's output and key (a row that refines its parent's output, off by default). `switch`
+/// is the key of the option that turns it on; a command whose input cannot provide the row (a
+/// plain graph has no thickness) does not accept that option.
 pub struct OptionalRow {
     /// The row.
     pub id: StageId,
     /// The option that turns it on.
     pub switch: &'static str,
+    /// The parent whose output and key it passes on while off (`None`: empty, constant).
+    pub passes_on: Option<StageId>,
     /// Whether it is on.
     pub on: fn(&PipelineParams) -> bool,
     /// Turns it off (for inputs that cannot provide it).
@@ -265,6 +292,7 @@ pub struct OptionalRow {
 pub const OPTIONAL_ROWS: &[OptionalRow] = &[OptionalRow {
     id: StageId::Thickness,
     switch: HierarchyParams::CONTRAST_KEY,
+    passes_on: None,
     on: |params| params.hierarchy.contrast_weight().is_some(),
     off: |params| params.hierarchy.merge_thickness = MergeThickness::OFF,
 }];
@@ -277,6 +305,15 @@ impl StageId {
             .iter()
             .find(|row| row.id == self)
             .is_none_or(|row| (row.on)(params))
+    }
+
+    /// The parent whose output this stage passes on while it is off, if it does.
+    #[must_use]
+    pub fn passes_on(self) -> Option<Self> {
+        OPTIONAL_ROWS
+            .iter()
+            .find(|row| row.id == self)
+            .and_then(|row| row.passes_on)
     }
 
     /// The stage with the given section code.

@@ -9,6 +9,7 @@ use morphoseg_curvature::{CurvatureParams, Method};
 use morphoseg_graph::GraphParams;
 use morphoseg_graph::maps::CurvatureMap;
 use morphoseg_mesh_repair::{RepairMode, RepairParams};
+use morphoseg_pipeline::table::key_of;
 use morphoseg_pipeline::{PipelineParams, Reason, Run, StageId, Status, stage};
 use morphoseg_thickness::ThicknessParams;
 
@@ -16,17 +17,10 @@ use morphoseg_thickness::ThicknessParams;
 fn all_keys(path: &Path, params: &PipelineParams) -> Vec<CacheKey> {
     let warn = |_: &str| {};
     let mut run = Run::open(path, params, None, &warn).unwrap();
-    let keys = vec![
-        run.key::<stage::Load>().unwrap(),
-        run.key::<stage::Repair>().unwrap(),
-        run.key::<stage::Curvature>().unwrap(),
-        run.key::<stage::Graph>().unwrap(),
-        run.key::<stage::Thickness>().unwrap(),
-        run.key::<stage::Hierarchy>().unwrap(),
-        run.key::<stage::Cut>().unwrap(),
-        run.key::<stage::Describe>().unwrap(),
-    ];
-    assert_eq!(keys.len(), StageId::ALL.len(), "a stage is missing here");
+    let keys: Vec<CacheKey> = StageId::ALL
+        .iter()
+        .map(|&id| key_of(&mut run, id).unwrap())
+        .collect();
     assert!(run.records.iter().all(|r| r.status == Status::Unused));
     keys
 }
