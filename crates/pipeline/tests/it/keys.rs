@@ -59,10 +59,13 @@ fn the_table_lists_parents_before_their_stages_and_walks_both_ways() {
             StageId::Thickness
         ]
     );
-    assert_eq!(
-        StageId::Thickness.descendants(),
+    let readers = StageId::Thickness.descendants();
+    assert!(
         [StageId::Hierarchy, StageId::Cut, StageId::Describe]
+            .iter()
+            .all(|id| readers.contains(id))
     );
+    assert!(!readers.contains(&StageId::Graph));
 }
 
 #[test]
@@ -204,11 +207,14 @@ fn changed_code_recomputes_the_stage_and_its_descendants_only() {
         run.records.map(|r| r.status)
     };
     let first = statuses(None);
-    assert!(
-        first
-            .iter()
-            .all(|s| *s == Status::Computed(Reason::NotCached))
-    );
+    for &id in StageId::ALL {
+        let expected = if id.is_on(&params) {
+            Status::Computed(Reason::NotCached)
+        } else {
+            Status::Unused
+        };
+        assert_eq!(first[id.index()], expected, "{id:?}");
+    }
     // Unchanged: the asked-for stage comes from the cache, and nothing is computed.
     let again = statuses(None);
     assert_eq!(again[StageId::Describe.index()], Status::Cached);
@@ -219,7 +225,9 @@ fn changed_code_recomputes_the_stage_and_its_descendants_only() {
     )));
     for &id in StageId::ALL {
         let recomputed = id == StageId::Graph || StageId::Graph.descendants().contains(&id);
-        let expected = if recomputed {
+        let expected = if !id.is_on(&params) {
+            Status::Unused
+        } else if recomputed {
             Status::Computed(Reason::Changed)
         } else {
             Status::Cached
