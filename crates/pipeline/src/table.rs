@@ -30,6 +30,7 @@ use morphoseg_mesh::params::StageParams;
 use morphoseg_mesh::thickness::Thickness;
 use morphoseg_mesh::tree::Hierarchy;
 use morphoseg_mesh_repair::RepairParams;
+use morphoseg_regions::MergeParams;
 use morphoseg_thickness::ThicknessParams;
 use morphoseg_watershed::{Algorithm, watershed_cut};
 
@@ -260,14 +261,16 @@ stage_table! {
         [morphoseg_comptree::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
     Cut:       "watershed", "seg",    code 7, [Hierarchy],             cut: CutParams => SegmentationArtifact, cut,
         [morphoseg_comptree::IMPLEMENTATION, morphoseg_watershed::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
-    Describe:  "describe",  "desc",   code 8, [Load, Repair, Curvature, Cut], describe: DescribeParams => Descriptors, describe,
+    Merge:     "merge",     "merged", code 9, [Graph, Cut],            merge: MergeParams => SegmentationArtifact, merge,
+        [morphoseg_regions::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
+    Describe:  "describe",  "desc",   code 8, [Load, Repair, Curvature, Merge], describe: DescribeParams => Descriptors, describe,
         [morphoseg_descriptors::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
 }
 
 /// The row whose output is the segmentation every consumer reads (the per-face outputs, the
 /// report, the descriptors): an alternative segmentation method is one more row, and this
 /// alias names the one in use.
-pub type Segmentation = stage::Cut;
+pub type Segmentation = stage::Merge;
 
 /// A row that is off unless an option turns it on: never read or computed, its status
 /// `unused`. Its output is then the artifact type's empty value and its key a constant (a row
@@ -289,13 +292,22 @@ pub struct OptionalRow {
 }
 
 /// The optional rows.
-pub const OPTIONAL_ROWS: &[OptionalRow] = &[OptionalRow {
-    id: StageId::Thickness,
-    switch: HierarchyParams::CONTRAST_KEY,
-    passes_on: None,
-    on: |params| params.hierarchy.contrast_weight().is_some(),
-    off: |params| params.hierarchy.merge_thickness = MergeThickness::OFF,
-}];
+pub const OPTIONAL_ROWS: &[OptionalRow] = &[
+    OptionalRow {
+        id: StageId::Thickness,
+        switch: HierarchyParams::CONTRAST_KEY,
+        passes_on: None,
+        on: |params| params.hierarchy.contrast_weight().is_some(),
+        off: |params| params.hierarchy.merge_thickness = MergeThickness::OFF,
+    },
+    OptionalRow {
+        id: StageId::Merge,
+        switch: MergeParams::SWITCH,
+        passes_on: Some(StageId::Cut),
+        on: |params| params.merge.is_on(),
+        off: |params| params.merge = MergeParams::default(),
+    },
+];
 
 impl StageId {
     /// Whether the stage is needed with `params` (see [`OptionalRow`]).
@@ -486,6 +498,20 @@ fn cut(
     Ok(SegmentationArtifact {
         segmentation: cut.segmentation,
         minima_before_filtering: minima,
+    })
+}
+
+/// Regions too small to be parts folded into their neighbours.
+fn merge(
+    source: &Source<'_>,
+    (graph, cut): &(Arc<DualGraph>, Arc<SegmentationArtifact>),
+    params: &MergeParams,
+) -> Result<SegmentationArtifact> {
+    let segmentation = morphoseg_regions::merge_small_regions(graph, &cut.segmentation, params)
+        .map_err(|e| Error::stage(source.path, "merge", e))?;
+    Ok(SegmentationArtifact {
+        segmentation,
+        minima_before_filtering: cut.minima_before_filtering,
     })
 }
 
