@@ -13,5 +13,5 @@ for f in models/igea.ply models/nefertiti.obj broken/StanfordBunny.ply models/ar
 done
 "$python" tools/bench_load.py target/release/morphoseg bench-out "${extra[@]}"
 if [ "${1:-}" != "--no-cargo-bench" ]; then
-  cargo bench -p morphoseg-core --bench io
+  cargo bench -p morphoseg-io --bench io
 fi

@@ -142,8 +142,9 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         }
     }
     if let Some(path) = &args.report {
+        let write_ms = ms(written.elapsed());
         let mut report = segmentation_report("segment", &run, &result, graph.as_deref());
-        report.time("write", ms(written.elapsed()));
+        report.time("write", write_ms);
         report.finish(started);
         staged.line(path, &report.to_json())?;
     }
