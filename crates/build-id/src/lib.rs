@@ -29,8 +29,9 @@ impl Fnv {
     }
 }
 
-/// Every file below `dir`, sorted by path.
-fn files_below(dir: &Path) -> Vec<PathBuf> {
+/// Every file below `dir`, sorted by path (xtask's tidy walks the sources with it too).
+#[must_use]
+pub fn files_below(dir: &Path) -> Vec<PathBuf> {
     let mut files = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(dir) = stack.pop() {

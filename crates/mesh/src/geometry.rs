@@ -42,33 +42,3 @@ fn tetrahedron_volume(mesh: &Mesh, f: usize, origin: [f64; 3]) -> f64 {
     let [a, b, c] = mesh.triangle(f).map(|p| sub(p, origin));
     dot(a, cross(b, c)) / 6.0
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn volumes_of_a_unit_cube_corner_tetrahedron() {
-        let tet = Mesh {
-            positions: vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0],
-                [0.0, 0.0, 1.0],
-            ],
-            faces: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
-        };
-        assert!((signed_volume(&tet) - 1.0 / 6.0).abs() < 1e-15);
-        let inward = Mesh {
-            faces: tet.faces.iter().map(|&[a, b, c]| [a, c, b]).collect(),
-            ..tet.clone()
-        };
-        assert!((signed_volume(&inward) + 1.0 / 6.0).abs() < 1e-15);
-        assert_eq!(component_volumes(&tet, &[0, 0, 1, 1], 2).len(), 2);
-        assert_eq!(weld_key([-0.0, 1.0, 2.0]), weld_key([0.0, 1.0, 2.0]));
-        assert_ne!(
-            weld_key([1.0, 1.0, 2.0]),
-            weld_key([1.0 + f64::EPSILON, 1.0, 2.0])
-        );
-    }
-}

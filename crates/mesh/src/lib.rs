@@ -27,12 +27,5 @@ pub mod union_find;
 
 pub use mesh::{InvariantError, Mesh, check_len};
 
-/// This crate's identity in cache keys: its version and a digest of its sources, fixed at
-/// build time (`build.rs`), so a changed stage is recomputed without anyone bumping a number.
-pub const IMPLEMENTATION: &str = concat!(
-    env!("CARGO_PKG_NAME"),
-    " ",
-    env!("CARGO_PKG_VERSION"),
-    "+",
-    env!("MORPHOSEG_SOURCE_DIGEST")
-);
+/// This crate's identity in cache keys (see [`implementation!`]).
+pub const IMPLEMENTATION: &str = crate::implementation!();

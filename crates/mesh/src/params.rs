@@ -146,3 +146,20 @@ checked_number! {
     DiagonalFraction(f64, wide f64) = 0.0;
     |v| v.is_finite() && (0.0..=1.0).contains(&v), "a fraction of the bounding-box diagonal from 0 to 1"
 }
+
+/// A crate's identity in cache keys, as a `&'static str`: its name, version and the digest of
+/// its sources that its `build.rs` set with `morphoseg_build_id::emit_source_digest()`. Fixed at
+/// build time, so a changed stage is recomputed without anyone bumping a number. Expands in the
+/// calling crate (its `env!`s are the caller's).
+#[macro_export]
+macro_rules! implementation {
+    () => {
+        concat!(
+            env!("CARGO_PKG_NAME"),
+            " ",
+            env!("CARGO_PKG_VERSION"),
+            "+",
+            env!("MORPHOSEG_SOURCE_DIGEST")
+        )
+    };
+}

@@ -32,11 +32,5 @@ pub use segmented::{RegionStats, Segmented};
 pub use table::{OPTIONAL_ROWS, OptionalRow, PipelineParams, StageId, repair_mesh, stage};
 
 /// The pipeline's own part of every stage's cache key (its compute functions are glue, but
-/// they shape the outputs): its version and a digest of its sources, fixed at build time.
-pub const IMPLEMENTATION: &str = concat!(
-    env!("CARGO_PKG_NAME"),
-    " ",
-    env!("CARGO_PKG_VERSION"),
-    "+",
-    env!("MORPHOSEG_SOURCE_DIGEST")
-);
+/// they shape the outputs; see [`morphoseg_mesh::implementation!`]).
+pub const IMPLEMENTATION: &str = morphoseg_mesh::implementation!();

@@ -296,15 +296,8 @@ fn robust_mean(values: &mut [f64]) -> Option<f64> {
     })
 }
 
-/// This crate's identity in cache keys: its version and a digest of its sources, fixed at
-/// build time (`build.rs`), so a changed stage is recomputed without anyone bumping a number.
-pub const IMPLEMENTATION: &str = concat!(
-    env!("CARGO_PKG_NAME"),
-    " ",
-    env!("CARGO_PKG_VERSION"),
-    "+",
-    env!("MORPHOSEG_SOURCE_DIGEST")
-);
+/// This crate's identity in cache keys (see [`morphoseg_mesh::implementation!`]).
+pub const IMPLEMENTATION: &str = morphoseg_mesh::implementation!();
 
 #[cfg(test)]
 mod tests;

@@ -1,0 +1,36 @@
+//! The geometry kernel on shapes with known answers.
+
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::geometry::{component_volumes, signed_volume, weld_key};
+use morphoseg_mesh::topology::EdgeTable;
+use morphoseg_test_support::shapes;
+
+#[test]
+fn volumes_are_signed_by_the_winding_and_split_by_component() {
+    let tet = shapes::tetrahedron();
+    assert!((signed_volume(&tet) - 1.0 / 6.0).abs() < 1e-15);
+    let inward = Mesh {
+        faces: tet.faces.iter().map(|&[a, b, c]| [a, c, b]).collect(),
+        ..tet.clone()
+    };
+    assert!((signed_volume(&inward) + 1.0 / 6.0).abs() < 1e-15);
+    // Two tetrahedra, one moved far away (the sums are taken about the first vertex).
+    let mut two = tet.clone();
+    two.positions
+        .extend(tet.positions.iter().map(|p| [p[0] + 1e6, p[1], p[2]]));
+    two.faces.extend(tet.faces.iter().map(|f| f.map(|v| v + 4)));
+    let (labels, count) = EdgeTable::new(&two).face_components();
+    assert_eq!((count, &labels[..]), (2, &[0, 0, 0, 0, 1, 1, 1, 1][..]));
+    for volume in component_volumes(&two, &labels, count) {
+        assert!((volume - 1.0 / 6.0).abs() < 1e-9, "{volume}");
+    }
+}
+
+#[test]
+fn the_weld_key_is_the_bits_with_one_zero() {
+    assert_eq!(weld_key([-0.0, 1.0, 2.0]), weld_key([0.0, 1.0, 2.0]));
+    assert_ne!(
+        weld_key([1.0, 1.0, 2.0]),
+        weld_key([1.0 + f64::EPSILON, 1.0, 2.0])
+    );
+}
