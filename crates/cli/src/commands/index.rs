@@ -29,7 +29,7 @@ pub struct Args {
 #[derive(Debug, clap::Subcommand)]
 enum IndexCommand {
     /// Segment, describe and index meshes (in parallel) into a new index file.
-    Build(BuildArgs),
+    Build(Box<BuildArgs>),
     /// Add meshes to an index, processed with the index's own parameters.
     Add(AddArgs),
     /// What an index holds: objects, regions, layouts, parameters, sizes.
