@@ -304,6 +304,10 @@ impl Cache {
             Err(error) if matches!(&error.kind, ArtifactError::Io(_)) && !path.exists() => {
                 return Err((Reason::NotCached, String::new()));
             }
+            // Written by another build's container format: out of date, not damaged.
+            Err(error) if matches!(&error.kind, ArtifactError::VersionMismatch { .. }) => {
+                return Err((Reason::Changed, String::new()));
+            }
             Err(error) => return Err((Reason::Damaged, error.to_string())),
         };
         match file.header.section_of_stage(id.code()) {

@@ -115,3 +115,28 @@ fn the_report_says_what_ran_with_which_parameters() {
     assert!(json["timings_ms"]["curvature"].as_f64().unwrap() >= 0.0);
     assert_eq!(json["warnings"], serde_json::json!([]));
 }
+
+#[test]
+fn a_cache_file_of_another_container_version_is_out_of_date_not_damaged() {
+    let params = PipelineParams::default();
+    let warn = |_: &str| {};
+    let path = figure();
+    let work = tempfile::tempdir().unwrap();
+    let mut run = Run::open(&path, &params, Some(work.path()), &warn).unwrap();
+    Segmented::of(&mut run).unwrap();
+    let cut = std::fs::read_dir(work.path())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.to_string_lossy().ends_with(".seg.art"))
+        .unwrap();
+    let mut bytes = std::fs::read(&cut).unwrap();
+    bytes[8..12].copy_from_slice(&2u32.to_le_bytes());
+    std::fs::write(&cut, bytes).unwrap();
+    let mut again = Run::open(&path, &params, Some(work.path()), &warn).unwrap();
+    Segmented::of(&mut again).unwrap();
+    assert_eq!(
+        again.records[StageId::Cut.index()].status,
+        Status::Computed(morphoseg_pipeline::Reason::Changed)
+    );
+    assert!(again.notes.is_empty(), "{:?}", again.notes);
+}
