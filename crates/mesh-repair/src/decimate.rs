@@ -81,7 +81,8 @@ impl Quadric {
         if det.is_nan() || det.abs() <= 1e-10 * scale * scale * scale {
             return None;
         }
-        let x = m.lu().solve(&nalgebra::Vector3::new(-q[3], -q[6], -q[8]))?;
+        // nalgebra inverts a 3×3 by cofactors (no pivoting search): as fast as Cramer's rule.
+        let x = m.try_inverse()? * nalgebra::Vector3::new(-q[3], -q[6], -q[8]);
         Some([x[0], x[1], x[2]])
     }
 }
