@@ -14,6 +14,7 @@
 //!
 //! A pure function of a mesh and parameters: no IO, no printing, no other stage crate.
 
+mod clean;
 mod local;
 mod manifold;
 mod params;
@@ -128,6 +129,9 @@ pub struct Outcome {
 
 /// Repairs `mesh` as `params.repair` says (see [`RepairMode`]).
 pub fn repair(mesh: &Mesh, params: &RepairParams) -> Result<Outcome, RepairError> {
+    if let Some(outcome) = nothing_to_repair(mesh, params) {
+        return Ok(outcome);
+    }
     let (repaired, reason) = match params.repair {
         RepairMode::None => {
             return Ok(Outcome {
@@ -151,6 +155,35 @@ pub fn repair(mesh: &Mesh, params: &RepairParams) -> Result<Outcome, RepairError
         reason,
         repaired: (!unchanged).then_some((repaired.mesh, repaired.provenance)),
         report: repaired.report,
+    })
+}
+
+/// The outcome of `auto` or `local` on a mesh that one topology pass shows clean (see
+/// [`clean::clean_components`]): what the full repair would say, without running it.
+fn nothing_to_repair(mesh: &Mesh, params: &RepairParams) -> Option<Outcome> {
+    let reason = match params.repair {
+        RepairMode::Auto => "none needed: already a clean 2-manifold",
+        RepairMode::Local => "local: asked for",
+        RepairMode::Voxel | RepairMode::None => return None,
+    };
+    if params.weld.get() != 0.0 {
+        return None;
+    }
+    let started = std::time::Instant::now();
+    let (unit, _) = mesh.normalised();
+    let components = clean::clean_components(&unit, params.fill_holes.get() > 0.0)?;
+    if params.repair == RepairMode::Auto && components > SOUP_COMPONENTS {
+        return None;
+    }
+    Some(Outcome {
+        repaired: None,
+        method: "none",
+        reason: reason.to_owned(),
+        report: RepairReport {
+            method: "local",
+            steps: vec![("check", started.elapsed().as_secs_f64() * 1e3)],
+            ..RepairReport::default()
+        },
     })
 }
 
