@@ -1,18 +1,48 @@
-//! Repository chores: `cargo xtask tidy` checks the written rules of the workspace.
+//! Repository chores: `cargo xtask tidy` checks the written rules of the workspace; `cargo
+//! xtask perf` counts the instructions of fixed workloads against the budgets in `perf/`.
 //!
 //! The same checks run as a `#[test]`, so `cargo test --workspace` is the one local gate. This
 //! crate reads the repository; nothing depends on it.
 
+mod perf;
 mod tidy;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    if std::env::args().nth(1).as_deref() != Some("tidy") {
-        eprintln!("usage: cargo xtask tidy");
-        return ExitCode::from(2);
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match args.first().map(String::as_str) {
+        Some("tidy") => tidy_main(),
+        Some("perf") => perf_main(&args[1..]),
+        _ => {
+            eprintln!("usage: cargo xtask tidy | cargo xtask perf [--update] [--binary PATH]");
+            ExitCode::from(2)
+        }
     }
+}
+
+fn perf_main(args: &[String]) -> ExitCode {
+    match perf::run(&repository_root(), args) {
+        Ok((lines, passed)) => {
+            for line in lines {
+                println!("perf: {line}");
+            }
+            if passed {
+                ExitCode::SUCCESS
+            } else {
+                eprintln!("perf: a workload is more than 10 % over its budget (perf/budgets.json)");
+                ExitCode::FAILURE
+            }
+        }
+        Err(error) => {
+            eprintln!("perf: {error}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn tidy_main() -> ExitCode {
     let problems = tidy::check(&repository_root());
     for problem in &problems {
         eprintln!("tidy: {problem}");

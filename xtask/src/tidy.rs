@@ -353,7 +353,9 @@ fn check_manifest(dir: &Path, name: &str, stages: &[&str], problems: &mut Vec<St
                 "{shown}: clap outside the CLI only as an optional dependency behind a `clap` feature"
             ));
         }
-        if DEV_ONLY.contains(&dependency.as_str()) && section == "dependencies" {
+        // xtask is a tool, not shipped: it builds its perf workloads with the test shapes.
+        let tool_use = name == "xtask" && dependency == "morphoseg-test-support";
+        if DEV_ONLY.contains(&dependency.as_str()) && section == "dependencies" && !tool_use {
             problems.push(format!("{shown}: {dependency} must be a dev-dependency"));
         }
     }
