@@ -61,7 +61,7 @@ pub fn run(root: &Path, args: &[String]) -> Result<(Vec<String>, bool), String> 
                 100.0 * (ratio - 1.0)
             ));
         } else {
-            passed = update;
+            passed &= update;
             lines.push(format!("{name}: {} instructions, no budget", group(count)));
         }
     }
