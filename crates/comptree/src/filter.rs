@@ -181,3 +181,86 @@ pub fn filter_minima(
         filtered_weights,
     }
 }
+
+/// The watershed cut of F′ (see [`select`]) on the spanning forest, straight from the
+/// hierarchy, and how many minima it kept. The same partition as Kruskal relative to the minima
+/// over the forest edges in (F′, edge id) order, without sorting them: the kept minima are the
+/// minima of F′, every forest edge is at the level of its nearest surviving node, and the edges
+/// of one surviving node touch its subtree only, so taking the nodes in index order (altitude
+/// order along every path to the root) and each node's edges in id order floods each subtree in
+/// the same order. A vertex with no forest edge is a region of its own.
+#[must_use]
+pub fn cut(
+    hierarchy: &Hierarchy,
+    selection: Selection,
+) -> (morphoseg_mesh::tree::Segmentation, u32) {
+    const NONE: u32 = u32::MAX;
+    let kept = kept(hierarchy, selection);
+    let tree = &hierarchy.tree;
+    let n = tree.len();
+    let leaves = tree.leaf_count as usize;
+    // Minimum id of each kept-minimum node, then of every node below one.
+    let mut minimum = vec![NONE; n];
+    for (id, &m) in hierarchy.minima[..kept].iter().enumerate() {
+        minimum[m as usize] = id as u32;
+    }
+    let mut surviving: Vec<bool> = minimum.iter().map(|&m| m != NONE).collect();
+    for node in 0..n.saturating_sub(1) {
+        if surviving[node] {
+            surviving[tree.parents[node] as usize] = true;
+        }
+    }
+    // The nearest surviving node of each node (itself when it survives), and the minimum a
+    // node below a kept minimum belongs to: both top-down.
+    let mut lifted: Vec<u32> = (0..n as u32).collect();
+    for node in (0..n.saturating_sub(1)).rev() {
+        let parent = tree.parents[node] as usize;
+        if !surviving[node] {
+            lifted[node] = lifted[parent];
+        }
+        if minimum[node] == NONE {
+            minimum[node] = minimum[parent];
+        }
+    }
+    // Forest edges bucketed by the node of their level (a counting sort: each bucket stays in
+    // edge id order).
+    let mut start = vec![0u32; n + 1];
+    for &node in &hierarchy.forest_nodes {
+        start[lifted[node as usize] as usize + 1] += 1;
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut order = vec![0u32; hierarchy.forest_nodes.len()];
+    for (e, &node) in hierarchy.forest_nodes.iter().enumerate() {
+        let slot = &mut start[lifted[node as usize] as usize];
+        order[*slot as usize] = e as u32;
+        *slot += 1;
+    }
+    drop(start);
+    let mut sets = morphoseg_mesh::union_find::UnionFind::new(leaves);
+    let mut label: Vec<u32> = minimum[..leaves].to_vec();
+    for &e in &order {
+        let [a, b] = hierarchy.forest_edges[e as usize];
+        let (ra, rb) = (sets.find(a), sets.find(b));
+        if ra == rb {
+            continue;
+        }
+        let (la, lb) = (label[ra as usize], label[rb as usize]);
+        if la != NONE && lb != NONE && la != lb {
+            continue; // a cut edge: both sides already drain to different minima
+        }
+        let root = sets.link(ra, rb);
+        label[root as usize] = if la == NONE { lb } else { la };
+    }
+    let labels: Vec<u32> = (0..leaves as u32)
+        .map(|x| match label[sets.find(x) as usize] {
+            NONE => kept as u32 + x,
+            region => region,
+        })
+        .collect();
+    (
+        morphoseg_mesh::tree::Segmentation::from_labels(&labels),
+        kept as u32,
+    )
+}

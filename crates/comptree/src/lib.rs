@@ -19,7 +19,7 @@ mod params;
 
 pub use attributes::{Ranking, area, extinction_values, height, ranked_extinction_values, volume};
 pub use bpt::{BinaryPartitionTree, binary_partition_tree, canonical_tree};
-pub use filter::{FilteredTree, Selected, filter_minima, kept, select};
+pub use filter::{FilteredTree, Selected, cut, filter_minima, kept, select};
 pub use params::{
     AutoFraction, CutParams, HierarchyParams, MergeThickness, Regions, Threshold,
     region_count_warning,

@@ -211,6 +211,18 @@ fn gunzip(bytes: &[u8]) -> FormatResult<Vec<u8>> {
 }
 
 /// True for the gzip magic bytes.
+/// Whether `bytes` are an uncompressed binary PLY, which parses about as fast as a mesh
+/// artifact reads back (so a work directory need not keep a copy of its load).
+#[must_use]
+pub fn is_binary_ply(bytes: &[u8]) -> bool {
+    let head = &bytes[..bytes.len().min(512)];
+    head.starts_with(b"ply")
+        && head
+            .split(|&b| b == b'\n')
+            .take_while(|line| !line.starts_with(b"element"))
+            .any(|line| line.trim_ascii().starts_with(b"format binary_"))
+}
+
 fn is_gzip(bytes: &[u8]) -> bool {
     bytes.starts_with(&[0x1f, 0x8b])
 }

@@ -104,8 +104,7 @@ impl Mesh {
     /// Area of face `face` (half the norm of the edge cross product).
     #[must_use]
     pub fn face_area(&self, face: usize) -> f64 {
-        let [a, b, c] = self.triangle(face);
-        0.5 * norm(cross(sub(b, a), sub(c, a)))
+        triangle_area(self.triangle(face))
     }
 
     /// Total surface area: the sum of all face areas.
@@ -202,6 +201,12 @@ impl Mesh {
 #[must_use]
 pub fn power_of_two(n: i32) -> f64 {
     f64::from_bits(((n.clamp(-1022, 1023) + 1023) as u64) << 52)
+}
+
+/// Area of a triangle given by its corners (half the norm of the edge cross product).
+#[must_use]
+pub fn triangle_area([a, b, c]: [[f64; 3]; 3]) -> f64 {
+    0.5 * norm(cross(sub(b, a), sub(c, a)))
 }
 
 /// `a − b`.

@@ -27,7 +27,9 @@ pub mod cli;
 pub use error::{Error, ErrorKind, Result};
 pub use params::{TableError, describe_value, field_names};
 pub use report::Report;
-pub use run::{Reason, Record, Run, Source, Stage, Status, Warn, ms, refuse_misnamed_artifact};
+pub use run::{
+    Reason, Record, Run, Source, Stage, Status, Warn, WorkUsage, ms, refuse_misnamed_artifact,
+};
 pub use segmented::{RegionStats, Segmented};
 pub use table::{OPTIONAL_ROWS, OptionalRow, PipelineParams, StageId, repair_mesh, stage};
 

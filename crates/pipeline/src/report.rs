@@ -11,6 +11,7 @@
 //!   "cached_stages": [],
 //!   "timings_ms": { "load": 1.9, …, "write": 0.4, "total": 21.0 },
 //!   "warnings": [],
+//!   "work": { "dir": "work", "files": 4, "bytes": 40273912 },
 //!   …the command's own sections (`repair`, `region_stats`, `distances`, …)
 //! }
 //! ```
@@ -18,13 +19,14 @@
 //! `parameters` holds the effective parameters of the stages the command runs (flat keys, as
 //! a pipeline file's `[segment]` table takes them); `stages` the status of each stage of the
 //! table (`unused`, `given`, `cached`, `computed` with its reason) and the milliseconds it took;
-//! `timings_ms` the same times by name plus `write` and `total`; `counts` plain numbers.
+//! `timings_ms` the same times by name plus `write` and `total`; `counts` plain numbers; `work`
+//! (only with a work directory) the input's artifacts there after the command.
 
 use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::run::{Record, Run, ms};
+use crate::run::{Record, Run, WorkUsage, ms};
 use crate::table::{PipelineParams, StageId};
 
 /// A command's report.
@@ -46,6 +48,9 @@ pub struct Report {
     pub timings_ms: serde_json::Map<String, serde_json::Value>,
     /// What the user should know that did not stop the command.
     pub warnings: Vec<String>,
+    /// With a work directory: the input's artifacts there (their number and total size).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub work: Option<WorkUsage>,
     /// The command's own sections, flattened into the report.
     #[serde(flatten)]
     pub details: serde_json::Map<String, serde_json::Value>,
@@ -64,6 +69,7 @@ impl Report {
             cached_stages: run.reused_stages(),
             timings_ms: run.timings(),
             warnings: run.warnings(),
+            work: run.work_usage(),
             details: serde_json::Map::new(),
         }
     }

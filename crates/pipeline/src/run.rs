@@ -242,6 +242,8 @@ pub enum Reason {
     Damaged,
     /// Cached artifacts that each validated did not fit together; see the notes.
     Inconsistent,
+    /// A work directory does not keep this stage (see [`crate::table::kept_in_work_dir`]).
+    NotKept,
 }
 
 /// What a run did with a stage.
@@ -269,7 +271,18 @@ pub struct Record {
     pub ms: f64,
 }
 
-/// The work directory of a run: one artifact per stage, named after the input.
+/// What one input keeps in a work directory (the report's `work`).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct WorkUsage {
+    /// The work directory.
+    pub dir: String,
+    /// This input's artifacts there.
+    pub files: usize,
+    /// Their total size.
+    pub bytes: u64,
+}
+
+/// The work directory of a run: one artifact per kept stage, named after the input.
 struct Cache {
     dir: PathBuf,
     slot: String,
@@ -323,6 +336,20 @@ impl Cache {
         file.read_of_stage::<A>(id.code())
             .map(|(_, value)| value)
             .map_err(|error| (Reason::Damaged, error.to_string()))
+    }
+
+    /// Removes what an earlier build that kept stage `id` left (so the folder shrinks).
+    fn forget(&self, id: StageId) {
+        let _ = std::fs::remove_file(self.path(id));
+    }
+
+    /// The files of this slot and their total size in bytes.
+    fn usage(&self) -> (usize, u64) {
+        StageId::ALL
+            .iter()
+            .filter_map(|&id| std::fs::symlink_metadata(self.path(id)).ok())
+            .filter(std::fs::Metadata::is_file)
+            .fold((0, 0), |(files, bytes), m| (files + 1, bytes + m.len()))
     }
 
     fn store<A: Artifact>(&self, id: StageId, value: &A, key: CacheKey) -> Result<()> {
@@ -498,11 +525,15 @@ impl<'a> Run<'a> {
             )
         } else {
             let key = self.key::<S>()?;
-            let cached = self
-                .cache
-                .as_ref()
-                .map(|c| c.load::<S::Output>(S::ID, key))
-                .filter(|_| self.reads_cache);
+            let kept = crate::table::kept_in_work_dir(S::ID, &self.source);
+            let cached = self.cache.as_ref().map(|c| {
+                if kept {
+                    c.load::<S::Output>(S::ID, key)
+                } else {
+                    Err((Reason::NotKept, String::new()))
+                }
+            });
+            let cached = cached.filter(|_| self.reads_cache);
             match cached {
                 Some(Ok(value)) => (value, Status::Cached),
                 cached => {
@@ -521,7 +552,11 @@ impl<'a> Run<'a> {
                     let value = S::compute(&self.source, &parents, S::params(self.params))?;
                     debug_assert!(value.validate().is_ok(), "{}", S::ID.name());
                     if let Some(cache) = &self.cache {
-                        cache.store(S::ID, &value, key)?;
+                        if kept {
+                            cache.store(S::ID, &value, key)?;
+                        } else {
+                            cache.forget(S::ID);
+                        }
                     }
                     self.records[i].ms += ms(computed.elapsed());
                     let value = Arc::new(value);
@@ -536,6 +571,20 @@ impl<'a> Run<'a> {
         let value = Arc::new(value);
         self.outputs[i] = Some(Arc::clone(&value) as Arc<dyn Any + Send + Sync>);
         Ok(value)
+    }
+
+    /// The work directory, with the number of this input's files there and their total size
+    /// in bytes (`None` without a work directory).
+    #[must_use]
+    pub fn work_usage(&self) -> Option<WorkUsage> {
+        self.cache.as_ref().map(|cache| {
+            let (files, bytes) = cache.usage();
+            WorkUsage {
+                dir: cache.dir.display().to_string(),
+                files,
+                bytes,
+            }
+        })
     }
 
     /// Whether any stage came from the work directory.

@@ -5,9 +5,9 @@
 use std::sync::Arc;
 
 use morphoseg_artifact::{MeshArtifact, RepairArtifact, SegmentationArtifact};
-use morphoseg_mesh::graph::DualGraph;
-use morphoseg_mesh::mesh::{norm, sub};
-use morphoseg_mesh::topology::EdgeTable;
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::mesh::{norm, sub, triangle_area};
+use morphoseg_mesh::tree::Hierarchy;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
@@ -84,10 +84,10 @@ impl Segmented {
             .per_working_face(&self.per_input_face(), u32::MAX)
     }
 
-    /// Statistics of every region on the input mesh; the map values come from the working
-    /// mesh's `graph`.
+    /// Statistics of every region on the input mesh; the map values are those of the
+    /// minimum spanning forest that `hierarchy` keeps (so a re-cut reads no graph).
     #[must_use]
-    pub fn region_stats(&self, graph: &DualGraph) -> Vec<RegionStats> {
+    pub fn region_stats(&self, hierarchy: &Hierarchy) -> Vec<RegionStats> {
         let k = self.regions() as usize;
         let mesh = &self.input.mesh;
         let triangle_labels = self.per_input_triangle();
@@ -98,7 +98,7 @@ impl Segmented {
                 area: 0.0,
                 centroid: None,
                 boundary_length: 0.0,
-                mean_map_value: None,
+                mean_forest_map_value: None,
             })
             .collect();
         for &label in &self.per_input_face() {
@@ -107,48 +107,34 @@ impl Segmented {
             }
         }
         let mut moments = vec![[0.0f64; 3]; k];
-        for (f, &label) in triangle_labels.iter().enumerate() {
+        for (&face, &label) in mesh.faces.iter().zip(&triangle_labels) {
             let Some(s) = stats.get_mut(label as usize) else {
                 continue;
             };
-            let a = mesh.face_area(f);
-            let t = mesh.triangle(f);
+            let t = face.map(|v| mesh.positions[v as usize]);
+            let a = triangle_area(t);
             s.area += a;
             for i in 0..3 {
                 moments[label as usize][i] += a * (t[0][i] + t[1][i] + t[2][i]) / 3.0;
             }
         }
-        // Boundary: every mesh edge whose faces carry more than one label counts for each.
-        let table = EdgeTable::new(mesh);
-        let mut seen = Vec::new();
-        for e in 0..table.len() {
-            seen.clear();
-            seen.extend(
-                table
-                    .sides(e)
-                    .iter()
-                    .map(|&side| triangle_labels[(side / 3) as usize]),
-            );
-            seen.sort_unstable();
-            seen.dedup();
-            if seen.len() > 1 {
-                let [a, b] = table.edges[e];
-                let length = norm(sub(mesh.positions[a as usize], mesh.positions[b as usize]));
-                for &label in &seen {
-                    if let Some(s) = stats.get_mut(label as usize) {
-                        s.boundary_length += length;
-                    }
-                }
-            }
+        for (s, length) in stats
+            .iter_mut()
+            .zip(boundary_lengths(mesh, &triangle_labels, k))
+        {
+            s.boundary_length = length;
         }
         let labels = &self.segmentation.segmentation.labels;
         let (mut sums, mut counts) = (vec![0.0; k], vec![0usize; k]);
-        for (e, &[f, g]) in graph.graph.edges.iter().enumerate() {
+        let altitudes = &hierarchy.tree.altitudes;
+        for (&[f, g], &node) in hierarchy.forest_edges.iter().zip(&hierarchy.forest_nodes) {
             let (Some(&lf), Some(&lg)) = (labels.get(f as usize), labels.get(g as usize)) else {
                 continue;
             };
-            if lf == lg && (lf as usize) < k {
-                sums[lf as usize] += graph.graph.weights[e];
+            if let (true, Some(&weight)) =
+                (lf == lg && (lf as usize) < k, altitudes.get(node as usize))
+            {
+                sums[lf as usize] += weight;
                 counts[lf as usize] += 1;
             }
         }
@@ -156,10 +142,60 @@ impl Segmented {
             if s.area > 0.0 {
                 s.centroid = Some(moments[i].map(|c| c / s.area));
             }
-            s.mean_map_value = (counts[i] > 0).then(|| sums[i] / counts[i] as f64);
+            s.mean_forest_map_value = (counts[i] > 0).then(|| sums[i] / counts[i] as f64);
         }
         stats
     }
+}
+
+/// The length of each label's boundary with other labels (`0..k`; other labels, such as
+/// `u32::MAX` for an unlabelled face, count as neighbours but get no length): every mesh edge
+/// whose faces carry more than one label counts for each of them, edges taken in (lower,
+/// higher) vertex order as an edge table lists them. Only edges between two vertices where
+/// faces of two labels meet are looked at, so the cost is one pass over the faces plus a sort
+/// of the few sides there.
+#[must_use]
+pub fn boundary_lengths(mesh: &Mesh, triangle_labels: &[u32], k: usize) -> Vec<f64> {
+    const UNSEEN: u32 = u32::MAX - 1;
+    let mut vertex_label = vec![UNSEEN; mesh.positions.len()];
+    let mut mixed = vec![false; mesh.positions.len()];
+    for (&face, &label) in mesh.faces.iter().zip(triangle_labels) {
+        for v in face {
+            let seen = &mut vertex_label[v as usize];
+            if *seen == UNSEEN {
+                *seen = label;
+            } else if *seen != label {
+                mixed[v as usize] = true;
+            }
+        }
+    }
+    let mut sides: Vec<(u32, u32, u32)> = Vec::new();
+    for (&face, &label) in mesh.faces.iter().zip(triangle_labels) {
+        for i in 0..3 {
+            let (u, v) = (face[i], face[(i + 1) % 3]);
+            if u != v && mixed[u as usize] && mixed[v as usize] {
+                sides.push((u.min(v), u.max(v), label));
+            }
+        }
+    }
+    sides.sort_unstable();
+    let mut lengths = vec![0.0; k];
+    let mut labels = Vec::new();
+    for group in sides.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
+        labels.clear();
+        labels.extend(group.iter().map(|side| side.2));
+        labels.dedup();
+        if labels.len() > 1 {
+            let (a, b) = (group[0].0 as usize, group[0].1 as usize);
+            let length = norm(sub(mesh.positions[a], mesh.positions[b]));
+            for &label in &labels {
+                if let Some(total) = lengths.get_mut(label as usize) {
+                    *total += length;
+                }
+            }
+        }
+    }
+    lengths
 }
 
 /// One region of a segmentation report.
@@ -175,6 +211,63 @@ pub struct RegionStats {
     pub centroid: Option<[f64; 3]>,
     /// Length of its boundary with other regions.
     pub boundary_length: f64,
-    /// Mean edge-map value over the dual edges inside the region (null without any).
-    pub mean_map_value: Option<f64>,
+    /// Mean edge-map value over the minimum spanning forest's edges inside the region (null
+    /// without any).
+    pub mean_forest_map_value: Option<f64>,
+}
+
+#[cfg(test)]
+mod tests {
+    use morphoseg_mesh::Mesh;
+    use morphoseg_mesh::mesh::{norm, sub};
+    use morphoseg_mesh::topology::EdgeTable;
+    use morphoseg_test_support::shapes;
+    use proptest::prelude::*;
+
+    use super::boundary_lengths;
+
+    /// The plain definition, over every edge of an edge table.
+    fn plain(mesh: &Mesh, labels: &[u32], k: usize) -> Vec<f64> {
+        let table = EdgeTable::new(mesh);
+        let mut lengths = vec![0.0; k];
+        for e in 0..table.len() {
+            let mut seen: Vec<u32> = table
+                .sides(e)
+                .iter()
+                .map(|&s| labels[s as usize / 3])
+                .collect();
+            seen.sort_unstable();
+            seen.dedup();
+            if seen.len() > 1 {
+                let [a, b] = table.edges[e];
+                let length = norm(sub(mesh.positions[a as usize], mesh.positions[b as usize]));
+                for &l in &seen {
+                    if let Some(total) = lengths.get_mut(l as usize) {
+                        *total += length;
+                    }
+                }
+            }
+        }
+        lengths
+    }
+
+    proptest! {
+        /// Bit for bit the edge table's sums, with unlabelled faces, repeated faces and
+        /// non-manifold edges among them.
+        #[test]
+        fn boundaries_match_the_edge_table(
+            labels in proptest::collection::vec(prop_oneof![0u32..5, Just(u32::MAX)], 84),
+            repeated in proptest::collection::vec(0usize..80, 0..4),
+        ) {
+            let mut mesh = shapes::icosphere(1);
+            for &f in &repeated {
+                mesh.faces.push(mesh.faces[f]);
+            }
+            let labels = &labels[..mesh.faces.len()];
+            let fast = boundary_lengths(&mesh, labels, 5);
+            let plain = plain(&mesh, labels, 5);
+            prop_assert_eq!(fast.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                plain.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+        }
+    }
 }

@@ -32,7 +32,6 @@ use morphoseg_mesh::tree::Hierarchy;
 use morphoseg_mesh_repair::RepairParams;
 use morphoseg_regions::MergeParams;
 use morphoseg_thickness::ThicknessParams;
-use morphoseg_watershed::{Algorithm, watershed_cut};
 
 use crate::error::{Error, Result};
 use crate::params::field_names;
@@ -260,7 +259,7 @@ stage_table! {
     Hierarchy: "tree",      "hier",   code 6, [Graph, Thickness],      hierarchy: HierarchyParams => Hierarchy, hierarchy,
         [morphoseg_comptree::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
     Cut:       "watershed", "seg",    code 7, [Hierarchy],             cut: CutParams => SegmentationArtifact, cut,
-        [morphoseg_comptree::IMPLEMENTATION, morphoseg_watershed::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
+        [morphoseg_comptree::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
     Merge:     "merge",     "merged", code 9, [Graph, Cut],            merge: MergeParams => SegmentationArtifact, merge,
         [morphoseg_regions::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
     Describe:  "describe",  "desc",   code 8, [Load, Repair, Curvature, Merge], describe: DescribeParams => Descriptors, describe,
@@ -308,6 +307,22 @@ pub const OPTIONAL_ROWS: &[OptionalRow] = &[
         off: |params| params.merge = MergeParams::default(),
     },
 ];
+
+/// Whether a work directory keeps stage `id`'s output for `source`. It keeps what is slow to
+/// redo and what the usual re-runs read: the repair, the thickness, the hierarchy (a new
+/// region count is cut from it alone), the segmentations and the descriptors. It does not keep
+/// the curvature field and the dual graph, full-size intermediates that only a changed graph,
+/// tree or merge parameter needs again (recomputed then, in about the time reading them back
+/// took: 150 MB for the 1.31M-face bumpy sphere), nor the load of a binary PLY, which parses
+/// about as fast as its artifact reads back.
+#[must_use]
+pub fn kept_in_work_dir(id: StageId, source: &Source<'_>) -> bool {
+    match id {
+        StageId::Curvature | StageId::Graph => false,
+        StageId::Load => !source.bytes().is_ok_and(morphoseg_io::is_binary_ply),
+        _ => true,
+    }
+}
 
 impl StageId {
     /// Whether the stage is needed with `params` (see [`OptionalRow`]).
@@ -476,27 +491,23 @@ fn hierarchy(
         .map_err(|e| Error::stage(source.path, "component tree", e))
 }
 
-/// Keeps the requested minima and cuts the watershed of F′ on the spanning forest (the edges
-/// off it are +∞ in F′ and never join two regions).
+/// Keeps the requested minima and cuts the watershed of F′ straight from the hierarchy (the
+/// edges off the spanning forest are +∞ in F′ and never join two regions).
+#[allow(clippy::unnecessary_wraps)] // every compute function returns a `Result`
 fn cut(
     source: &Source<'_>,
     (hierarchy,): &(Arc<Hierarchy>,),
     params: &CutParams,
 ) -> Result<SegmentationArtifact> {
-    let selected = morphoseg_comptree::select(hierarchy, params.selection());
+    let (segmentation, kept) = morphoseg_comptree::cut(hierarchy, params.selection());
     let minima = hierarchy.minima.len() as u32;
     if let Some(Regions::Exact(n)) = params.regions
-        && let Some(warning) = region_count_warning(n, minima, selected.kept, hierarchy.components)
+        && let Some(warning) = region_count_warning(n, minima, kept, hierarchy.components)
     {
         source.warn(&format!("{}: {warning}", source.path.display()));
     }
-    let forest = hierarchy
-        .forest_graph(selected.forest_weights)
-        .map_err(|e| Error::stage(source.path, "spanning forest", e))?;
-    let cut = watershed_cut(&forest, &forest.weights, Algorithm::SpanningForest)
-        .map_err(|e| Error::stage(source.path, "watershed", e))?;
     Ok(SegmentationArtifact {
-        segmentation: cut.segmentation,
+        segmentation,
         minima_before_filtering: minima,
     })
 }

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::{Result, bail};
 use morphoseg_io::MeshFormat;
-use morphoseg_mesh::graph::DualGraph;
+use morphoseg_mesh::tree::Hierarchy;
 use morphoseg_pipeline::{PipelineParams, Report, Run, Segmented, StageId, ms, stage};
 
 use crate::Global;
@@ -64,7 +64,7 @@ pub fn segmentation_report(
     command: &'static str,
     run: &Run<'_>,
     result: &Segmented,
-    graph: Option<&DualGraph>,
+    hierarchy: Option<&Hierarchy>,
 ) -> Report {
     let mut report = Report::of_run(command, run, StageId::ALL);
     report.count("faces", result.input.provenance.input_faces);
@@ -81,8 +81,8 @@ pub fn segmentation_report(
             "reason": result.repair.reason,
         }),
     );
-    if let Some(graph) = graph {
-        report.detail("region_stats", result.region_stats(graph));
+    if let Some(hierarchy) = hierarchy {
+        report.detail("region_stats", result.region_stats(hierarchy));
     }
     report
 }
@@ -114,8 +114,8 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     let warn = |w: &str| global.warn(w);
     let mut run = Run::open(&args.mesh, &args.params, args.work.as_deref(), &warn)?;
     let result = Segmented::of(&mut run)?;
-    let graph = match &args.report {
-        Some(_) => Some(run.output::<stage::Graph>()?),
+    let hierarchy = match &args.report {
+        Some(_) => Some(run.output::<stage::Hierarchy>()?),
         None => None,
     };
     for note in &run.notes {
@@ -143,7 +143,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     }
     if let Some(path) = &args.report {
         let write_ms = ms(written.elapsed());
-        let mut report = segmentation_report("segment", &run, &result, graph.as_deref());
+        let mut report = segmentation_report("segment", &run, &result, hierarchy.as_deref());
         report.time("write", write_ms);
         report.finish(started);
         staged.line(path, &report.to_json())?;

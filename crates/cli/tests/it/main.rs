@@ -802,6 +802,35 @@ fn a_new_region_count_or_contrast_reuses_what_it_can() {
         "--work",
         &path("work"),
     ]));
+    // The work directory keeps what re-runs read, not the curvature field or the graph, and
+    // the report says how much it holds.
+    let files: Vec<(String, u64)> = std::fs::read_dir(path("work"))
+        .unwrap()
+        .map(|e| e.unwrap())
+        .map(|e| {
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                e.metadata().unwrap().len(),
+            )
+        })
+        .collect();
+    let stems: Vec<&str> = files
+        .iter()
+        .filter_map(|(n, _)| n.rsplit('.').nth(1))
+        .collect();
+    for stem in ["mesh", "repair", "hier", "seg", "sdf"] {
+        assert!(stems.contains(&stem), "{files:?}");
+    }
+    assert!(
+        !stems.contains(&"graph") && !stems.contains(&"curv"),
+        "{files:?}"
+    );
+    let report: serde_json::Value = read_json(path("r0.json"));
+    assert_eq!(report["work"]["files"], files.len());
+    assert_eq!(
+        report["work"]["bytes"],
+        files.iter().map(|(_, b)| b).sum::<u64>()
+    );
     // Another region count.
     let fewer = morphoseg(&[
         "segment",
@@ -826,8 +855,8 @@ fn a_new_region_count_or_contrast_reuses_what_it_can() {
         serde_json::json!({"status": "computed", "reason": "changed", "ms": report["stages"]["watershed"]["ms"]})
     );
     assert_eq!(report["counts"]["regions"], 2);
-    // Another contrast weight: the thickness is reused, the tree recomputed; other rays: the
-    // thickness too, never the curvature or the graph.
+    // Another contrast weight: the thickness is reused, the tree recomputed (from the curvature
+    // and the graph, which a work directory does not keep); other rays: the thickness too.
     let rerun = |extra: &[&str], report: &str| {
         let mut args = vec!["segment", &mesh, "--report", report, "--work"];
         let work = path("work");
@@ -839,8 +868,9 @@ fn a_new_region_count_or_contrast_reuses_what_it_can() {
     let report = rerun(&["--merge-thickness", "1"], &path("r4.json"));
     assert_eq!(report["stages"]["thickness"]["status"], "cached");
     assert_eq!(report["stages"]["tree"]["reason"], "changed");
+    assert_eq!(report["stages"]["graph"]["reason"], "not_kept");
     let report = rerun(&["--sdf-rays", "8"], &path("r5.json"));
-    assert_eq!(report["stages"]["graph"]["status"], "cached");
+    assert_eq!(report["stages"]["load"]["status"], "cached");
     assert_eq!(report["stages"]["thickness"]["reason"], "changed");
     assert_eq!(report["stages"]["tree"]["reason"], "changed");
     // Without the contrast the thickness stage is off: not computed, not read.
@@ -1209,13 +1239,13 @@ fn a_damaged_cache_artifact_is_recomputed_with_a_warning() {
     let graph = std::fs::read_dir(path("work"))
         .unwrap()
         .map(|e| e.unwrap().path())
-        .find(|p| p.to_string_lossy().ends_with(".graph.art"))
+        .find(|p| p.to_string_lossy().ends_with(".hier.art"))
         .unwrap();
     let mut bytes = std::fs::read(&graph).unwrap();
     let last = bytes.len() - 3;
     bytes[last] ^= 0x55;
     std::fs::write(&graph, bytes).unwrap();
-    // The labels come from the cached segmentation; the report needs the graph, which is
+    // The labels come from the cached segmentation; the report needs the hierarchy, which is
     // damaged: recomputed, with a warning naming the file.
     let out = segment("b.seg", "b.json");
     succeeded(&out);
@@ -1225,8 +1255,8 @@ fn a_damaged_cache_artifact_is_recomputed_with_a_warning() {
         "{stderr}"
     );
     let report = read_json(path("b.json"));
-    assert_eq!(report["stages"]["graph"]["status"], "computed");
-    assert_eq!(report["stages"]["graph"]["reason"], "damaged");
+    assert_eq!(report["stages"]["tree"]["status"], "computed");
+    assert_eq!(report["stages"]["tree"]["reason"], "damaged");
     assert_eq!(
         std::fs::read(path("a.seg")).unwrap(),
         std::fs::read(path("b.seg")).unwrap()

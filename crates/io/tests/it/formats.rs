@@ -314,3 +314,23 @@ fn test_colour(label: u32) -> [u8; 3] {
     let [a, b, c, _] = label.wrapping_mul(2_654_435_761).to_le_bytes();
     [a, b, c]
 }
+
+#[test]
+fn binary_ply_is_told_from_text_and_compressed_input() {
+    assert!(morphoseg_io::is_binary_ply(
+        b"ply\nformat binary_little_endian 1.0\nelement vertex 0\nend_header\n"
+    ));
+    assert!(morphoseg_io::is_binary_ply(
+        b"ply\r\ncomment made by hand\r\nformat binary_big_endian 1.0\r\nend_header\r\n"
+    ));
+    for text in [
+        &b"ply\nformat ascii 1.0\nelement vertex 0\nend_header\n"[..],
+        // A format line after the first element is not the file's format.
+        b"ply\nelement vertex 0\ncomment format binary_little_endian\nend_header\n",
+        b"v 0 0 0\nf 1 1 1\n",
+        b"\x1f\x8b\x08\x00",
+        b"",
+    ] {
+        assert!(!morphoseg_io::is_binary_ply(text));
+    }
+}

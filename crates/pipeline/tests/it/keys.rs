@@ -9,7 +9,7 @@ use morphoseg_curvature::{CurvatureParams, Method};
 use morphoseg_graph::GraphParams;
 use morphoseg_graph::maps::CurvatureMap;
 use morphoseg_mesh_repair::{RepairMode, RepairParams};
-use morphoseg_pipeline::table::key_of;
+use morphoseg_pipeline::table::{kept_in_work_dir, key_of};
 use morphoseg_pipeline::{PipelineParams, Reason, Run, StageId, Status, stage};
 use morphoseg_thickness::ThicknessParams;
 
@@ -206,12 +206,18 @@ fn changed_code_recomputes_the_stage_and_its_descendants_only() {
         run.output::<stage::Describe>().unwrap();
         run.records.map(|r| r.status)
     };
+    let source = Run::open(&mesh, &params, None, &warn).unwrap();
+    let kept = |id: StageId| kept_in_work_dir(id, source.source());
+    // The curvature and the graph are not kept; a text mesh's load is.
+    assert!(kept(StageId::Load) && !kept(StageId::Graph) && kept(StageId::Hierarchy));
     let first = statuses(None);
     for &id in StageId::ALL {
-        let expected = if id.is_on(&params) {
+        let expected = if !id.is_on(&params) {
+            Status::Unused
+        } else if kept(id) {
             Status::Computed(Reason::NotCached)
         } else {
-            Status::Unused
+            Status::Computed(Reason::NotKept)
         };
         assert_eq!(first[id.index()], expected, "{id:?}");
     }
@@ -227,6 +233,8 @@ fn changed_code_recomputes_the_stage_and_its_descendants_only() {
         let recomputed = id == StageId::Graph || StageId::Graph.descendants().contains(&id);
         let expected = if !id.is_on(&params) {
             Status::Unused
+        } else if !kept(id) {
+            Status::Computed(Reason::NotKept)
         } else if recomputed {
             Status::Computed(Reason::Changed)
         } else {

@@ -3,5 +3,6 @@
 // Test helpers unwrap: a failure there is a failed test, not a crash on user data.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod cut;
 mod keys;
 mod library;
