@@ -159,6 +159,15 @@ impl FaceProvenance {
                 found: self.input_of_face.len(),
             });
         }
+        // Without a map, input face `p` takes the label of working face `p`: there are no more
+        // input faces than working faces (and nothing is sized by a count the map cannot back).
+        if self.face_of_input.is_empty() && inputs > faces {
+            return Err(InvariantError::LengthMismatch {
+                what: "input faces without a map to the working faces",
+                expected: faces,
+                found: inputs,
+            });
+        }
         if !self.face_of_input.is_empty() && self.face_of_input.len() != inputs {
             return Err(InvariantError::LengthMismatch {
                 what: "provenance: face of each input face",
@@ -233,5 +242,19 @@ mod tests {
         assert!(FaceProvenance::identity(5).validate(6).is_err());
         let out_of_range = FaceProvenance::fan_split(vec![0, 0, 3], 2, 3);
         assert!(out_of_range.validate(3).is_err());
+        // Issue 20: 4·10⁹ input faces claimed without a map to back them (composing or
+        // resolving labels would allocate one entry each).
+        let forged = FaceProvenance {
+            input_faces: 4_000_000_000,
+            input_of_face: vec![0, 1, 2],
+            face_of_input: Vec::new(),
+        };
+        assert!(forged.validate(3).is_err());
+        let dropped = FaceProvenance {
+            input_faces: 3,
+            input_of_face: vec![0, 2],
+            face_of_input: vec![0, 0, 1],
+        };
+        dropped.validate(2).unwrap();
     }
 }

@@ -393,6 +393,19 @@ impl StageId {
     }
 }
 
+/// Refuses parents' outputs that each validated but were made for different meshes (sections
+/// of a forged or spliced artifact, or a cache slot of another input): `what` has `found`
+/// entries where this mesh has `expected`. Checked before anything is sized by them.
+fn of_one_mesh(source: &Source<'_>, what: &str, expected: usize, found: usize) -> Result<()> {
+    if expected == found {
+        return Ok(());
+    }
+    Err(Error::input(format!(
+        "{}: the {what} has {found} entries for a mesh of {expected} (its sections are not of one mesh)",
+        source.path.display()
+    )))
+}
+
 /// Parses the source file (a mesh file in any supported format).
 #[allow(clippy::trivially_copy_pass_by_ref)] // every compute function takes its parents by reference
 fn load(source: &Source<'_>, (): &(), _: &LoadParams) -> Result<MeshArtifact> {
@@ -439,6 +452,15 @@ fn curvature(
     (load, repair): &(Arc<MeshArtifact>, Arc<RepairArtifact>),
     params: &CurvatureParams,
 ) -> Result<CurvatureArtifact> {
+    if let Some(repaired) = &repair.repaired {
+        let (expected, found) = (load.provenance.input_faces, repaired.provenance.input_faces);
+        of_one_mesh(
+            source,
+            "repair's face map",
+            expected as usize,
+            found as usize,
+        )?;
+    }
     let mesh = repair.working(load);
     let field = morphoseg_curvature::compute_curvature(&mesh.mesh, params)
         .map_err(|e| Error::stage(source.path, "curvature", e))?;
@@ -458,6 +480,8 @@ fn graph(
     params: &GraphParams,
 ) -> Result<DualGraph> {
     let mesh = repair.working(load);
+    let vertices = mesh.mesh.positions.len();
+    of_one_mesh(source, "curvature field", vertices, curvature.field.len())?;
     morphoseg_graph::dual_graph(&mesh.mesh, &curvature.field, params)
         .map_err(|e| Error::stage(source.path, "dual graph", e))
 }
@@ -479,6 +503,10 @@ fn hierarchy(
     params: &HierarchyParams,
 ) -> Result<Hierarchy> {
     let weight = params.contrast_weight();
+    if weight.is_some() {
+        let faces = graph.graph.vertex_count as usize;
+        of_one_mesh(source, "thickness", faces, thickness.face_count as usize)?;
+    }
     let log_thickness = match weight {
         Some(_) => thickness.log_diameter_per_face(),
         None => Vec::new(),
@@ -518,6 +546,8 @@ fn merge(
     (graph, cut): &(Arc<DualGraph>, Arc<SegmentationArtifact>),
     params: &MergeParams,
 ) -> Result<SegmentationArtifact> {
+    let faces = graph.graph.vertex_count as usize;
+    of_one_mesh(source, "segmentation", faces, cut.segmentation.labels.len())?;
     let segmentation = morphoseg_regions::merge_small_regions(graph, &cut.segmentation, params)
         .map_err(|e| Error::stage(source.path, "merge", e))?;
     Ok(SegmentationArtifact {
@@ -538,6 +568,10 @@ fn describe(
     params: &DescribeParams,
 ) -> Result<Descriptors> {
     let mesh = repair.working(load);
+    let vertices = mesh.mesh.positions.len();
+    of_one_mesh(source, "curvature field", vertices, curvature.field.len())?;
+    let faces = mesh.mesh.faces.len();
+    of_one_mesh(source, "segmentation", faces, cut.segmentation.labels.len())?;
     morphoseg_descriptors::describe(
         &mesh.mesh,
         &curvature.field,

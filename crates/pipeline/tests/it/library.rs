@@ -140,3 +140,66 @@ fn a_cache_file_of_another_container_version_is_out_of_date_not_damaged() {
     );
     assert!(again.notes.is_empty(), "{:?}", again.notes);
 }
+
+/// Issue 20 (cases 4 and 5): sections that each validate but were made for different meshes,
+/// or a thickness that claims 2³²−1 faces, are refused with a message, before anything is
+/// sized by them.
+#[test]
+fn sections_of_two_meshes_are_refused_not_trusted() {
+    let dir = tempfile::tempdir().unwrap();
+    let params = PipelineParams::default();
+    let warn = |_: &str| {};
+    let figure = figure();
+    let torus = morphoseg_test_support::repo_testdata("meshes/wavy_torus.obj");
+    let mut of_figure = Run::open(&figure, &params, None, &warn).unwrap();
+    let mut of_torus = Run::open(&torus, &params, None, &warn).unwrap();
+    let splice = |bundle: morphoseg_artifact::Bundle, name: &str| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, bundle.encode()).unwrap();
+        path
+    };
+    // The figure's mesh with the torus's curvature field: the graph is refused.
+    let mut bundle = morphoseg_artifact::Bundle::new();
+    of_figure.add_to::<stage::Load>(&mut bundle).unwrap();
+    of_figure.add_to::<stage::Repair>(&mut bundle).unwrap();
+    of_torus.add_to::<stage::Curvature>(&mut bundle).unwrap();
+    let path = splice(bundle, "curvature.art");
+    let mut run = Run::open(&path, &params, None, &warn).unwrap();
+    let error = run.output::<stage::Graph>().err().unwrap();
+    assert!(
+        error.message.contains("not of one mesh"),
+        "{}",
+        error.message
+    );
+    // The figure's graph with a thickness of 2³²−1 faces: the tree is refused.
+    let mut bundle = morphoseg_artifact::Bundle::new();
+    of_figure.add_to::<stage::Load>(&mut bundle).unwrap();
+    of_figure.add_to::<stage::Repair>(&mut bundle).unwrap();
+    of_figure.add_to::<stage::Graph>(&mut bundle).unwrap();
+    let forged = morphoseg_mesh::thickness::Thickness {
+        faces: Vec::new(),
+        diameter: Vec::new(),
+        face_count: u32::MAX,
+    };
+    let key = of_figure.key::<stage::Thickness>().unwrap();
+    bundle
+        .add_of_stage(StageId::Thickness.code(), &forged, key)
+        .unwrap();
+    let path = splice(bundle, "thickness.art");
+    let mut run = Run::open(&path, &params, None, &warn).unwrap();
+    let error = run.output::<stage::Hierarchy>().err().unwrap();
+    assert!(error.message.contains("thickness"), "{}", error.message);
+    // The figure's mesh with the torus's segmentation: refused by the per-face outputs.
+    let mut bundle = morphoseg_artifact::Bundle::new();
+    of_figure.add_to::<stage::Load>(&mut bundle).unwrap();
+    of_figure.add_to::<stage::Repair>(&mut bundle).unwrap();
+    of_torus.add_to::<stage::Cut>(&mut bundle).unwrap();
+    let path = splice(bundle, "segmentation.art");
+    let mut run = Run::open(&path, &params, None, &warn).unwrap();
+    let error = Segmented::of(&mut run).err().unwrap();
+    assert!(
+        error.message.contains("not of this mesh"),
+        "{}",
+        error.message
+    );
+}
