@@ -16,6 +16,41 @@ use crate::error::{Error, Result};
 use crate::run::{Run, Warn};
 use crate::table::{PipelineParams, stage};
 
+/// An exclusive hold on an index file while it is read, extended and replaced, so that
+/// concurrent `index add`s each see the others' additions (held until dropped). The lock is on
+/// the file itself (no lock file is left behind); since a replaced index is a new file, a hold
+/// on a file that is no longer at the path is let go and taken again on the new one.
+pub struct IndexLock {
+    _file: std::fs::File,
+}
+
+impl IndexLock {
+    /// Waits for and takes the hold on the index at `path`.
+    pub fn acquire(path: &Path) -> Result<Self> {
+        let failed = |e: &std::io::Error| Error::io(format!("cannot lock {}", path.display()), e);
+        loop {
+            let file = std::fs::File::open(path).map_err(|e| failed(&e))?;
+            file.lock().map_err(|e| failed(&e))?;
+            let held = file.metadata().map_err(|e| failed(&e))?;
+            let now = std::fs::metadata(path).map_err(|e| failed(&e))?;
+            if same_file(&held, &now) {
+                return Ok(Self { _file: file });
+            }
+        }
+    }
+}
+
+#[cfg(unix)]
+fn same_file(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    (a.dev(), a.ino()) == (b.dev(), b.ino())
+}
+
+#[cfg(not(unix))]
+fn same_file(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
+    (a.len(), a.modified().ok()) == (b.len(), b.modified().ok())
+}
+
 /// An open index: catalogue and object table read and checked; region blocks on demand.
 pub struct IndexReader {
     /// Where the region blocks are read from.

@@ -12,7 +12,7 @@ use serde::Serialize;
 
 use crate::Global;
 use crate::commands::plural;
-use morphoseg_pipeline::index::{IndexReader, describe_mesh};
+use morphoseg_pipeline::index::{IndexLock, IndexReader, describe_mesh};
 use morphoseg_pipeline::{PipelineParams, Report};
 
 use crate::index_file::{mesh_paths, write_index};
@@ -287,21 +287,46 @@ fn build(args: &BuildArgs, global: Global) -> Result<()> {
 
 fn add(args: &AddArgs, global: Global) -> Result<()> {
     let started = Instant::now();
+    let known_paths = |reader: &IndexReader| -> std::collections::HashSet<String> {
+        reader
+            .catalog
+            .entries
+            .iter()
+            .map(|e| e.path.clone())
+            .collect()
+    };
     let reader = IndexReader::open(&args.index)?;
     let params = reader.params()?;
     let mut paths = mesh_paths(&args.meshes, args.list.as_deref())?;
     let mut staged = index_output(&args.index, &paths)?;
+    let known = known_paths(&reader);
+    drop(reader);
+    paths.retain(|p| !known.contains(&p.display().to_string()));
+    // The meshes are described without the hold, which is taken for the read, extend and
+    // replace only: concurrent adds run side by side and none loses another's objects.
+    let described = describe_all(&paths, &params, args.work.as_deref(), global);
+    let _hold = IndexLock::acquire(&args.index)?;
+    let reader = IndexReader::open(&args.index)?;
+    if reader.params()? != params {
+        bail!(
+            "{}: the index was rebuilt with other parameters while these meshes were described; run the command again",
+            args.index.display()
+        );
+    }
+    let known = known_paths(&reader);
     let mut builder = reader.into_builder()?;
     let before = builder.len();
-    paths.retain(|p| {
-        let shown = p.display().to_string();
-        let known = builder.catalog().entries.iter().any(|e| e.path == shown);
-        if known {
+    for path in mesh_paths(&args.meshes, args.list.as_deref())? {
+        let shown = path.display().to_string();
+        if known.contains(&shown) {
             global.warn(&format!("{shown}: already in the index; skipped"));
         }
-        !known
-    });
-    let described = describe_all(&paths, &params, args.work.as_deref(), global);
+    }
+    let (paths, described): (Vec<PathBuf>, Vec<_>) = paths
+        .into_iter()
+        .zip(described)
+        .filter(|(p, _)| !known.contains(&p.display().to_string()))
+        .unzip();
     let failed = add_described(&mut builder, &paths, described);
     if let [only] = &failed[..]
         && paths.len() == 1

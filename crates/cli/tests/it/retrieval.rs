@@ -299,3 +299,41 @@ fn retrieval_eval_scores_a_small_labelled_collection() {
         "{combined}"
     );
 }
+
+/// Issue 20 (case 2): concurrent `index add`s each keep the others' additions.
+#[test]
+fn concurrent_adds_lose_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let paths: Vec<PathBuf> = (0..8)
+        .map(|j| {
+            let path = dir.path().join(format!("torus{j}.off"));
+            let mesh = shapes::torus(3.0, 0.5 + 0.15 * f64::from(j), 24, 12);
+            write_mesh(&path, &mesh, &WriteOptions::default()).unwrap();
+            path
+        })
+        .collect();
+    let index = dir.path().join("i.idx");
+    succeeded(&morphoseg(&[
+        "index",
+        "build",
+        "-o",
+        s(&index),
+        s(&paths[0]),
+    ]));
+    let adds: Vec<std::process::Child> = paths[1..]
+        .iter()
+        .map(|p| {
+            std::process::Command::new(env!("CARGO_BIN_EXE_morphoseg"))
+                .args(["index", "add", s(&index), s(p), "-q"])
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for mut add in adds {
+        assert!(add.wait().unwrap().success());
+    }
+    let info = morphoseg(&["index", "info", s(&index), "--json"]);
+    succeeded(&info);
+    let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    assert_eq!(info["objects"], 8, "{info}");
+}
