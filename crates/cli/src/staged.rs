@@ -23,6 +23,13 @@ impl Staged {
         }
     }
 
+    /// Reserves the command's work folder, which no output may be (call before the claims).
+    pub fn work_folder(&mut self, folder: Option<&Path>) {
+        if let Some(folder) = folder {
+            self.outputs.reserve_folder(folder);
+        }
+    }
+
     /// Claims a binary output (a file, a device or a FIFO, not `-`).
     pub fn file(&mut self, path: Option<&Path>) -> Result<()> {
         if let Some(path) = path {

@@ -5,9 +5,11 @@
 //! writes to a temporary sibling of the final file (of a symbolic link's target: the link
 //! stays). [`Outputs::commit`] renames every temporary into place once all were written; a
 //! command that fails before that leaves every earlier file as it was (dropping the set removes
-//! the temporaries). An existing device or FIFO (`/dev/null`, a named pipe) is written in place
-//! at the commit instead, and `-` stands for standard output where the caller allows it: its
-//! bytes are returned by the commit for the caller to print.
+//! the temporaries). An existing device or FIFO (`/dev/null`, a named pipe) or an open
+//! descriptor (`/dev/fd/N`) is written in place at the commit instead, `/dev/stderr` through
+//! this process's standard error, and `-` or `/dev/stdout` stand for standard output: their bytes
+//! are returned by the commit for the caller to print. A path reserved as the command's work
+//! folder is no output.
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{BufWriter, Write};
@@ -35,6 +37,9 @@ pub enum OutputError {
     /// The operating system refused.
     #[error("{}: cannot write: {}", .0.display(), .1)]
     Io(PathBuf, String),
+    /// The output is the command's work folder.
+    #[error("{}: is the work folder of this command; choose another output", .0.display())]
+    IsWorkFolder(PathBuf),
     /// Written to a path that was not claimed (a bug in the caller).
     #[error("{}: not claimed as an output", .0.display())]
     NotClaimed(PathBuf),
@@ -44,10 +49,38 @@ pub enum OutputError {
 enum Target {
     /// A regular file (new or replaced) at this resolved path.
     File(PathBuf),
-    /// An existing device, FIFO or socket: written in place at the commit.
+    /// An existing device, FIFO or socket, or an open descriptor (`/dev/fd/N`): written in
+    /// place at the commit, appended (never truncated).
     Special(PathBuf),
-    /// Standard output.
+    /// Standard output (`-`, `/dev/stdout`, `/dev/fd/1`): its bytes are the commit's result.
     Stdout,
+    /// Standard error (`/dev/stderr`, `/dev/fd/2`): written through this process's own handle.
+    Stderr,
+}
+
+impl Target {
+    /// Written in place rather than replaced, so naming it twice is no conflict.
+    fn is_stream(&self) -> bool {
+        !matches!(self, Self::File(_))
+    }
+}
+
+/// The target of a path that names one of this process's open descriptors: standard output
+/// and standard error by their usual names, other descriptors in place. Such a path must not be
+/// resolved to the file behind the descriptor (replacing that file would wipe what the shell
+/// appended to it, and a pipe has no file).
+fn descriptor_target(path: &Path) -> Option<Target> {
+    let text = path.to_str()?;
+    let number = ["/dev/fd/", "/proc/self/fd/"]
+        .iter()
+        .find_map(|prefix| text.strip_prefix(prefix))
+        .and_then(|n| n.parse::<u32>().ok());
+    match (text, number) {
+        ("/dev/stdout", _) | (_, Some(1)) => Some(Target::Stdout),
+        ("/dev/stderr", _) | (_, Some(2)) => Some(Target::Stderr),
+        (_, Some(_)) => Some(Target::Special(path.to_path_buf())),
+        _ => None,
+    }
 }
 
 #[derive(Debug)]
@@ -63,6 +96,7 @@ struct Claim {
 #[derive(Debug, Default)]
 pub struct Outputs {
     inputs: Vec<PathBuf>,
+    folders: Vec<PathBuf>,
     claims: Vec<Claim>,
 }
 
@@ -110,8 +144,14 @@ impl Outputs {
     pub fn new(inputs: &[&Path]) -> Self {
         Self {
             inputs: inputs.iter().map(|p| resolve(p)).collect(),
+            folders: Vec::new(),
             claims: Vec::new(),
         }
+    }
+
+    /// Reserves `folder` (a work folder the command will create or fill): no output may be it.
+    pub fn reserve_folder(&mut self, folder: &Path) {
+        self.folders.push(resolve(folder));
     }
 
     /// Checks `path` as an output and reserves it (`-`: standard output, when
@@ -121,16 +161,18 @@ impl Outputs {
             if !allow_stdout {
                 return Err(OutputError::NoStdout);
             }
-            if self
-                .claims
-                .iter()
-                .any(|c| matches!(c.target, Target::Stdout))
-            {
-                return Err(OutputError::Duplicate(path.to_path_buf()));
-            }
             self.claims.push(Claim {
                 given: path.to_path_buf(),
                 target: Target::Stdout,
+                temp: None,
+                bytes: None,
+            });
+            return Ok(());
+        }
+        if let Some(target) = descriptor_target(path) {
+            self.claims.push(Claim {
+                given: path.to_path_buf(),
+                target,
                 temp: None,
                 bytes: None,
             });
@@ -140,9 +182,19 @@ impl Outputs {
         if self.inputs.iter().any(|i| same_file(i, &resolved)) {
             return Err(OutputError::IsInput(path.to_path_buf()));
         }
+        if self
+            .folders
+            .iter()
+            .any(|f| *f == resolved || same_file(f, &resolved))
+        {
+            return Err(OutputError::IsWorkFolder(path.to_path_buf()));
+        }
+        let is_file = fs::metadata(&resolved).is_ok_and(|m| m.is_file());
         let taken = self.claims.iter().any(|c| match &c.target {
-            Target::File(p) | Target::Special(p) => same_file(p, &resolved),
-            Target::Stdout => false,
+            Target::File(p) => same_file(p, &resolved),
+            // A device or FIFO named twice is written twice, in place.
+            Target::Special(p) => is_file && same_file(p, &resolved),
+            Target::Stdout | Target::Stderr => false,
         });
         if taken {
             return Err(OutputError::Duplicate(path.to_path_buf()));
@@ -199,10 +251,18 @@ impl Outputs {
         path: &Path,
         write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
     ) -> Result<(), OutputError> {
+        // A stream named for two outputs has two claims: the first one not yet written.
         let claim = self
             .claims
             .iter_mut()
-            .find(|c| c.given == path)
+            .filter(|c| c.given == path)
+            .reduce(|first, next| {
+                if first.target.is_stream() && first.bytes.is_some() {
+                    next
+                } else {
+                    first
+                }
+            })
             .ok_or_else(|| OutputError::NotClaimed(path.to_path_buf()))?;
         let io = |e: std::io::Error| OutputError::Io(path.to_path_buf(), e.to_string());
         match &claim.target {
@@ -223,7 +283,7 @@ impl Outputs {
                 }
                 claim.temp = Some(temp);
             }
-            Target::Special(_) | Target::Stdout => {
+            Target::Special(_) | Target::Stdout | Target::Stderr => {
                 let mut bytes = Vec::new();
                 write(&mut bytes).map_err(io)?;
                 claim.bytes = Some(bytes);
@@ -240,6 +300,16 @@ impl Outputs {
         // undone, while the renames after them practically cannot fail.
         self.claims
             .sort_by_key(|c| !matches!(c.target, Target::Special(_)));
+        // Every file's place is checked before the first rename, so that one that became a
+        // folder meanwhile (or lost its folder) fails the command with every file unchanged.
+        for claim in &self.claims {
+            if let (Target::File(final_path), Some(_)) = (&claim.target, &claim.temp) {
+                let is_folder = fs::metadata(final_path).is_ok_and(|m| m.is_dir());
+                if is_folder {
+                    return Err(OutputError::IsFolder(claim.given.clone()));
+                }
+            }
+        }
         for claim in &mut self.claims {
             let io = |e: std::io::Error| OutputError::Io(claim.given.clone(), e.to_string());
             match &claim.target {
@@ -253,13 +323,22 @@ impl Outputs {
                 }
                 Target::Special(path) => {
                     if let Some(bytes) = claim.bytes.take() {
-                        let mut file = OpenOptions::new().write(true).open(path).map_err(io)?;
+                        let mut file = OpenOptions::new().append(true).open(path).map_err(io)?;
                         file.write_all(&bytes)
                             .and_then(|()| file.flush())
                             .map_err(io)?;
                     }
                 }
                 Target::Stdout => stdout.extend(claim.bytes.take().unwrap_or_default()),
+                Target::Stderr => {
+                    if let Some(bytes) = claim.bytes.take() {
+                        let mut stderr = std::io::stderr().lock();
+                        stderr
+                            .write_all(&bytes)
+                            .and_then(|()| stderr.flush())
+                            .map_err(io)?;
+                    }
+                }
             }
         }
         Ok(stdout)
@@ -423,6 +502,66 @@ mod tests {
                 .unwrap();
             assert!(matches!(out.commit(), Err(OutputError::Io(..))));
         }
+    }
+
+    /// Issue 20 (case 7): the work folder is no output, and a place that became a folder after
+    /// its claim fails the commit before any file is replaced.
+    #[test]
+    fn every_place_is_checked_before_the_first_rename() {
+        let dir = tempfile::tempdir().unwrap();
+        let (old, work) = (dir.path().join("a.seg"), dir.path().join("W"));
+        fs::write(&old, "OLD").unwrap();
+        let mut out = Outputs::new(&[]);
+        out.reserve_folder(&work);
+        assert!(matches!(
+            out.claim(&work, true),
+            Err(OutputError::IsWorkFolder(_))
+        ));
+        let later = dir.path().join("report.json");
+        out.claim(&old, true).unwrap();
+        out.claim(&later, true).unwrap();
+        out.write(&old, |w| w.write_all(b"NEW")).unwrap();
+        out.write(&later, |w| w.write_all(b"{}")).unwrap();
+        fs::create_dir(&later).unwrap();
+        assert!(matches!(out.commit(), Err(OutputError::IsFolder(_))));
+        assert_eq!(fs::read_to_string(&old).unwrap(), "OLD");
+        let left: Vec<_> = fs::read_dir(dir.path()).unwrap().collect();
+        assert_eq!(left.len(), 2, "no temporary left: {left:?}");
+    }
+
+    /// Issue 20 (cases 3 and 19): standard output and error by any of their names are written
+    /// through the process's own streams, never resolved to the file behind them and replaced;
+    /// a stream or device named for two outputs takes both.
+    #[cfg(unix)]
+    #[test]
+    fn standard_streams_and_devices_are_written_in_place_and_may_be_named_twice() {
+        let mut out = Outputs::new(&[]);
+        for path in ["-", "/dev/stdout", "/dev/fd/1", "/dev/null", "/dev/null"] {
+            out.claim(Path::new(path), false).unwrap_or_else(|e| {
+                assert_eq!(path, "-", "{e}");
+                out.claim(Path::new(path), true).unwrap();
+            });
+        }
+        for (path, text) in [
+            ("-", "a"),
+            ("/dev/stdout", "b"),
+            ("/dev/fd/1", "c"),
+            ("/dev/null", "d"),
+            ("/dev/null", "e"),
+        ] {
+            out.write(Path::new(path), |w| w.write_all(text.as_bytes()))
+                .unwrap();
+        }
+        assert_eq!(out.commit().unwrap(), b"abc");
+        assert!(matches!(
+            descriptor_target(Path::new("/dev/stderr")),
+            Some(Target::Stderr)
+        ));
+        assert!(matches!(
+            descriptor_target(Path::new("/proc/self/fd/7")),
+            Some(Target::Special(_))
+        ));
+        assert!(descriptor_target(Path::new("/dev/fdx/1")).is_none());
     }
 
     #[test]

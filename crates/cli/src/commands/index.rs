@@ -185,9 +185,10 @@ fn add_described(
 }
 
 /// The outputs of an index command: `output`, which none of the meshes may be.
-fn index_output(output: &Path, meshes: &[PathBuf]) -> Result<Staged> {
+fn index_output(output: &Path, meshes: &[PathBuf], work: Option<&Path>) -> Result<Staged> {
     let inputs: Vec<&Path> = meshes.iter().map(PathBuf::as_path).collect();
     let mut staged = Staged::new(&inputs);
+    staged.work_folder(work);
     staged.file(Some(output))?;
     Ok(staged)
 }
@@ -251,7 +252,7 @@ fn build(args: &BuildArgs, global: Global) -> Result<()> {
     let started = Instant::now();
     args.params.check()?;
     let paths = mesh_paths(&args.meshes, args.list.as_deref())?;
-    let mut staged = index_output(&args.output, &paths)?;
+    let mut staged = index_output(&args.output, &paths, args.work.as_deref())?;
     let described = describe_all(&paths, &args.params, args.work.as_deref(), global);
     let mut builder = IndexBuilder::new(args.params.to_toml(), OBJECT_LAYOUT, REGION_LAYOUT);
     let failed = add_described(&mut builder, &paths, described);
@@ -287,7 +288,7 @@ fn build(args: &BuildArgs, global: Global) -> Result<()> {
 
 fn add(args: &AddArgs, global: Global) -> Result<()> {
     let started = Instant::now();
-    let known_paths = |reader: &IndexReader| -> std::collections::HashSet<String> {
+    let known_paths = |reader: &IndexReader| -> std::collections::BTreeSet<String> {
         reader
             .catalog
             .entries
@@ -298,7 +299,7 @@ fn add(args: &AddArgs, global: Global) -> Result<()> {
     let reader = IndexReader::open(&args.index)?;
     let params = reader.params()?;
     let mut paths = mesh_paths(&args.meshes, args.list.as_deref())?;
-    let mut staged = index_output(&args.index, &paths)?;
+    let mut staged = index_output(&args.index, &paths, args.work.as_deref())?;
     let known = known_paths(&reader);
     drop(reader);
     paths.retain(|p| !known.contains(&p.display().to_string()));

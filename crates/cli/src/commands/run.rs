@@ -205,6 +205,7 @@ fn run_one(
         path_of("json"),
     );
     let mut staged = Staged::new(inputs);
+    staged.work_folder(work);
     staged.text(seg.as_deref())?;
     staged.mesh(ply.as_deref(), true)?;
     staged.file(png.as_deref())?;

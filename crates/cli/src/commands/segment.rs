@@ -107,6 +107,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         args.picture.check()?;
     }
     let mut staged = Staged::new(&[&args.mesh]);
+    staged.work_folder(args.work.as_deref());
     staged.mesh(args.output.as_deref(), true)?;
     staged.text(args.seg.as_deref())?;
     staged.file(args.png.as_deref())?;

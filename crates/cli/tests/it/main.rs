@@ -1425,3 +1425,35 @@ fn the_quick_start_figure_comes_apart_into_its_four_parts() {
     distinct.dedup();
     assert_eq!(distinct.len(), 4, "{label_of_part:?}");
 }
+
+/// Issue 20 (case 3): `--seg /dev/stdout >> log` and `--report /dev/stderr 2>> err` append to
+/// what the shell opened instead of replacing the file behind it.
+#[cfg(unix)]
+#[test]
+fn standard_streams_by_name_append_to_redirected_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("log.txt");
+    let err = dir.path().join("err.txt");
+    std::fs::write(&log, "earlier\n").unwrap();
+    std::fs::write(&err, "earlier\n").unwrap();
+    let append = |path: &Path| std::fs::OpenOptions::new().append(true).open(path).unwrap();
+    let mesh = testdata("meshes/figure.obj");
+    let status = Command::new(env!("CARGO_BIN_EXE_morphoseg"))
+        .args(["segment", mesh.to_str().unwrap(), "--seg", "/dev/stdout"])
+        .args(["--report", "/dev/stderr"])
+        .stdout(append(&log))
+        .stderr(append(&err))
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let log = std::fs::read_to_string(&log).unwrap();
+    assert!(log.starts_with("earlier\n"), "{}", &log[..20]);
+    assert_eq!(
+        log.lines().count(),
+        1 + 3360,
+        "one label per face after the old line"
+    );
+    let err = std::fs::read_to_string(&err).unwrap();
+    assert!(err.starts_with("earlier\n{"), "{}", &err[..20]);
+    assert!(err.contains("\"command\": \"segment\""));
+}
