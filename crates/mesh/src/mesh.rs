@@ -113,15 +113,29 @@ impl Mesh {
         (0..self.faces.len()).map(|f| self.face_area(f)).sum()
     }
 
-    /// The power of two that brings the largest absolute coordinate into [1, 2) (1 for a mesh
-    /// without vertices or at the origin). Multiplying by a power of two is exact, so a stage
+    /// The positions of the vertices that faces use (every vertex of a mesh without faces): a
+    /// stray unreferenced vertex far away must not set the mesh's size.
+    fn referenced_positions(&self) -> impl Iterator<Item = &[f64; 3]> {
+        let mut used = vec![self.faces.is_empty(); self.positions.len()];
+        for &v in self.faces.iter().flatten() {
+            if let Some(u) = used.get_mut(v as usize) {
+                *u = true;
+            }
+        }
+        self.positions
+            .iter()
+            .zip(used)
+            .filter_map(|(p, u)| u.then_some(p))
+    }
+
+    /// The power of two that brings the largest absolute coordinate of a referenced vertex
+    /// into [1, 2) (1 for a mesh without vertices or at the origin). Multiplying by a power of two is exact, so a stage
     /// that computes on [`Mesh::normalised`] gives the same result for the mesh at any scale
     /// and never overflows or underflows (squared lengths of 1e-100 or 1e100 would).
     #[must_use]
     pub fn unit_scale(&self) -> f64 {
         let largest = self
-            .positions
-            .iter()
+            .referenced_positions()
             .flatten()
             .fold(0.0f64, |m, c| m.max(c.abs()));
         if largest == 0.0 || !largest.is_finite() {
@@ -160,22 +174,19 @@ impl Mesh {
         }
     }
 
-    /// Axis-aligned bounding box `(min, max)` of all vertices, referenced or not; `None` when the
-    /// mesh has no vertices.
+    /// Axis-aligned bounding box `(min, max)` of the vertices that faces use (of all vertices
+    /// when there is no face); `None` when there is none.
     #[must_use]
     pub fn bounding_box(&self) -> Option<([f64; 3], [f64; 3])> {
-        let first = *self.positions.first()?;
-        Some(
-            self.positions
-                .iter()
-                .fold((first, first), |(mut lo, mut hi), p| {
-                    for k in 0..3 {
-                        lo[k] = lo[k].min(p[k]);
-                        hi[k] = hi[k].max(p[k]);
-                    }
-                    (lo, hi)
-                }),
-        )
+        let mut positions = self.referenced_positions();
+        let first = *positions.next()?;
+        Some(positions.fold((first, first), |(mut lo, mut hi), p| {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+            (lo, hi)
+        }))
     }
 }
 

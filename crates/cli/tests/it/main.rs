@@ -1457,3 +1457,23 @@ fn standard_streams_by_name_append_to_redirected_files() {
     assert!(err.starts_with("earlier\n{"), "{}", &err[..20]);
     assert!(err.contains("\"command\": \"segment\""));
 }
+
+/// Issue 20 (case 11): the figure with one unreferenced vertex far away (at 10³ or 10⁶)
+/// segments exactly as the figure.
+#[test]
+fn a_stray_vertex_far_away_changes_no_label() {
+    let dir = tempfile::tempdir().unwrap();
+    let figure = std::fs::read_to_string(testdata("meshes/figure.obj")).unwrap();
+    let labels = |text: &str, name: &str| {
+        let mesh = dir.path().join(name);
+        std::fs::write(&mesh, text).unwrap();
+        let out = morphoseg(&["segment", mesh.to_str().unwrap(), "--seg", "-"]);
+        succeeded(&out);
+        out.stdout
+    };
+    let plain = labels(&figure, "figure.obj");
+    for far in ["1000", "1000000"] {
+        let stray = format!("{figure}\nv {far} 0 0\n");
+        assert_eq!(labels(&stray, &format!("far{far}.obj")), plain, "{far}");
+    }
+}

@@ -34,3 +34,21 @@ fn the_weld_key_is_the_bits_with_one_zero() {
         weld_key([1.0 + f64::EPSILON, 1.0, 2.0])
     );
 }
+
+/// Issue 20 (case 11): a stray unreferenced vertex far away sets neither the size nor the unit
+/// scale (every length given as a fraction of the diagonal would follow it).
+#[test]
+fn the_size_of_a_mesh_is_that_of_its_referenced_vertices() {
+    let tet = shapes::tetrahedron();
+    let mut stray = tet.clone();
+    stray.positions.push([1e6, 0.0, 0.0]);
+    assert_eq!(stray.bounding_box(), tet.bounding_box());
+    assert_eq!(stray.diagonal().to_bits(), tet.diagonal().to_bits());
+    assert_eq!(stray.unit_scale(), tet.unit_scale());
+    // Without faces, every vertex counts.
+    let points = Mesh {
+        positions: stray.positions.clone(),
+        faces: Vec::new(),
+    };
+    assert_eq!(points.bounding_box().unwrap().1[0], 1e6);
+}
