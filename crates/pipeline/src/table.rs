@@ -24,8 +24,10 @@ use morphoseg_curvature::CurvatureParams;
 use morphoseg_descriptors::DescribeParams;
 use morphoseg_graph::GraphParams;
 use morphoseg_io::LoadParams;
+use morphoseg_mesh::Mesh;
 use morphoseg_mesh::descriptors::Descriptors;
 use morphoseg_mesh::graph::DualGraph;
+use morphoseg_mesh::mesh::power_of_two;
 use morphoseg_mesh::params::StageParams;
 use morphoseg_mesh::thickness::Thickness;
 use morphoseg_mesh::tree::Hierarchy;
@@ -406,6 +408,21 @@ fn of_one_mesh(source: &Source<'_>, what: &str, expected: usize, found: usize) -
     )))
 }
 
+/// The mesh the geometric stages compute on: the working mesh itself, or, when its
+/// coordinates are so large or small (beyond 2^±400, about 10^±120) that squared lengths and
+/// areas would overflow or underflow, the same mesh at its unit scale — an exact power of two,
+/// so the labels are those of the mesh at any ordinary scale. (Lengths and areas the stages
+/// report, and `--threshold` on an area, are then in the units of that scale.)
+fn computed_on(mesh: &Mesh) -> std::borrow::Cow<'_, Mesh> {
+    let scale = mesh.unit_scale();
+    let ordinary = power_of_two(-400)..=power_of_two(400);
+    if ordinary.contains(&scale) {
+        std::borrow::Cow::Borrowed(mesh)
+    } else {
+        std::borrow::Cow::Owned(mesh.scaled(scale))
+    }
+}
+
 /// Parses the source file (a mesh file in any supported format).
 #[allow(clippy::trivially_copy_pass_by_ref)] // every compute function takes its parents by reference
 fn load(source: &Source<'_>, (): &(), _: &LoadParams) -> Result<MeshArtifact> {
@@ -462,7 +479,7 @@ fn curvature(
         )?;
     }
     let mesh = repair.working(load);
-    let field = morphoseg_curvature::compute_curvature(&mesh.mesh, params)
+    let field = morphoseg_curvature::compute_curvature(&computed_on(&mesh.mesh), params)
         .map_err(|e| Error::stage(source.path, "curvature", e))?;
     Ok(CurvatureArtifact {
         field,
@@ -482,7 +499,7 @@ fn graph(
     let mesh = repair.working(load);
     let vertices = mesh.mesh.positions.len();
     of_one_mesh(source, "curvature field", vertices, curvature.field.len())?;
-    morphoseg_graph::dual_graph(&mesh.mesh, &curvature.field, params)
+    morphoseg_graph::dual_graph(&computed_on(&mesh.mesh), &curvature.field, params)
         .map_err(|e| Error::stage(source.path, "dual graph", e))
 }
 
@@ -493,7 +510,7 @@ fn thickness(
     params: &ThicknessParams,
 ) -> Result<Thickness> {
     let mesh = repair.working(load);
-    morphoseg_thickness::shape_diameter(&mesh.mesh, params)
+    morphoseg_thickness::shape_diameter(&computed_on(&mesh.mesh), params)
         .map_err(|e| Error::stage(source.path, "thickness", e))
 }
 
@@ -573,7 +590,7 @@ fn describe(
     let faces = mesh.mesh.faces.len();
     of_one_mesh(source, "segmentation", faces, cut.segmentation.labels.len())?;
     morphoseg_descriptors::describe(
-        &mesh.mesh,
+        &computed_on(&mesh.mesh),
         &curvature.field,
         &cut.segmentation.labels,
         cut.segmentation.region_count,
