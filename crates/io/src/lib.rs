@@ -247,21 +247,21 @@ pub fn parse_mesh_file(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, MeshIoEr
         } else {
             path.to_path_buf()
         };
-        let format = MeshFormat::from_extension(&stem)
-            .or_else(|| MeshFormat::sniff(&inner))
-            .ok_or_else(|| {
-                FormatError::UnknownFormat("gzip-compressed content not recognised".into())
-                    .at_path(path)
-            })?;
-        return parse_mesh(&inner, format).map_err(|e| e.at_path(path));
+        return parse_named(&stem, &inner).map_err(|e| e.at_path(path));
     }
-    let by_extension = MeshFormat::from_extension(path);
-    // Content over extension: a PLY renamed `.obj` is read as the PLY it is, with a warning.
+    parse_named(path, bytes).map_err(|e| e.at_path(path))
+}
+
+/// Parses `bytes` as the format `name`'s extension says, unless their content has another
+/// format's signature (a PLY renamed `.obj`, compressed or not): then as what they are, with a
+/// warning. Without a known extension, as the content looks.
+fn parse_named(name: &Path, bytes: &[u8]) -> FormatResult<LoadedMesh> {
+    let by_extension = MeshFormat::from_extension(name);
     let misnamed = by_extension
         .zip(MeshFormat::signature(bytes))
         .filter(|(named, found)| named != found);
     if let Some((named, found)) = misnamed {
-        let mut loaded = parse_mesh(bytes, found).map_err(|e| e.at_path(path))?;
+        let mut loaded = parse_mesh(bytes, found)?;
         loaded.warnings.insert(
             0,
             format!(
@@ -281,12 +281,12 @@ pub fn parse_mesh_file(path: &Path, bytes: &[u8]) -> Result<LoadedMesh, MeshIoEr
             } else {
                 format!(
                     "extension {:?} and content not recognised",
-                    extension_of(path)
+                    extension_of(name)
                 )
             };
-            FormatError::UnknownFormat(reason).at_path(path)
+            FormatError::UnknownFormat(reason)
         })?;
-    parse_mesh(bytes, format).map_err(|e| e.at_path(path))
+    parse_mesh(bytes, format)
 }
 
 /// Parses a whole file's bytes in a known format.

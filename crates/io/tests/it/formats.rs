@@ -290,6 +290,14 @@ fn gzip_compressed_meshes_and_segmentations_read_like_the_plain_files() {
     let anonymous = dir.path().join("mesh.gz");
     std::fs::write(&anonymous, gzip(&bytes)).unwrap();
     assert_eq!(morphoseg_io::read_mesh(&anonymous).unwrap().mesh, a.mesh);
+    // Content over extension inside the stream too (issue 20, case 16): PLY bytes in
+    // `x.obj.gz` are read as PLY, with the warning a plain misnamed file gets.
+    let ply = std::fs::read(testdata("meshes/strip.ply")).unwrap();
+    let misnamed = dir.path().join("x.obj.gz");
+    std::fs::write(&misnamed, gzip(&ply)).unwrap();
+    let loaded = morphoseg_io::read_mesh(&misnamed).unwrap();
+    assert_eq!(loaded.mesh, load("strip.ply").mesh);
+    assert!(loaded.warnings[0].contains("content is PLY"), "{:?}", loaded.warnings);
     // A damaged stream is an error naming the file.
     let mut damaged = gzip(&bytes);
     damaged.truncate(damaged.len() / 2);
