@@ -28,7 +28,7 @@ use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
     max_term_width = 100
 )]
 struct Cli {
-    /// Worker threads (default: all cores). Results do not depend on it.
+    /// Worker threads (default: all cores; at most four per core). Results do not depend on it.
     #[arg(long, global = true, value_name = "N")]
     threads: Option<usize>,
     /// Print no warnings, only errors and requested output.
@@ -119,7 +119,20 @@ fn main() -> ExitCode {
     let sub_matches = matches
         .subcommand()
         .map_or_else(clap::ArgMatches::default, |(_, m)| m.clone());
-    if let Some(threads) = cli.threads
+    let threads = cli.threads.map(|asked| {
+        // Results do not depend on the count, but thousands of workers on a few cores spend
+        // their time stealing from each other (2,000 took 36 s on a 2-core machine for what
+        // takes 0.1 s): more than four per core is no use.
+        let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+        let most = 4 * cores;
+        if asked > most && !cli.quiet {
+            staged::eprint_line(&format!(
+                "warning: --threads {asked}: using {most} (four per core of this machine's {cores})"
+            ));
+        }
+        asked.min(most)
+    });
+    if let Some(threads) = threads
         && let Err(error) = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build_global()

@@ -243,6 +243,15 @@ fn odd_but_valid_inputs_are_read_for_what_they_are() {
     );
     let labels = std::fs::read_to_string(dir.path().join("g.txt")).unwrap();
     assert_eq!(labels.lines().count(), 4);
+    // Any thread count is usable: more than four per core are not started (issue 20, case
+    // 17: 100,000 hung), with a warning.
+    let out = run_in(
+        dir.path(),
+        &["--threads", "100000", "segment", "cube.obj", "--seg", "-"],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("--threads 100000: using"), "{stderr}");
 }
 
 #[test]
@@ -250,7 +259,8 @@ fn labels_do_not_depend_on_the_scale_of_the_mesh() {
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(testdata("meshes/wavy_torus.obj")).unwrap();
     let mut reference: Option<Vec<u8>> = None;
-    for k in (-100..=100).step_by(20) {
+    // Every scale a double holds (issue 20, case 12: it held only to about 1e±150).
+    for k in (-300..=300).step_by(20) {
         let factor = 10f64.powi(k);
         let scaled: String = text
             .lines()
@@ -292,7 +302,7 @@ fn labels_do_not_depend_on_the_scale_of_the_mesh() {
         let labels = std::fs::read(&seg).unwrap();
         match &reference {
             None => reference = Some(labels),
-            Some(r) => assert!(*r == labels, "labels at scale 1e{k} differ from 1e-100"),
+            Some(r) => assert!(*r == labels, "labels at scale 1e{k} differ from 1e-300"),
         }
     }
 }

@@ -1477,35 +1477,3 @@ fn a_stray_vertex_far_away_changes_no_label() {
         assert_eq!(labels(&stray, &format!("far{far}.obj")), plain, "{far}");
     }
 }
-
-/// Issue 20 (case 12): the same labels at every scale a double holds (the figure scaled by
-/// 10^-300 … 10^300).
-#[test]
-fn labels_are_the_same_at_every_scale() {
-    let dir = tempfile::tempdir().unwrap();
-    let figure = std::fs::read_to_string(testdata("meshes/figure.obj")).unwrap();
-    let labels = |scale: f64| {
-        let text: String = figure
-            .lines()
-            .map(|line| match line.strip_prefix("v ") {
-                Some(rest) => {
-                    let scaled: Vec<String> = rest
-                        .split_whitespace()
-                        .map(|c| format!("{:e}", c.parse::<f64>().unwrap() * scale))
-                        .collect();
-                    format!("v {}\n", scaled.join(" "))
-                }
-                None => format!("{line}\n"),
-            })
-            .collect();
-        let mesh = dir.path().join(format!("figure{scale:e}.obj"));
-        std::fs::write(&mesh, text).unwrap();
-        let out = morphoseg(&["segment", mesh.to_str().unwrap(), "--seg", "-"]);
-        succeeded(&out);
-        out.stdout
-    };
-    let plain = labels(1.0);
-    for scale in [1e-300, 1e-160, 1e-100, 1e100, 1e160, 1e300] {
-        assert!(labels(scale) == plain, "scale {scale:e}");
-    }
-}

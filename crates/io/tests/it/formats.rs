@@ -297,7 +297,11 @@ fn gzip_compressed_meshes_and_segmentations_read_like_the_plain_files() {
     std::fs::write(&misnamed, gzip(&ply)).unwrap();
     let loaded = morphoseg_io::read_mesh(&misnamed).unwrap();
     assert_eq!(loaded.mesh, load("strip.ply").mesh);
-    assert!(loaded.warnings[0].contains("content is PLY"), "{:?}", loaded.warnings);
+    assert!(
+        loaded.warnings[0].contains("content is PLY"),
+        "{:?}",
+        loaded.warnings
+    );
     // A damaged stream is an error naming the file.
     let mut damaged = gzip(&bytes);
     damaged.truncate(damaged.len() / 2);
