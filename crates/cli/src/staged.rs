@@ -8,7 +8,7 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::{Result, anyhow};
-use morphoseg_io::{Outputs, mesh_output_paths};
+use morphoseg_io::{Inputs, Outputs, mesh_output_paths};
 
 /// The outputs of one command.
 pub struct Staged {
@@ -20,6 +20,13 @@ impl Staged {
     pub fn new(inputs: &[&Path]) -> Self {
         Self {
             outputs: Outputs::new(inputs),
+        }
+    }
+
+    /// Outputs of one mesh of a command over many, whose inputs were looked up once.
+    pub fn of_inputs(inputs: std::sync::Arc<Inputs>) -> Self {
+        Self {
+            outputs: Outputs::of_inputs(inputs),
         }
     }
 

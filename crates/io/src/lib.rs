@@ -33,7 +33,7 @@ use serde::Serialize;
 
 pub use edge_list::{EdgeListError, EdgeListErrorKind, parse_edge_list, read_edge_list};
 pub use error::{FormatError, FormatResult, Location, MeshIoError};
-pub use outputs::{OutputError, Outputs, remove_stale_temporaries};
+pub use outputs::{Inputs, OutputError, Outputs, remove_stale_temporaries};
 pub use seg::{parse_seg, read_seg, write_seg, write_seg_to};
 
 use morphoseg_mesh::Mesh;

@@ -11,6 +11,7 @@
 //! are returned by the commit for the caller to print. A path reserved as the command's work
 //! folder is no output.
 
+use std::collections::BTreeSet;
 use std::fs::{self, File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -92,10 +93,74 @@ struct Claim {
     bytes: Option<Vec<u8>>,
 }
 
+/// The inputs of a command, looked up once: an output is one of them when it resolves to the
+/// same path, the same canonical file, or (on Unix) the same file by identity (a hard link). A
+/// command over many meshes shares one set, so checking an output costs a few lookups, not a
+/// pass over every input.
+#[derive(Debug, Default)]
+pub struct Inputs {
+    /// Every input, resolved ([`resolve`]).
+    resolved: BTreeSet<PathBuf>,
+    /// The canonical path of every input that has one.
+    canonical: BTreeSet<PathBuf>,
+    /// The resolved path of every input that has no canonical path (it does not exist).
+    missing: BTreeSet<PathBuf>,
+    /// Device and inode of every existing input.
+    identities: BTreeSet<(u64, u64)>,
+}
+
+impl Inputs {
+    /// The set of `paths`.
+    #[must_use]
+    pub fn new(paths: &[&Path]) -> Self {
+        let mut inputs = Self::default();
+        for path in paths {
+            let resolved = resolve(path);
+            match fs::canonicalize(&resolved) {
+                Ok(canonical) => {
+                    if let Some(id) = identity(&canonical) {
+                        inputs.identities.insert(id);
+                    }
+                    inputs.canonical.insert(canonical);
+                }
+                Err(_) => {
+                    inputs.missing.insert(resolved.clone());
+                }
+            }
+            inputs.resolved.insert(resolved);
+        }
+        inputs
+    }
+
+    /// Whether the resolved output path `resolved` is one of the inputs.
+    fn contains(&self, resolved: &Path) -> bool {
+        match fs::canonicalize(resolved) {
+            Ok(canonical) => {
+                self.canonical.contains(&canonical)
+                    || self.missing.contains(resolved)
+                    || identity(&canonical).is_some_and(|id| self.identities.contains(&id))
+            }
+            Err(_) => self.resolved.contains(resolved),
+        }
+    }
+}
+
+/// Device and inode of an existing file.
+#[cfg(unix)]
+fn identity(path: &Path) -> Option<(u64, u64)> {
+    use std::os::unix::fs::MetadataExt;
+    fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+}
+
+#[cfg(not(unix))]
+fn identity(_: &Path) -> Option<(u64, u64)> {
+    None
+}
+
 /// The outputs of one command.
 #[derive(Debug, Default)]
 pub struct Outputs {
-    inputs: Vec<PathBuf>,
+    inputs: std::sync::Arc<Inputs>,
     folders: Vec<PathBuf>,
     claims: Vec<Claim>,
 }
@@ -142,8 +207,14 @@ impl Outputs {
     /// Outputs of a command that reads `inputs`.
     #[must_use]
     pub fn new(inputs: &[&Path]) -> Self {
+        Self::of_inputs(std::sync::Arc::new(Inputs::new(inputs)))
+    }
+
+    /// Outputs of a command that reads `inputs`, a set shared with other commands of one run.
+    #[must_use]
+    pub fn of_inputs(inputs: std::sync::Arc<Inputs>) -> Self {
         Self {
-            inputs: inputs.iter().map(|p| resolve(p)).collect(),
+            inputs,
             folders: Vec::new(),
             claims: Vec::new(),
         }
@@ -179,7 +250,7 @@ impl Outputs {
             return Ok(());
         }
         let resolved = resolve(path);
-        if self.inputs.iter().any(|i| same_file(i, &resolved)) {
+        if self.inputs.contains(&resolved) {
             return Err(OutputError::IsInput(path.to_path_buf()));
         }
         if self
@@ -502,6 +573,31 @@ mod tests {
                 .unwrap();
             assert!(matches!(out.commit(), Err(OutputError::Io(..))));
         }
+    }
+
+    /// Issue 20 (case 19): a hard link of an input is that input.
+    #[cfg(unix)]
+    #[test]
+    fn a_hard_link_of_an_input_is_no_output() {
+        let dir = tempfile::tempdir().unwrap();
+        let input = dir.path().join("in.obj");
+        fs::write(&input, "v 0 0 0").unwrap();
+        let link = dir.path().join("out.seg");
+        fs::hard_link(&input, &link).unwrap();
+        let inputs = std::sync::Arc::new(Inputs::new(&[&input]));
+        let mut out = Outputs::of_inputs(std::sync::Arc::clone(&inputs));
+        assert!(matches!(
+            out.claim(&link, true),
+            Err(OutputError::IsInput(_))
+        ));
+        // A missing input is matched by its path.
+        let gone = dir.path().join("gone.obj");
+        let mut out = Outputs::new(&[&gone]);
+        assert!(matches!(
+            out.claim(&gone, true),
+            Err(OutputError::IsInput(_))
+        ));
+        out.claim(&dir.path().join("other.seg"), true).unwrap();
     }
 
     /// Issue 20 (case 7): the work folder is no output, and a place that became a folder after

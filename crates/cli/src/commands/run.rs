@@ -1,12 +1,14 @@
 //! `morphoseg run PIPELINE.toml`: one declared segmentation over many meshes, in parallel.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use morphoseg_io::Inputs;
 use morphoseg_pipeline::{PipelineParams, Run, Segmented};
 
 use crate::Global;
@@ -182,7 +184,7 @@ fn stem_of(path: &Path) -> String {
 
 fn run_one(
     mesh: &Path,
-    inputs: &[&Path],
+    inputs: &Arc<Inputs>,
     pipeline: &Pipeline,
     params: &PipelineParams,
     output: &Path,
@@ -204,7 +206,7 @@ fn run_one(
         path_of("png"),
         path_of("json"),
     );
-    let mut staged = Staged::new(inputs);
+    let mut staged = Staged::of_inputs(Arc::clone(inputs));
     staged.work_folder(work);
     staged.text(seg.as_deref())?;
     staged.mesh(ply.as_deref(), true)?;
@@ -270,7 +272,9 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     std::fs::create_dir_all(&output)
         .with_context(|| format!("cannot create {}", output.display()))?;
     morphoseg_io::remove_stale_temporaries(&output);
+    // Every output is checked against every mesh: the meshes are looked up once.
     let inputs: Vec<&Path> = meshes.iter().map(PathBuf::as_path).collect();
+    let inputs = Arc::new(Inputs::new(&inputs));
     let work = pipeline.work.as_ref().map(|w| base.join(w));
 
     let progress = crate::progress::bar(meshes.len() as u64, "segmenting", global);
