@@ -24,10 +24,9 @@ mod seg;
 mod stl;
 mod text;
 
-use std::fs::{self, File};
+use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use serde::Serialize;
 
@@ -484,33 +483,21 @@ pub fn write_file_atomically(
     bytes: &[u8],
     durability: Durability,
 ) -> std::io::Result<()> {
-    with_temporary(path, |temp| {
-        let mut file = File::create(temp)?;
-        file.write_all(bytes)?;
-        if durability == Durability::Synced {
-            file.sync_data()?;
-        }
-        Ok(())
-    })
-}
-
-fn with_temporary(
-    path: &Path,
-    write: impl FnOnce(&Path) -> std::io::Result<()>,
-) -> std::io::Result<()> {
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let file_name = path
-        .file_name()
-        .map_or_else(|| "out".into(), |n| n.to_string_lossy());
-    let temp: PathBuf = path.with_file_name(format!(
-        ".{file_name}.tmp-{}-{}",
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-    let result = write(&temp).and_then(|()| fs::rename(&temp, path));
+    let (temp, mut file) = outputs::create_temporary(path)?;
+    let result = file
+        .write_all(bytes)
+        .and_then(|()| {
+            if durability == Durability::Synced {
+                file.sync_data()
+            } else {
+                Ok(())
+            }
+        })
+        .and_then(|()| fs::rename(&temp, path));
     if result.is_err() {
         let _ignored = fs::remove_file(&temp); // best effort: the original error matters more
     }
+    drop(file); // the temporary's lock is held until it has its final name
     result
 }
 

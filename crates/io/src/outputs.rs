@@ -90,6 +90,8 @@ struct Claim {
     given: PathBuf,
     target: Target,
     temp: Option<PathBuf>,
+    /// The temporary, open (and so locked) until it is renamed or removed.
+    temp_file: Option<File>,
     bytes: Option<Vec<u8>>,
 }
 
@@ -165,6 +167,17 @@ pub struct Outputs {
     claims: Vec<Claim>,
 }
 
+/// A new temporary sibling of `path` (`.NAME.tmp-PID-N`), created and locked for as long as the
+/// returned file is open: a process in another PID namespace, or on another host sharing the
+/// folder, cannot take it for one that a killed run left (see [`remove_stale_temporaries`]).
+pub(crate) fn create_temporary(path: &Path) -> std::io::Result<(PathBuf, File)> {
+    let temp = temporary_sibling(path);
+    let file = File::create(&temp)?;
+    // A file system without locks still gets its temporary; only the PID rule protects it.
+    let _unlocked = file.lock();
+    Ok((temp, file))
+}
+
 fn temporary_sibling(path: &Path) -> PathBuf {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let name = path
@@ -236,6 +249,7 @@ impl Outputs {
                 given: path.to_path_buf(),
                 target: Target::Stdout,
                 temp: None,
+                temp_file: None,
                 bytes: None,
             });
             return Ok(());
@@ -245,6 +259,7 @@ impl Outputs {
                 given: path.to_path_buf(),
                 target,
                 temp: None,
+                temp_file: None,
                 bytes: None,
             });
             return Ok(());
@@ -304,6 +319,7 @@ impl Outputs {
             given: path.to_path_buf(),
             target,
             temp: None,
+            temp_file: None,
             bytes: None,
         });
         Ok(())
@@ -338,21 +354,24 @@ impl Outputs {
         let io = |e: std::io::Error| OutputError::Io(path.to_path_buf(), e.to_string());
         match &claim.target {
             Target::File(final_path) => {
-                let temp = claim
-                    .temp
-                    .take()
-                    .unwrap_or_else(|| temporary_sibling(final_path));
+                if let Some(old) = claim.temp.take() {
+                    claim.temp_file = None;
+                    let _removed = fs::remove_file(old);
+                }
+                let (temp, file) = create_temporary(final_path).map_err(io)?;
                 let result = (|| {
-                    let mut writer = BufWriter::with_capacity(1 << 20, File::create(&temp)?);
+                    let mut writer = BufWriter::with_capacity(1 << 20, &file);
                     write(&mut writer)?;
                     writer.flush()?;
-                    writer.get_ref().sync_data()
+                    drop(writer);
+                    file.sync_data()
                 })();
                 if let Err(e) = result {
                     let _removed = fs::remove_file(&temp);
                     return Err(io(e));
                 }
                 claim.temp = Some(temp);
+                claim.temp_file = Some(file);
             }
             Target::Special(_) | Target::Stdout | Target::Stderr => {
                 let mut bytes = Vec::new();
@@ -390,6 +409,7 @@ impl Outputs {
                             let _removed = fs::remove_file(&temp);
                             io(e)
                         })?;
+                        claim.temp_file = None;
                     }
                 }
                 Target::Special(path) => {
@@ -449,7 +469,21 @@ pub fn remove_stale_temporaries(folder: &Path) -> usize {
                 .and_then(|t| t.elapsed().ok())
                 .is_none_or(|age| age.as_secs() < 86_400)
         };
-        if pid != std::process::id() && !running && fs::remove_file(entry.path()).is_ok() {
+        if pid == std::process::id() || running {
+            continue;
+        }
+        // The PID may be of another namespace or host: a temporary whose writer still holds
+        // its lock is live. (Where the file system has no locks, the PID rule alone decides.)
+        let path = entry.path();
+        let held = File::open(&path).and_then(|file| match file.try_lock() {
+            Ok(()) => Ok(Some(file)),
+            Err(fs::TryLockError::WouldBlock) => Ok(None),
+            Err(fs::TryLockError::Error(e)) => Err(e),
+        });
+        if let Ok(None) = held {
+            continue;
+        }
+        if fs::remove_file(&path).is_ok() {
             removed += 1;
         }
     }
@@ -674,7 +708,37 @@ mod tests {
             .join(format!(".n.art.tmp-{}-1", std::process::id()));
         fs::write(&mine, "in progress").unwrap();
         fs::write(dir.path().join("keep.art"), "kept").unwrap();
+        // Issue 20 (case 6): a live writer in another PID namespace (its PID looks dead here)
+        // holds its temporary's lock, so the temporary stays.
+        let elsewhere = dir.path().join(".o.seg.tmp-4000000001-2");
+        let writer = File::create(&elsewhere).unwrap();
+        writer.lock().unwrap();
         assert_eq!(remove_stale_temporaries(dir.path()), 1);
-        assert!(!stale.exists() && mine.exists());
+        assert!(!stale.exists() && mine.exists() && elsewhere.exists());
+        drop(writer);
+        assert_eq!(
+            remove_stale_temporaries(dir.path()),
+            1,
+            "once let go, it is stale"
+        );
+        assert!(!elsewhere.exists());
+    }
+
+    /// The temporaries of this process are locked while they exist.
+    #[test]
+    fn a_written_output_holds_its_temporary_locked_until_the_commit() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("a.seg");
+        let mut out = Outputs::new(&[]);
+        out.claim(&path, true).unwrap();
+        out.write(&path, |w| w.write_all(b"1\n")).unwrap();
+        let temp = out.claims[0].temp.clone().unwrap();
+        let other = File::open(&temp).unwrap();
+        assert!(matches!(
+            other.try_lock(),
+            Err(fs::TryLockError::WouldBlock)
+        ));
+        out.commit().unwrap();
+        assert_eq!(fs::read_to_string(&path).unwrap(), "1\n");
     }
 }
