@@ -84,8 +84,28 @@ fn measure_all(binary: &Path, scratch: &Path) -> Result<BTreeMap<String, u64>, S
     Ok(measured)
 }
 
+/// An OBJ cone: an apex joined to `rim` vertices on the unit circle, closed by one polygon.
+fn cone_obj(rim: usize) -> String {
+    use std::fmt::Write as _;
+    let mut text = String::from("v 0 0 1\n");
+    for i in 0..rim {
+        let a = std::f64::consts::TAU * i as f64 / rim as f64;
+        let _ = writeln!(text, "v {} {} 0", a.cos(), a.sin());
+    }
+    for i in 0..rim {
+        let _ = writeln!(text, "f 1 {} {}", 2 + i, 2 + (i + 1) % rim);
+    }
+    text.push('f');
+    for i in (0..rim).rev() {
+        let _ = write!(text, " {}", 2 + i);
+    }
+    text.push('\n');
+    text
+}
+
 /// The workloads: `segment` of a fixed 81,920-face bumpy sphere (written here, so it needs no
-/// data), a cached re-run of it with another region count, and `psb` on three shared models.
+/// data), a cached re-run of it with another region count, `segment` of a cone of slivers, and
+/// `psb` on three shared models.
 fn workloads(scratch: &Path) -> Result<Vec<Workload>, String> {
     let mesh = scratch.join("bumpy-81920.ply");
     morphoseg_io::write_mesh(
@@ -127,6 +147,23 @@ fn workloads(scratch: &Path) -> Result<Vec<Workload>, String> {
             ],
         },
     ];
+    // A fan of slivers around one vertex of degree 3,000 (a cone closed by one polygon): each
+    // stage must stay linear in a vertex's degree and a face's size.
+    let cone = scratch.join("cone-3000.obj");
+    std::fs::write(&cone, cone_obj(3000)).map_err(|e| e.to_string())?;
+    list.push(Workload {
+        name: "segment a cone of 3,000 slivers, quadric curvature",
+        args: vec![
+            "segment".into(),
+            text(&cone),
+            "--method".into(),
+            "quadric".into(),
+            "--sdf-samples".into(),
+            "300".into(),
+            "--seg".into(),
+            text(&seg),
+        ],
+    });
     let shared = morphoseg_test_support::data::shared_root().join("psb/data");
     if shared.is_dir() {
         let data = scratch.join("psb");

@@ -111,14 +111,18 @@ impl VertexNeighbours {
     }
 
     /// The vertices within `rings` edges of `v` (breadth-first, `v` first), extended ring by
-    /// ring while fewer than `min_count` are found and the component has more. `visited` is
-    /// scratch of one entry per vertex; `stamp` must differ from every earlier stamp written into
-    /// it (callers use the vertex index plus a per-call offset).
+    /// ring while fewer than `min_count` are found and the component has more, and cut at
+    /// `max_count` (the nearest first, in breadth-first order), so that the neighbours of a
+    /// vertex of huge degree do not each gather its whole ring. `visited` is scratch of one
+    /// entry per vertex; `stamp` must differ from every earlier stamp written into it (callers
+    /// use the vertex index plus a per-call offset).
+    #[allow(clippy::too_many_arguments)] // scratch buffers passed in to keep the loop allocation-free
     pub fn rings_around(
         &self,
         v: usize,
         rings: u32,
         min_count: usize,
+        max_count: usize,
         visited: &mut [u64],
         stamp: u64,
         out: &mut Vec<u32>,
@@ -130,7 +134,7 @@ impl VertexNeighbours {
         out.push(v as u32);
         visited[v] = stamp;
         let (mut len, mut ring_start, mut ring) = (1usize, 0usize, 0u32);
-        while ring_start < len && (ring < rings || len < min_count) {
+        'rings: while ring_start < len && (ring < rings || len < min_count) {
             let ring_end = len;
             for i in ring_start..ring_end {
                 let around = self.of(out[i] as usize);
@@ -138,6 +142,9 @@ impl VertexNeighbours {
                     out.resize(2 * (len + around.len()), 0);
                 }
                 for &w in around {
+                    if len >= max_count {
+                        break 'rings;
+                    }
                     let fresh = visited[w as usize] != stamp;
                     visited[w as usize] = stamp;
                     out[len] = w;

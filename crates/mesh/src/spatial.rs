@@ -94,13 +94,17 @@ impl FaceIndex {
     }
 
     /// The nearest face hit by the ray `origin + t·direction` with `t` in `(t_min, t_max)`
-    /// for which `accept(face, t)` holds, and its `t`; ties go to the lower face index.
+    /// for which `accept(face, t)` holds, and its `t`; ties go to the lower face index. `None`
+    /// also when more than `max_tests` faces had to be tried before the nearest hit was
+    /// certain: long slivers whose boxes all hold the ray (a fan of 40,000 of them) would
+    /// otherwise make each ray cost a pass over the mesh.
     #[must_use]
     pub fn first_hit(
         &self,
         origin: [f64; 3],
         direction: [f64; 3],
         (t_min, t_max): (f64, f64),
+        max_tests: usize,
         accept: impl Fn(u32, f64) -> bool,
     ) -> Option<(u32, f64)> {
         // The crate's box test counts a ray lying in a box's face plane as a miss (0 · ∞): a zero
@@ -108,12 +112,19 @@ impl FaceIndex {
         let culling = direction.map(|d| if d == 0.0 { f64::MIN_POSITIVE } else { d });
         let ray = bvh::ray::Ray::new(Point3::from(origin), Vector3::from(culling));
         let mut best: Option<(u32, f64)> = None;
-        for shape in self.bvh.nearest_traverse_iterator(&ray, &self.shapes) {
+        for (tests, shape) in self
+            .bvh
+            .nearest_traverse_iterator(&ray, &self.shapes)
+            .enumerate()
+        {
             if let Some((_, t_best)) = best {
                 // Shapes come in order of their box's entry distance: none can be nearer now.
                 if ray_box_entry(origin, direction, &shape.aabb()) > t_best {
                     break;
                 }
+            }
+            if tests == max_tests {
+                return None;
             }
             if let Some(t) = ray_triangle(origin, direction, shape.corners)
                 && t > t_min
@@ -329,7 +340,13 @@ mod tests {
         let index = FaceIndex::new(&mesh);
         // From the centre along +x: the sphere at distance ≈ 1.
         let (_, t) = index
-            .first_hit([0.0; 3], [1.0, 0.0, 0.0], (0.0, f64::INFINITY), |_, _| true)
+            .first_hit(
+                [0.0; 3],
+                [1.0, 0.0, 0.0],
+                (0.0, f64::INFINITY),
+                usize::MAX,
+                |_, _| true,
+            )
             .unwrap();
         assert!((t - 1.0).abs() < 0.01, "{t}");
         // From outside, through the whole sphere: the nearer side first.
@@ -338,6 +355,7 @@ mod tests {
                 [-3.0, 0.01, 0.02],
                 [1.0, 0.0, 0.0],
                 (0.0, f64::INFINITY),
+                usize::MAX,
                 |_, _| true,
             )
             .unwrap();
@@ -347,6 +365,7 @@ mod tests {
                 [-3.0, 0.01, 0.02],
                 [1.0, 0.0, 0.0],
                 (0.0, f64::INFINITY),
+                usize::MAX,
                 |f, _| f != near_face,
             )
             .unwrap();
@@ -357,9 +376,22 @@ mod tests {
                     [0.0, 5.0, 0.0],
                     [1.0, 0.0, 0.0],
                     (0.0, f64::INFINITY),
+                    usize::MAX,
                     |_, _| true
                 )
                 .is_none()
         );
+        // A budget too small to be sure of the nearest hit gives none; one that suffices, the hit.
+        let ray = |budget| {
+            index.first_hit(
+                [0.0; 3],
+                [1.0, 0.0, 0.0],
+                (0.0, f64::INFINITY),
+                budget,
+                |_, _| true,
+            )
+        };
+        assert!(ray(0).is_none());
+        assert_eq!(ray(1024), ray(usize::MAX));
     }
 }

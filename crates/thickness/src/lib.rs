@@ -257,12 +257,13 @@ impl Target {
         for &[x, y, z] in cone {
             let direction = std::array::from_fn(|i| u[i] * x + v[i] * y + axis[i] * z);
             let own = self.own_faces;
-            if let Some((hit, t)) =
-                self.index
-                    .first_hit(origin, direction, (self.nearest, f64::INFINITY), |g, _| {
-                        !own || g != f
-                    })
-                && dot(self.normals[hit as usize], direction) > 0.0
+            if let Some((hit, t)) = self.index.first_hit(
+                origin,
+                direction,
+                (self.nearest, f64::INFINITY),
+                MAX_RAY_TESTS,
+                |g, _| !own || g != f,
+            ) && dot(self.normals[hit as usize], direction) > 0.0
             {
                 lengths.push(t);
             }
@@ -270,6 +271,12 @@ impl Target {
         robust_mean(&mut lengths)
     }
 }
+
+/// The most faces one ray tries before it counts as not measured. Rays on real meshes try at
+/// most 175 (the shared PSB models, classic and broken models; 41 on the bumpy sphere's proxy);
+/// a fan of long slivers, whose boxes all hold the ray, would make each ray a pass over the
+/// mesh (a 40,000-face cone: 42 s).
+const MAX_RAY_TESTS: usize = 1024;
 
 /// The mean of the values within one standard deviation of their median.
 fn robust_mean(values: &mut [f64]) -> Option<f64> {

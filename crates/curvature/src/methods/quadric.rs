@@ -30,6 +30,11 @@ type Vec3 = [f64; 3];
 /// redundancy; libigl reports vertices with fewer as bad.
 pub const MIN_POINTS: usize = 7;
 
+/// The most points one fit takes (the nearest, breadth-first): six rings of a regular mesh
+/// hold 127 vertices and no shared model reaches this, while without a bound every neighbour
+/// of a vertex of degree 20,000 would fit 20,000 points (7 s for one such vertex).
+pub const MAX_POINTS: usize = 1024;
+
 /// Stamps of the breadth-first searches: every search of every call gets a value never used
 /// before, so the per-thread `visited` arrays never need clearing.
 static NEXT_STAMP: AtomicU64 = AtomicU64::new(1);
@@ -70,6 +75,7 @@ pub fn curvature(mesh: &Mesh, rings: u32) -> CurvatureField {
                     v,
                     rings,
                     MIN_POINTS,
+                    MAX_POINTS,
                     &mut scratch.visited,
                     stamp,
                     &mut scratch.points,
