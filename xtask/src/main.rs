@@ -31,7 +31,9 @@ fn perf_main(args: &[String]) -> ExitCode {
             if passed {
                 ExitCode::SUCCESS
             } else {
-                eprintln!("perf: a workload is more than 10 % over its budget (perf/budgets.json)");
+                eprintln!(
+                    "perf: a workload is more than 10 % over its budget, or has none (perf/budgets.json)"
+                );
                 ExitCode::FAILURE
             }
         }
