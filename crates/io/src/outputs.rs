@@ -392,6 +392,27 @@ impl Outputs {
             .sort_by_key(|c| !matches!(c.target, Target::Special(_)));
         // Every file's place is checked before the first rename, so that one that became a
         // folder meanwhile (or lost its folder) fails the command with every file unchanged.
+        // Two commands writing the same output set (`o.seg` and `o.json`) commit one after the
+        // other, not interleaved: the folders of the files are held locked (in path order, so
+        // two sets never wait on each other) while the set is checked and renamed. A folder
+        // that cannot be locked (a system without directory locks) is renamed into unlocked.
+        let mut folders: Vec<PathBuf> = self
+            .claims
+            .iter()
+            .filter_map(|c| match (&c.target, &c.temp) {
+                (Target::File(path), Some(_)) => path
+                    .parent()
+                    .map(|folder| fs::canonicalize(folder).unwrap_or_else(|_| folder.into())),
+                _ => None,
+            })
+            .collect();
+        folders.sort();
+        folders.dedup();
+        let _held: Vec<File> = folders
+            .iter()
+            .filter_map(|folder| File::open(folder).ok())
+            .filter(|folder| folder.lock().is_ok())
+            .collect();
         for claim in &self.claims {
             if let (Target::File(final_path), Some(_)) = (&claim.target, &claim.temp) {
                 let is_folder = fs::metadata(final_path).is_ok_and(|m| m.is_dir());
@@ -722,6 +743,33 @@ mod tests {
             "once let go, it is stale"
         );
         assert!(!elsewhere.exists());
+    }
+
+    /// Issue 20 (case 20): two writers of one output set never leave files of both.
+    #[test]
+    fn concurrent_commits_of_one_output_set_do_not_interleave() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("o.seg"), dir.path().join("o.json"));
+        for round in 0..200 {
+            std::thread::scope(|scope| {
+                for writer in ["first", "second"] {
+                    let (a, b) = (&a, &b);
+                    scope.spawn(move || {
+                        let mut out = Outputs::new(&[]);
+                        out.claim(a, true).unwrap();
+                        out.claim(b, true).unwrap();
+                        out.write(a, |w| w.write_all(writer.as_bytes())).unwrap();
+                        out.write(b, |w| w.write_all(writer.as_bytes())).unwrap();
+                        out.commit().unwrap();
+                    });
+                }
+            });
+            assert_eq!(
+                fs::read_to_string(&a).unwrap(),
+                fs::read_to_string(&b).unwrap(),
+                "round {round}"
+            );
+        }
     }
 
     /// The temporaries of this process are locked while they exist.
