@@ -101,7 +101,19 @@ impl Global {
     }
 }
 
+/// Past a file size limit (`ulimit -f`) the kernel kills a writer with SIGXFSZ, leaving its
+/// temporary behind and saying nothing; with the signal caught, the write fails with EFBIG
+/// instead, which is reported in one line with the temporary removed.
+fn survive_file_size_limit() {
+    #[cfg(unix)]
+    {
+        let caught = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let _unregistered = signal_hook::flag::register(signal_hook::consts::SIGXFSZ, caught);
+    }
+}
+
 fn main() -> ExitCode {
+    survive_file_size_limit();
     let matches = match Cli::command().try_get_matches() {
         Ok(matches) => matches,
         Err(error) if error.kind() == clap::error::ErrorKind::ValueValidation => {

@@ -394,12 +394,20 @@ pub fn write_mesh(path: &Path, mesh: &Mesh, options: &WriteOptions<'_>) -> Resul
     )
 }
 
+/// An output error as a mesh error of `path` (named once: the output error names its path).
+pub(crate) fn output_failed(path: &Path, error: &OutputError) -> MeshIoError {
+    let text = error.to_string();
+    let prefix = format!("{}: ", path.display());
+    let reason = text.strip_prefix(&prefix).unwrap_or(&text).to_owned();
+    FormatError::Io(reason).at_path(path)
+}
+
 /// Claims `paths` as the only outputs, stages them with `write` and puts them in place.
 pub(crate) fn write_alone(
     paths: &[PathBuf],
     write: impl FnOnce(&mut Outputs) -> Result<(), MeshIoError>,
 ) -> Result<(), MeshIoError> {
-    let failed = |p: &Path, e: OutputError| FormatError::Io(e.to_string()).at_path(p);
+    let failed = |p: &Path, e: OutputError| output_failed(p, &e);
     let mut outputs = Outputs::new(&[]);
     for p in paths {
         outputs.claim(p, false).map_err(|e| failed(p, e))?;
@@ -431,7 +439,7 @@ pub fn write_mesh_to(
         ))
         .at_path(path));
     }
-    let failed = |e: OutputError| FormatError::Io(e.to_string()).at_path(path);
+    let failed = |e: OutputError| output_failed(path, &e);
     match format {
         MeshFormat::Ply => outputs.write(path, |mut w| ply::write(&mut w, mesh, options)),
         MeshFormat::Off => {

@@ -77,5 +77,5 @@ pub fn write_seg_to(
             }
             w.write_all(text.as_bytes())
         })
-        .map_err(|e| FormatError::Io(e.to_string()).at_path(path))
+        .map_err(|e| crate::output_failed(path, &e))
 }

@@ -1477,3 +1477,25 @@ fn a_stray_vertex_far_away_changes_no_label() {
         assert_eq!(labels(&stray, &format!("far{far}.obj")), plain, "{far}");
     }
 }
+
+/// Issue 20 (case 18): past a file size limit (`ulimit -f`) the command fails with one line
+/// and leaves no temporary, instead of dying by SIGXFSZ.
+#[cfg(unix)]
+#[test]
+fn a_file_size_limit_is_an_error_not_a_signal() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("big.ply");
+    let script = format!(
+        "ulimit -f 10; exec '{}' segment '{}' -o '{}'",
+        env!("CARGO_BIN_EXE_morphoseg"),
+        testdata("meshes/figure.obj").display(),
+        out.display()
+    );
+    let run = Command::new("bash").args(["-c", &script]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("File too large"), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert!(left.is_empty(), "{left:?}");
+}
