@@ -178,16 +178,27 @@ pub(crate) fn create_temporary(path: &Path) -> std::io::Result<(PathBuf, File)> 
     Ok((temp, file))
 }
 
+/// The longest file name most file systems take (bytes).
+const NAME_MAX: usize = 255;
+
 fn temporary_sibling(path: &Path) -> PathBuf {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let name = path
         .file_name()
         .map_or_else(|| "out".into(), |n| n.to_string_lossy());
-    path.with_file_name(format!(
-        ".{name}.tmp-{}-{}",
+    let suffix = format!(
+        ".tmp-{}-{}",
         std::process::id(),
         COUNTER.fetch_add(1, Ordering::Relaxed)
-    ))
+    );
+    // An output whose own name is near the limit still gets a temporary: its name is cut (at
+    // a character boundary) so that the dot, the name and the suffix fit.
+    let room = NAME_MAX - 1 - suffix.len();
+    let mut end = name.len().min(room);
+    while !name.is_char_boundary(end) {
+        end -= 1;
+    }
+    path.with_file_name(format!(".{}{suffix}", &name[..end]))
 }
 
 /// The file a write to `path` lands in: a symbolic link's target (relative to the link's
@@ -653,6 +664,32 @@ mod tests {
             Err(OutputError::IsInput(_))
         ));
         out.claim(&dir.path().join("other.seg"), true).unwrap();
+    }
+
+    /// Issue 20 (case 19): an output named with up to 255 bytes gets a temporary too.
+    #[test]
+    fn long_names_get_temporaries_that_fit() {
+        let dir = tempfile::tempdir().unwrap();
+        for length in [240, 250, 255] {
+            let name =
+                format!("{}.seg", "é".repeat((length - 4) / 2)) + &"x".repeat((length - 4) % 2);
+            assert_eq!(name.len(), length);
+            let path = dir.path().join(&name);
+            let mut out = Outputs::new(&[]);
+            out.claim(&path, true).unwrap();
+            out.write(&path, |w| w.write_all(b"1\n")).unwrap();
+            out.commit().unwrap();
+            assert_eq!(fs::read_to_string(&path).unwrap(), "1\n");
+            assert_eq!(
+                stale_pid(
+                    &temporary_sibling(&path)
+                        .file_name()
+                        .unwrap()
+                        .to_string_lossy()
+                ),
+                Some(std::process::id())
+            );
+        }
     }
 
     /// Issue 20 (case 7): the work folder is no output, and a place that became a folder after
