@@ -276,6 +276,13 @@ impl Outputs {
             return Ok(());
         }
         let resolved = resolve(path);
+        if fs::symlink_metadata(&resolved).is_ok_and(|m| m.file_type().is_symlink()) {
+            // Still a link after following 32: a loop (or a chain no one means).
+            return Err(OutputError::Io(
+                path.to_path_buf(),
+                "a loop of symbolic links".into(),
+            ));
+        }
         if self.inputs.contains(&resolved) {
             return Err(OutputError::IsInput(path.to_path_buf()));
         }
@@ -664,6 +671,23 @@ mod tests {
             Err(OutputError::IsInput(_))
         ));
         out.claim(&dir.path().join("other.seg"), true).unwrap();
+    }
+
+    /// Issue 20 (case 19): a loop of symbolic links is an error, not replaced.
+    #[cfg(unix)]
+    #[test]
+    fn a_loop_of_links_is_no_output() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("a.seg"), dir.path().join("b.seg"));
+        std::os::unix::fs::symlink(&b, &a).unwrap();
+        std::os::unix::fs::symlink(&a, &b).unwrap();
+        let mut out = Outputs::new(&[]);
+        let error = out.claim(&a, true).unwrap_err();
+        assert!(
+            error.to_string().contains("loop of symbolic links"),
+            "{error}"
+        );
+        assert!(fs::symlink_metadata(&a).unwrap().file_type().is_symlink());
     }
 
     /// Issue 20 (case 19): an output named with up to 255 bytes gets a temporary too.
