@@ -66,3 +66,33 @@ pub fn stage_summary<S: Stage>(report: &Report, what: &str) -> String {
 pub fn plural(n: usize, one: &str, many: &str) -> String {
     format!("{n} {}", if n == 1 { one } else { many })
 }
+
+/// `text` as it may be printed on a terminal: control characters (a forged index's paths may
+/// hold escape sequences) written as escapes (`\u{1b}`), everything else as it is.
+pub fn printable(text: &str) -> std::borrow::Cow<'_, str> {
+    if text.chars().any(char::is_control) {
+        text.chars()
+            .map(|c| {
+                if c.is_control() {
+                    c.escape_default().to_string()
+                } else {
+                    c.to_string()
+                }
+            })
+            .collect::<String>()
+            .into()
+    } else {
+        text.into()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::printable;
+
+    #[test]
+    fn control_characters_are_printed_as_escapes() {
+        assert_eq!(printable("scans/a.ply"), "scans/a.ply");
+        assert_eq!(printable("é/\u{1b}[2Jx\n"), "é/\\u{1b}[2Jx\\n");
+    }
+}

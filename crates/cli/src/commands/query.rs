@@ -8,6 +8,7 @@ use morphoseg_retrieval::{Mode, Query, search};
 use serde::Serialize;
 
 use crate::Global;
+use crate::commands::printable;
 use morphoseg_pipeline::index::{IndexReader, describe_mesh};
 
 /// How to compare.
@@ -121,9 +122,9 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         crate::outln!("{}", serde_json::to_string_pretty(&all)?)?;
     } else {
         for q in &all {
-            crate::outln!("{} ({} mode)", q.query, q.mode)?;
+            crate::outln!("{} ({} mode)", printable(&q.query), q.mode)?;
             for r in &q.results {
-                crate::outln!("{:>4}  {:>9.4}  {}", r.rank, r.distance, r.path)?;
+                crate::outln!("{:>4}  {:>9.4}  {}", r.rank, r.distance, printable(&r.path))?;
             }
         }
     }
