@@ -117,34 +117,29 @@ fn workloads(scratch: &Path) -> Result<Vec<Workload>, String> {
     let text = |p: &Path| p.display().to_string();
     let work = scratch.join("work");
     let seg = scratch.join("out.seg");
+    let owned = |args: &[&str]| args.iter().map(|&a| a.to_owned()).collect::<Vec<String>>();
+    let (mesh, seg, work) = (text(&mesh), text(&seg), text(&work));
     let mut list = vec![
         Workload {
             name: "segment bumpy sphere, 81,920 faces, to .seg",
-            args: vec!["segment".into(), text(&mesh), "--seg".into(), text(&seg)],
+            args: owned(&["segment", &mesh, "--seg", &seg]),
         },
         Workload {
             name: "segment, first run with --work",
-            args: vec![
-                "segment".into(),
-                text(&mesh),
-                "--seg".into(),
-                text(&seg),
-                "--work".into(),
-                text(&work),
-            ],
+            args: owned(&["segment", &mesh, "--seg", &seg, "--work", &work]),
         },
         Workload {
             name: "segment, cached re-run with a new --regions",
-            args: vec![
-                "segment".into(),
-                text(&mesh),
-                "--seg".into(),
-                text(&seg),
-                "--work".into(),
-                text(&work),
-                "--regions".into(),
-                "7".into(),
-            ],
+            args: owned(&[
+                "segment",
+                &mesh,
+                "--seg",
+                &seg,
+                "--work",
+                &work,
+                "--regions",
+                "7",
+            ]),
         },
     ];
     // A fan of slivers around one vertex of degree 3,000 (a cone closed by one polygon): each
@@ -153,16 +148,16 @@ fn workloads(scratch: &Path) -> Result<Vec<Workload>, String> {
     std::fs::write(&cone, cone_obj(3000)).map_err(|e| e.to_string())?;
     list.push(Workload {
         name: "segment a cone of 3,000 slivers, quadric curvature",
-        args: vec![
-            "segment".into(),
-            text(&cone),
-            "--method".into(),
-            "quadric".into(),
-            "--sdf-samples".into(),
-            "300".into(),
-            "--seg".into(),
-            text(&seg),
-        ],
+        args: owned(&[
+            "segment",
+            &text(&cone),
+            "--method",
+            "quadric",
+            "--sdf-samples",
+            "300",
+            "--seg",
+            &seg,
+        ]),
     });
     let shared = morphoseg_test_support::data::shared_root().join("psb/data");
     if shared.is_dir() {
@@ -179,7 +174,7 @@ fn workloads(scratch: &Path) -> Result<Vec<Workload>, String> {
         }
         list.push(Workload {
             name: "psb on models 125, 353 and 398",
-            args: vec!["psb".into(), "--data".into(), text(&data)],
+            args: owned(&["psb", "--data", &text(&data)]),
         });
     }
     Ok(list)

@@ -79,9 +79,14 @@ impl Segmented {
     /// One label per triangle of the loaded input mesh: each triangle takes its input face's.
     #[must_use]
     pub fn per_input_triangle(&self) -> Vec<u32> {
+        self.triangles_of(&self.per_input_face())
+    }
+
+    /// One label per triangle of the loaded input mesh, from one per input face.
+    fn triangles_of(&self, per_input_face: &[u32]) -> Vec<u32> {
         self.input
             .provenance
-            .per_working_face(&self.per_input_face(), u32::MAX)
+            .per_working_face(per_input_face, u32::MAX)
     }
 
     /// Statistics of every region on the input mesh; the map values are those of the
@@ -90,7 +95,8 @@ impl Segmented {
     pub fn region_stats(&self, hierarchy: &Hierarchy) -> Vec<RegionStats> {
         let k = self.regions() as usize;
         let mesh = &self.input.mesh;
-        let triangle_labels = self.per_input_triangle();
+        let per_input_face = self.per_input_face();
+        let triangle_labels = self.triangles_of(&per_input_face);
         let mut stats: Vec<RegionStats> = (0..k as u32)
             .map(|label| RegionStats {
                 label,
@@ -101,7 +107,7 @@ impl Segmented {
                 mean_forest_map_value: None,
             })
             .collect();
-        for &label in &self.per_input_face() {
+        for &label in &per_input_face {
             if let Some(s) = stats.get_mut(label as usize) {
                 s.faces += 1;
             }

@@ -298,10 +298,11 @@ fn add(args: &AddArgs, global: Global) -> Result<()> {
     };
     let reader = IndexReader::open(&args.index)?;
     let params = reader.params()?;
-    let mut paths = mesh_paths(&args.meshes, args.list.as_deref())?;
-    let mut staged = index_output(&args.index, &paths, args.work.as_deref())?;
+    let asked = mesh_paths(&args.meshes, args.list.as_deref())?;
+    let mut staged = index_output(&args.index, &asked, args.work.as_deref())?;
     let known = known_paths(&reader);
     drop(reader);
+    let mut paths = asked.clone();
     paths.retain(|p| !known.contains(&p.display().to_string()));
     // The meshes are described without the hold, which is taken for the read, extend and
     // replace only: concurrent adds run side by side and none loses another's objects.
@@ -317,7 +318,7 @@ fn add(args: &AddArgs, global: Global) -> Result<()> {
     let known = known_paths(&reader);
     let mut builder = reader.into_builder()?;
     let before = builder.len();
-    for path in mesh_paths(&args.meshes, args.list.as_deref())? {
+    for path in &asked {
         let shown = path.display().to_string();
         if known.contains(&shown) {
             global.warn(&format!("{shown}: already in the index; skipped"));
