@@ -66,6 +66,9 @@ pub struct RepairReport {
     pub filled_holes: usize,
     /// Faces added to fill holes (they map to no input face).
     pub fill_faces: usize,
+    /// Voxel method: the resolution used (below the one asked for when the surface would pass
+    /// [`voxel::MAX_EXTRACTED_FACES`]).
+    pub resolution: u32,
     /// Voxel method: cells of the grid along x, y, z.
     pub grid: [u32; 3],
     /// Voxel method: edge length of a cell.
@@ -144,6 +147,16 @@ pub fn repair(mesh: &Mesh, params: &RepairParams) -> Result<Outcome, RepairError
         RepairMode::Local => (local(mesh, params)?, "local: asked for".to_owned()),
         RepairMode::Voxel => (voxel(mesh, params)?, "voxel: asked for".to_owned()),
         RepairMode::Auto => auto(mesh, params)?,
+    };
+    let asked = params.resolution.get();
+    let reason = if repaired.report.method == "voxel" && repaired.report.resolution < asked {
+        format!(
+            "{reason}; resolution lowered from {asked} to {} (the surface would pass {} faces)",
+            repaired.report.resolution,
+            voxel::MAX_EXTRACTED_FACES
+        )
+    } else {
+        reason
     };
     let unchanged = repaired.provenance.is_identity() && repaired.mesh == *mesh;
     Ok(Outcome {

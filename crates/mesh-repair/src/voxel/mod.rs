@@ -45,6 +45,15 @@ use raster::Triangle;
 pub const MIN_TARGET_FACES: usize = 5000;
 
 pub(crate) fn repair(mesh: &Mesh, params: &RepairParams) -> Result<Repaired, RepairError> {
+    repair_within(mesh, params, MAX_EXTRACTED_FACES)
+}
+
+/// [`repair`] with at most `max_extracted` marching-cubes faces.
+fn repair_within(
+    mesh: &Mesh,
+    params: &RepairParams,
+    max_extracted: usize,
+) -> Result<Repaired, RepairError> {
     check_input(mesh)?;
     let resolution = params.resolution.get();
     let closing = params.closing.get() as usize;
@@ -60,50 +69,41 @@ pub(crate) fn repair(mesh: &Mesh, params: &RepairParams) -> Result<Repaired, Rep
     let (component, closed) = report.time("components", |_| components(work));
     // An open component with a hole too wide to bridge (its cap would stand farther than
     // MAX_HOLE_RADIUS from any input face) is not voted on: it becomes a shell, like a sheet.
-    let wide_open = report.time("holes", |_| {
+    let mut wide_open = report.time("holes", |_| {
         wide_open_components(work, &component, closed.len())
     });
+    // One or two faces enclose nothing, so they are shells too; voting on each of a soup's
+    // loose triangles would cost every voxel a pass over every piece its rays cross.
+    let mut faces_of = vec![0u32; closed.len()];
+    for &c in &component {
+        faces_of[c as usize] += 1;
+    }
+    for (c, wide) in wide_open.iter_mut().enumerate() {
+        *wide |= !closed[c] && faces_of[c] < 3;
+    }
     let closed_count = closed.iter().filter(|&&c| c).count();
     report.closed_components = closed_count;
     report.open_components = closed.len() - closed_count;
 
-    let grid = Grid::around(work, resolution, 2 + closing);
-    report.grid = grid.dims.map(|d| d as u32);
-    report.cell_size = grid.cell;
-    let (closed_triangles, open_triangles, shell_triangles) =
-        split_triangles(work, &grid, &component, &closed, &wide_open);
-    report.shell_components = wide_open.iter().filter(|w| **w).count();
-    let directions: Vec<Direction> = match params.directions.get() {
-        3 => Direction::AXES.to_vec(),
-        _ => Direction::AXES
-            .iter()
-            .chain(&Direction::DIAGONALS)
-            .copied()
-            .collect(),
+    // The surface of a soup of small pieces grows with the grid far faster than a solid's
+    // (every piece becomes a shell): past `max_extracted` faces the grid is coarsened, so that
+    // time and memory follow a bounded surface whatever the input.
+    let mut resolution = resolution;
+    let (grid, surface) = loop {
+        let grid = Grid::around(work, resolution, 2 + closing);
+        report.grid = grid.dims.map(|d| d as u32);
+        report.cell_size = grid.cell;
+        report.resolution = resolution;
+        let parts = Parts {
+            component: &component,
+            closed: &closed,
+            wide_open: &wide_open,
+        };
+        match voxelize(work, &grid, &parts, params, max_extracted, &mut report) {
+            Ok(surface) => break (grid, surface),
+            Err(estimate) => resolution = coarser(resolution, estimate, max_extracted),
+        }
     };
-    let classifier = report.time("scan conversion", |_| {
-        let (mut classifier, covers) = Classifier::new(
-            grid.dims,
-            &closed_triangles,
-            closed_count,
-            &open_triangles,
-            &directions,
-        );
-        let mut shells = open_triangles.clone();
-        shells.extend_from_slice(&shell_triangles);
-        shells.extend(
-            closed_triangles
-                .iter()
-                .filter(|t| !covers[t.tag as usize])
-                .copied(),
-        );
-        classifier.add_shells(&shells);
-        classifier
-    });
-    let surface = report.time("classify and extract", |_| {
-        extract(&grid, &classifier, closing)
-    });
-    drop(classifier);
     report.extracted_faces = surface.faces.len();
     let input_index = FaceIndex::new(mesh);
     let surface = report.time("drop specks", |report| {
@@ -132,6 +132,78 @@ pub(crate) fn repair(mesh: &Mesh, params: &RepairParams) -> Result<Repaired, Rep
         provenance,
         report,
     })
+}
+
+/// Faces of a marching-cubes surface beyond which the voxel repair coarsens its grid (about
+/// 1.5 GB at the peak of the repair).
+pub const MAX_EXTRACTED_FACES: usize = 6_000_000;
+
+/// The edge-connected components of the welded input, and how each is voxelized.
+struct Parts<'a> {
+    /// Per face, its component.
+    component: &'a [u32],
+    /// Per component: closed (every edge with two faces).
+    closed: &'a [bool],
+    /// Per component: open with a hole too wide to close (a shell only).
+    wide_open: &'a [bool],
+}
+
+/// The marching-cubes surface of `work` on `grid`, or, when it would pass `max_extracted`
+/// faces, an estimate of its face count.
+fn voxelize(
+    work: &Mesh,
+    grid: &Grid,
+    parts: &Parts<'_>,
+    params: &RepairParams,
+    max_extracted: usize,
+    report: &mut RepairReport,
+) -> Result<Mesh, usize> {
+    let (closed_triangles, open_triangles, shell_triangles) =
+        split_triangles(work, grid, parts.component, parts.closed, parts.wide_open);
+    report.shell_components = parts.wide_open.iter().filter(|w| **w).count();
+    let directions: Vec<Direction> = match params.directions.get() {
+        3 => Direction::AXES.to_vec(),
+        _ => Direction::AXES
+            .iter()
+            .chain(&Direction::DIAGONALS)
+            .copied()
+            .collect(),
+    };
+    let closed_count = report.closed_components;
+    let classifier = report.time("scan conversion", |_| {
+        let (mut classifier, covers) = Classifier::new(
+            grid.dims,
+            &closed_triangles,
+            closed_count,
+            &open_triangles,
+            &directions,
+        );
+        let mut shells = open_triangles.clone();
+        shells.extend_from_slice(&shell_triangles);
+        shells.extend(
+            closed_triangles
+                .iter()
+                .filter(|t| !covers[t.tag as usize])
+                .copied(),
+        );
+        classifier.add_shells(&shells);
+        classifier
+    });
+    report.time("classify and extract", |_| {
+        extract(
+            grid,
+            &classifier,
+            params.closing.get() as usize,
+            max_extracted,
+        )
+    })
+}
+
+/// A resolution at which a surface estimated at `faces` faces (at `resolution`) fits
+/// `max_extracted`: faces grow as the square of the resolution, with a margin.
+fn coarser(resolution: u32, faces: usize, max_extracted: usize) -> u32 {
+    let ratio = (max_extracted as f64 / faces as f64).sqrt() * 0.8;
+    ((f64::from(resolution) * ratio) as u32).clamp(1, resolution.saturating_sub(1).max(1))
 }
 
 /// Holes whose inradius (estimated as 2 · area / perimeter of the boundary loop) exceeds this
@@ -236,8 +308,14 @@ fn split_triangles(
     (closed_t, open_t, shell_t)
 }
 
-/// Classifies the grid slice by slice (closing it when asked) into marching cubes.
-fn extract(grid: &Grid, classifier: &Classifier, closing_radius: usize) -> Mesh {
+/// Classifies the grid slice by slice (closing it when asked) into marching cubes; stops with
+/// an estimate of the whole surface's face count once it passes `max_extracted`.
+fn extract(
+    grid: &Grid,
+    classifier: &Classifier,
+    closing_radius: usize,
+    max_extracted: usize,
+) -> Result<Mesh, usize> {
     let [nx, ny, nz] = grid.dims;
     let slices = (0..nz).map(|k| {
         let mut slice = vec![0u8; nx * ny];
@@ -245,16 +323,19 @@ fn extract(grid: &Grid, classifier: &Classifier, closing_radius: usize) -> Mesh 
         slice
     });
     let mut extractor = mc::Extractor::new(grid);
-    if closing_radius > 0 {
-        for slice in closing::closing(slices, grid.dims, closing_radius) {
-            extractor.push(slice);
-        }
+    let slices: Box<dyn Iterator<Item = Vec<u8>>> = if closing_radius > 0 {
+        Box::new(closing::closing(slices, grid.dims, closing_radius))
     } else {
-        for slice in slices {
-            extractor.push(slice);
+        Box::new(slices)
+    };
+    for (k, slice) in slices.enumerate() {
+        extractor.push(slice);
+        let faces = extractor.faces.len();
+        if faces > max_extracted {
+            return Err(faces.saturating_mul(nz) / (k + 1));
         }
     }
-    extractor.finish()
+    Ok(extractor.finish())
 }
 
 /// Edge-connected components (through edges with any number of faces), and whether each is
@@ -575,6 +656,18 @@ mod tests {
             let check = check_manifold(&out.mesh);
             assert!(check.is_closed_manifold(), "{params:?}: {check:?}");
         }
+    }
+
+    #[test]
+    fn a_surface_past_the_face_budget_is_extracted_on_a_coarser_grid() {
+        let sphere = shapes::icosphere(3);
+        let free = voxel(&sphere, 64);
+        assert_eq!(free.report.resolution, 64);
+        let budget = free.report.extracted_faces / 3;
+        let bounded = repair_within(&sphere, &at(64), budget).unwrap();
+        assert!(bounded.report.resolution < 64, "{:?}", bounded.report);
+        assert!(bounded.report.extracted_faces <= budget);
+        assert!(morphoseg_mesh::topology::analyze(&bounded.mesh).closed);
     }
 
     #[test]
