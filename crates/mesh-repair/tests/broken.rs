@@ -4,7 +4,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use morphoseg_mesh::Mesh;
-use morphoseg_mesh::topology::analyze;
+use morphoseg_mesh::geometry::component_volumes;
+use morphoseg_mesh::topology::{EdgeTable, analyze};
 use morphoseg_mesh_repair::{RepairParams, auto, check_manifold, local, voxel};
 
 const BROKEN: [&str; 15] = [
@@ -76,5 +77,14 @@ fn voxel_repair_closes_every_broken_file() {
         assert!(check.is_closed_manifold(), "{name}: {check:?}");
         out.provenance.validate(out.mesh.faces.len()).unwrap();
         assert_eq!(out.provenance.input_faces as usize, mesh.faces.len());
+        // Issue 20, case 23: the chair's 4 closed parts and the bunny scan have no part under
+        // 10⁻⁴ of the volume, so neither may their repairs (the chair had 2 such bits at 64).
+        if matches!(name, "chair_model.obj" | "StanfordBunny.ply") {
+            let (labels, count) = EdgeTable::new(&out.mesh).face_components();
+            let volumes = component_volumes(&out.mesh, &labels, count);
+            let total: f64 = volumes.iter().sum();
+            let debris = volumes.iter().filter(|&&v| v < 1e-4 * total).count();
+            assert_eq!(debris, 0, "{name}: {volumes:?}");
+        }
     }
 }

@@ -16,8 +16,9 @@
 //! 4. Optional closing (dilate then erode by a cube of side 2K + 1) seals gaps narrower than
 //!    about 2K cells.
 //! 5. Marching cubes on the binary volume ([`mc`]): closed and 2-manifold by construction.
-//!    Cavities are filled (the union has no inner walls) and voxel-size islands far from the
-//!    input dropped.
+//!    Cavities are filled (the union has no inner walls); voxel-size islands far from the input
+//!    are dropped, and so are islands under 10⁻⁴ of the volume unless the input has a part
+//!    that small there (debris the grid broke off a thin or doubled wall).
 //! 6. Taubin smoothing, then quadric decimation to the target face count.
 //! 7. Each output face maps to the nearest input face, each input face to the nearest output
 //!    face (a bounding volume hierarchy on each side).
@@ -106,8 +107,9 @@ pub(crate) fn repair(mesh: &Mesh, params: &RepairParams) -> Result<Repaired, Rep
     drop(classifier);
     report.extracted_faces = surface.faces.len();
     let input_index = FaceIndex::new(mesh);
+    let parts = part_boxes(work, &component);
     let surface = report.time("drop specks", |report| {
-        let (kept, dropped) = drop_specks(&surface, grid.cell, &input_index);
+        let (kept, dropped) = drop_specks(&surface, grid.cell, &input_index, &parts);
         report.dropped_specks = dropped;
         kept
     });
@@ -133,6 +135,10 @@ pub(crate) fn repair(mesh: &Mesh, params: &RepairParams) -> Result<Repaired, Rep
         report,
     })
 }
+
+/// Output components under this fraction of the total volume are voxel debris (bits the grid
+/// broke off a thin or doubled wall) unless the input has a part that small there.
+pub const MIN_PART_VOLUME: f64 = 1e-4;
 
 /// Holes whose inradius (estimated as 2 · area / perimeter of the boundary loop) exceeds this
 /// fraction of the bounding-box diagonal are not closed by the vote.
@@ -277,9 +283,16 @@ fn components(mesh: &Mesh) -> (Vec<u32>, Vec<bool>) {
 /// Cavities (components of negative volume: outside voxels enclosed by the inside, from the
 /// vote or between intersecting sheets) are filled, in keeping with the union of the parts,
 /// and so are the islands they held (components inside another); islands of less than a cell
-/// farther than two cells from every input face are voxel noise. Returns the surface without
-/// them and how many were dropped.
-fn drop_specks(surface: &Mesh, cell: f64, input: &FaceIndex) -> (Mesh, usize) {
+/// farther than two cells from every input face are voxel noise, and so are those under
+/// [`MIN_PART_VOLUME`] of the total unless an input part (`parts`: the boxes of the input's
+/// edge-connected components) is that small there. Returns the surface without them and how
+/// many were dropped.
+fn drop_specks(
+    surface: &Mesh,
+    cell: f64,
+    input: &FaceIndex,
+    parts: &[([f64; 3], [f64; 3])],
+) -> (Mesh, usize) {
     let (labels, count) = EdgeTable::new(surface).face_components();
     let volume = morphoseg_mesh::geometry::component_volumes(surface, &labels, count);
     let origin = surface.positions.first().copied().unwrap_or([0.0; 3]);
@@ -294,10 +307,23 @@ fn drop_specks(surface: &Mesh, cell: f64, input: &FaceIndex) -> (Mesh, usize) {
         faces[l] += 1;
     }
     let cell_volume = cell * cell * cell;
+    let total: f64 = volume.iter().filter(|v| **v > 0.0).sum();
+    let boxes = component_boxes(surface, &labels, count);
+    // An input part whose box fits in the component's box widened by two cells (the shell
+    // around a sheet is about a cell thick) is as small as the component and there.
+    let small_part_there = |l: usize| {
+        let (lo, hi) = boxes[l];
+        parts.iter().any(|(plo, phi)| {
+            (0..3).all(|k| lo[k] - 2.0 * cell <= plo[k] && phi[k] <= hi[k] + 2.0 * cell)
+        })
+    };
     let keep: Vec<bool> = (0..count)
         .map(|l| {
             let v = volume[l] / cell_volume;
             if v < 0.0 {
+                return false;
+            }
+            if volume[l] < MIN_PART_VOLUME * total && !small_part_there(l) {
                 return false;
             }
             if v >= 1.0 {
@@ -308,7 +334,7 @@ fn drop_specks(surface: &Mesh, cell: f64, input: &FaceIndex) -> (Mesh, usize) {
         })
         .collect();
     let mut keep = keep;
-    drop_enclosed(surface, &labels, &mut keep);
+    drop_enclosed(surface, &labels, &boxes, &mut keep);
     let dropped = keep.iter().filter(|k| !**k).count();
     if dropped == 0 {
         return (surface.clone(), 0);
@@ -334,28 +360,48 @@ fn drop_specks(surface: &Mesh, cell: f64, input: &FaceIndex) -> (Mesh, usize) {
     (out, dropped)
 }
 
+/// The bounding box of each edge-connected component of `mesh` (`component`: its label per
+/// face).
+fn part_boxes(mesh: &Mesh, component: &[u32]) -> Vec<([f64; 3], [f64; 3])> {
+    let count = component.iter().max().map_or(0, |&c| c as usize + 1);
+    component_boxes(mesh, component, count)
+}
+
+/// The bounding box of each of the `count` components (`labels`: one per face).
+fn component_boxes(mesh: &Mesh, labels: &[u32], count: usize) -> Vec<([f64; 3], [f64; 3])> {
+    let mut boxes = vec![([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]); count];
+    for (f, &label) in labels.iter().enumerate() {
+        let b = &mut boxes[label as usize];
+        for p in mesh.triangle(f) {
+            for k in 0..3 {
+                b.0[k] = b.0[k].min(p[k]);
+                b.1[k] = b.1[k].max(p[k]);
+            }
+        }
+    }
+    boxes
+}
+
 /// Drops the kept components that lie inside another kept one (islands a filled cavity held):
 /// a ray from one of the island's vertices crosses the others an odd number of times. Only
 /// components whose bounding box lies inside another's are tested, each against the faces of
 /// the components whose boxes hold it (a scan; there are few such islands).
-fn drop_enclosed(surface: &Mesh, labels: &[u32], keep: &mut [bool]) {
+fn drop_enclosed(
+    surface: &Mesh,
+    labels: &[u32],
+    boxes: &[([f64; 3], [f64; 3])],
+    keep: &mut [bool],
+) {
     use morphoseg_mesh::spatial::ray_triangle;
     let count = keep.len();
     if count < 2 {
         return;
     }
-    let mut boxes = vec![([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]); count];
     let mut first_vertex = vec![u32::MAX; count];
     for (f, &label) in labels.iter().enumerate() {
         let l = label as usize;
         if first_vertex[l] == u32::MAX {
             first_vertex[l] = surface.faces[f][0];
-        }
-        for p in surface.triangle(f) {
-            for k in 0..3 {
-                boxes[l].0[k] = boxes[l].0[k].min(p[k]);
-                boxes[l].1[k] = boxes[l].1[k].max(p[k]);
-            }
         }
     }
     let inside_box = |inner: usize, outer: usize| {
@@ -434,6 +480,54 @@ mod tests {
 
     fn volume(mesh: &Mesh) -> f64 {
         check_manifold(mesh).volume
+    }
+
+    /// `cube` scaled by `side` and moved to `at`, appended to `mesh`.
+    fn add_box(mesh: &mut Mesh, at: [f64; 3], side: f64) {
+        let offset = mesh.positions.len() as u32;
+        let corners =
+            (0..8).map(|c: u32| std::array::from_fn(|k| at[k] + side * f64::from(c >> k & 1)));
+        mesh.positions.extend(corners);
+        // Outward, counter-clockwise seen from outside; corner c = x + 2y + 4z.
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        for [a, b, c, d] in quads {
+            mesh.faces.push([a + offset, b + offset, c + offset]);
+            mesh.faces.push([a + offset, c + offset, d + offset]);
+        }
+    }
+
+    #[test]
+    fn voxel_debris_is_dropped_unless_the_input_has_a_part_that_small() {
+        // An extracted surface: a unit box and, a cell from its side, a box of 1.5 cells
+        // (3.4 cells of volume, 3e-5 of the total): what a grid breaks off a thin wall.
+        let cell = 0.01;
+        let mut surface = Mesh::default();
+        add_box(&mut surface, [0.0; 3], 1.0);
+        add_box(&mut surface, [1.0 + cell, 0.5, 0.5], 1.5 * cell);
+        // The input is the unit box alone: the small box is debris.
+        let mut input = Mesh::default();
+        add_box(&mut input, [0.0; 3], 1.0);
+        let parts = part_boxes(&input, &components(&input).0);
+        let (kept, dropped) = drop_specks(&surface, cell, &FaceIndex::new(&input), &parts);
+        assert_eq!(dropped, 1);
+        assert_eq!(kept.faces.len(), 12);
+        // The input has a part that small there (a bolt): it stays.
+        add_box(
+            &mut input,
+            [1.0 + 1.2 * cell, 0.5 + 0.2 * cell, 0.5 + 0.2 * cell],
+            cell,
+        );
+        let parts = part_boxes(&input, &components(&input).0);
+        let (kept, dropped) = drop_specks(&surface, cell, &FaceIndex::new(&input), &parts);
+        assert_eq!(dropped, 0);
+        assert_eq!(kept.faces.len(), 24);
     }
 
     #[test]
