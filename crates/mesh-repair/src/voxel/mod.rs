@@ -11,8 +11,11 @@
 //!    with an odd total (through a hole) does not vote, and the majority decides.
 //! 3. Voxels an open surface passes through are inside too, so a sheet that encloses nothing
 //!    survives as a thin closed shell; so do the voxels of a closed part thinner than a cell.
-//!    An open component with a hole too wide to bridge (a car body without a floor, a
-//!    bathtub) is only a shell: closing it would put a cap far from any input face.
+//!    An open component whose hole is too wide to bridge by distance and is the mouth of an
+//!    open container or the edge of a sheet (a car body without a floor, a bowl: its cap is at
+//!    least a quarter of its area projected on the cap's normal) is only a shell: closing it would
+//!    invent a lid. A closed surface with a few wide holes (a head open at the neck) is voted
+//!    on like the others and comes out as the capped solid.
 //! 4. Optional closing (dilate then erode by a cube of side 2K + 1) seals gaps narrower than
 //!    about 2K cells.
 //! 5. Marching cubes on the binary volume ([`mc`]): closed and 2-manifold by construction.
@@ -59,8 +62,9 @@ pub(crate) fn repair(mesh: &Mesh, params: &RepairParams) -> Result<Repaired, Rep
     report.duplicate_faces = cleaned.duplicates;
     let work = &cleaned.mesh;
     let (component, closed) = report.time("components", |_| components(work));
-    // An open component with a hole too wide to bridge (its cap would stand farther than
-    // MAX_HOLE_RADIUS from any input face) is not voted on: it becomes a shell, like a sheet.
+    // An open component whose wide hole (its cap would stand farther than MAX_HOLE_RADIUS from
+    // any input face) is a mouth, not a hole in a closed surface, is not voted on: it becomes a
+    // shell, like a sheet.
     let wide_open = report.time("holes", |_| {
         wide_open_components(work, &component, closed.len())
     });
@@ -141,12 +145,30 @@ pub(crate) fn repair(mesh: &Mesh, params: &RepairParams) -> Result<Repaired, Rep
 pub const MIN_PART_VOLUME: f64 = 1e-4;
 
 /// Holes whose inradius (estimated as 2 · area / perimeter of the boundary loop) exceeds this
-/// fraction of the bounding-box diagonal are not closed by the vote.
+/// fraction of the bounding-box diagonal are wide: the vote would put a cap far from any input
+/// face, so it only closes them on a closed surface with a few holes (see [`MOUTH_SHARE`]).
 pub const MAX_HOLE_RADIUS: f64 = 0.04;
 
-/// Open components with a boundary loop wider than [`MAX_HOLE_RADIUS`] of the diagonal.
+/// A wide hole is the mouth of an open container or the edge of a sheet when its cap area is
+/// at least this share of the component's area projected on the cap's normal (Σ |n·n̂| area).
+/// Through a mouth, rays meet the surface once: the share is 1 for a bowl, a tub or a flat
+/// sheet. Through a hole in a closed surface they meet the far wall and the rest twice: 0.22
+/// for a sphere open above z = 0.8 (0.25 at z = 0.775), less for a head open at the neck,
+/// 0.18 for the largest window of `truck.obj`, 0.01 for the bottom of `bunny-trimesh.ply`.
+/// Between 0.25 and 1 lie the floor of `bathtub.obj` (0.33: a tub open underneath) and the
+/// top of `teapot.obj`'s body (0.32, under its lid): capping those puts a lid up to 10 % of
+/// the diagonal from any input face, so they stay shells, as before.
+pub const MOUTH_SHARE: f64 = 0.25;
+
+/// A component with more wide holes than this is a lattice or a sheet (each hole costs a pass
+/// over its faces), not a closed surface with a few holes.
+pub const MAX_WIDE_HOLES: usize = 16;
+
+/// Open components with a boundary loop wider than [`MAX_HOLE_RADIUS`] of the diagonal that is
+/// a mouth ([`MOUTH_SHARE`]), or with more than [`MAX_WIDE_HOLES`] wide loops: they become
+/// shells.
 fn wide_open_components(mesh: &Mesh, component: &[u32], count: usize) -> Vec<bool> {
-    use morphoseg_mesh::mesh::{cross, norm, sub};
+    use morphoseg_mesh::mesh::{cross, dot, norm, sub};
     let table = EdgeTable::new(mesh);
     let diagonal = mesh.diagonal();
     let side = |s: u32| {
@@ -164,7 +186,8 @@ fn wide_open_components(mesh: &Mesh, component: &[u32], count: usize) -> Vec<boo
         }
     }
     let mut used = rustc_hash::FxHashSet::default();
-    let mut wide = vec![false; count];
+    // Per component, the vector areas (twice the cap's area along its normal) of its wide loops.
+    let mut wide_loops: Vec<Vec<[f64; 3]>> = vec![Vec::new(); count];
     for &start in &boundary {
         if !used.insert(start) {
             continue;
@@ -195,10 +218,36 @@ fn wide_open_components(mesh: &Mesh, component: &[u32], count: usize) -> Vec<boo
             0.0
         };
         if inradius > MAX_HOLE_RADIUS * diagonal {
-            wide[component[start as usize / 3] as usize] = true;
+            wide_loops[component[start as usize / 3] as usize].push(area);
         }
     }
-    wide
+    let mut faces_of: Vec<Vec<usize>> = vec![Vec::new(); count];
+    for (f, &c) in component.iter().enumerate() {
+        if !wide_loops[c as usize].is_empty() {
+            faces_of[c as usize].push(f);
+        }
+    }
+    (0..count)
+        .map(|c| {
+            let loops = &wide_loops[c];
+            if loops.len() > MAX_WIDE_HOLES {
+                return true;
+            }
+            loops.iter().any(|&area| {
+                let cap = norm(area);
+                let axis = scale(area, 1.0 / cap);
+                // Twice the faces' areas projected on the cap's normal, like `cap`.
+                let projected: f64 = faces_of[c]
+                    .iter()
+                    .map(|&f| {
+                        let [p, q, r] = mesh.triangle(f);
+                        dot(cross(sub(q, p), sub(r, p)), axis).abs()
+                    })
+                    .sum();
+                cap >= MOUTH_SHARE * projected
+            })
+        })
+        .collect()
 }
 
 /// The faces as triangles in grid units: those of closed components tagged by their closed
@@ -530,36 +579,115 @@ mod tests {
         assert_eq!(kept.faces.len(), 24);
     }
 
-    #[test]
-    fn a_small_hole_is_closed_and_a_wide_one_makes_a_shell() {
-        // An icosphere without the few faces at its pole: the hole is narrow enough to bridge.
-        let mut sphere = shapes::icosphere(4);
-        sphere
+    /// A UV sphere of radius 1 (`segments` around z, `rings` from pole to pole) without the
+    /// faces above `cut` (a polar hole of `segments` edges), and the volume of the sphere with
+    /// that hole capped flat.
+    fn sphere_with_polar_hole(segments: u32, rings: u32, cut: f64) -> (Mesh, f64) {
+        use std::f64::consts::{PI, TAU};
+        let mut mesh = Mesh::default();
+        mesh.positions.push([0.0, 0.0, -1.0]);
+        for r in 1..rings {
+            let theta = PI * f64::from(r) / f64::from(rings);
+            for s in 0..segments {
+                let phi = TAU * f64::from(s) / f64::from(segments);
+                let (z, rho) = (-theta.cos(), theta.sin());
+                mesh.positions.push([rho * phi.cos(), rho * phi.sin(), z]);
+            }
+        }
+        mesh.positions.push([0.0, 0.0, 1.0]);
+        let top = mesh.positions.len() as u32 - 1;
+        let id = |r: u32, s: u32| 1 + (r - 1) * segments + s % segments;
+        for s in 0..segments {
+            mesh.faces.push([0, id(1, s + 1), id(1, s)]);
+            mesh.faces
+                .push([top, id(rings - 1, s), id(rings - 1, s + 1)]);
+        }
+        for r in 1..rings - 1 {
+            for s in 0..segments {
+                let (a, b, c, d) = (id(r, s), id(r, s + 1), id(r + 1, s + 1), id(r + 1, s));
+                mesh.faces.push([a, b, c]);
+                mesh.faces.push([a, c, d]);
+            }
+        }
+        mesh.faces
+            .retain(|f| f.iter().any(|&v| mesh.positions[v as usize][2] <= cut));
+        // The kept faces' highest ring is the rim: the capped solid is the polyhedron.
+        let rim = mesh
             .faces
-            .retain(|f| f.iter().any(|&v| sphere.positions[v as usize][2] <= 0.997));
+            .iter()
+            .flatten()
+            .map(|&v| mesh.positions[v as usize][2])
+            .fold(f64::NEG_INFINITY, f64::max);
+        let mut capped = mesh.clone();
+        capped.positions.push([0.0, 0.0, rim]);
+        let centre = capped.positions.len() as u32 - 1;
+        let table = EdgeTable::new(&mesh);
+        for e in 0..table.len() {
+            if let [side] = table.sides(e) {
+                let f = mesh.faces[*side as usize / 3];
+                let k = *side as usize % 3;
+                capped.faces.push([f[(k + 1) % 3], f[k], centre]);
+            }
+        }
+        let volume = check_manifold(&capped).volume;
+        (mesh, volume)
+    }
+
+    #[test]
+    fn a_surface_with_one_wide_hole_becomes_the_capped_solid() {
+        // Issue 20, case 22: a head open at the neck came out as a thin double wall. A sphere
+        // open above z = 0.8 (the guide's `sphere_hole`: a hole of 56 edges, inradius 0.6,
+        // far too wide for the vote to bridge by distance) is a closed surface with a hole:
+        // it is voted on and comes out as the capped solid.
+        let (sphere, capped) = sphere_with_polar_hole(56, 40, 0.8);
+        let table = EdgeTable::new(&sphere);
+        let rim = (0..table.len())
+            .filter(|&e| table.sides(e).len() == 1)
+            .count();
+        assert_eq!(rim, 56);
         let out = voxel(&sphere, 64);
         let check = check_manifold(&out.mesh);
         assert!(check.is_closed_manifold(), "{check:?}");
         assert_eq!(check.topology.components, 1);
-        // Nearly the ball. The open surface's own cells count as inside (its shell), which
-        // adds under one cell of skin: area 4π × cell 1/32.
-        let skin = 4.0 * std::f64::consts::PI / 32.0;
+        assert_eq!(out.report.shell_components, 0);
         assert!(
-            check.volume > 4.0 && check.volume < 4.19 + skin,
-            "{}",
+            (check.volume / capped - 1.0).abs() < 0.1,
+            "{} vs {capped}",
             check.volume
         );
         out.provenance.validate(out.mesh.faces.len()).unwrap();
-        // The guide's `sphere_hole` (no cap above z = 0.8: an inradius of 0.6): a cap would
-        // stand 17 % of the diagonal from the input, so the surface stays a shell instead.
-        sphere
-            .faces
-            .retain(|f| f.iter().any(|&v| sphere.positions[v as usize][2] <= 0.8));
-        let shell = voxel(&sphere, 64);
-        let check = check_manifold(&shell.mesh);
-        assert!(check.is_closed_manifold(), "{check:?}");
-        assert_eq!(shell.report.shell_components, 1);
-        assert!(check.volume < 3.0 * skin, "{}", check.volume);
+        // A neck-sized hole (inradius 0.3) and a narrow one (the few faces at the pole).
+        for cut in [0.95, 0.997] {
+            let (sphere, capped) = sphere_with_polar_hole(56, 40, cut);
+            let volume = volume(&voxel(&sphere, 64).mesh);
+            assert!(
+                (volume / capped - 1.0).abs() < 0.1,
+                "{cut}: {volume} vs {capped}"
+            );
+        }
+    }
+
+    #[test]
+    fn an_open_container_stays_a_shell() {
+        // An open box without its top (a tub) and a hemisphere (a bowl): their openings are
+        // their whole silhouettes, so capping them would invent a lid. They stay shells.
+        let mut tub = Mesh::default();
+        add_box(&mut tub, [0.0; 3], 1.0);
+        tub.faces.truncate(12);
+        tub.faces.drain(2..4); // the z = 1 face
+        let (bowl, half_ball) = sphere_with_polar_hole(56, 40, 0.0);
+        for (name, mesh, solid) in [("tub", tub, 1.0), ("bowl", bowl, half_ball)] {
+            let out = voxel(&mesh, 64);
+            let check = check_manifold(&out.mesh);
+            assert!(check.is_closed_manifold(), "{name}: {check:?}");
+            assert_eq!(out.report.shell_components, 1, "{name}");
+            // About a cell thick: under a fifth of the capped solid (a cell is 1/64 of the side).
+            assert!(
+                check.volume < 0.2 * solid,
+                "{name}: {} vs {solid}",
+                check.volume
+            );
+        }
     }
 
     #[test]
