@@ -47,9 +47,13 @@ impl fmt::Display for RepairMode {
 }
 
 checked_number! {
-    /// Cells on the longest side of the voxel grid.
+    /// Cells on the longest side of the voxel grid. At most 512: time and memory grow with the
+    /// cube and the square of it (every cell is classified, the extracted surface has about
+    /// area / cell² faces), and 512 finishes in about a minute and 0.6 GB on a 100k-face scan
+    /// where 1024 ran past 5 minutes and 1.7 GB; so any value a run file or an index
+    /// catalogue can carry finishes.
     Resolution(u32, wide i64) = 256;
-    |v| (1..=4096).contains(&v), "an integer from 1 to 4096"
+    |v| (1..=512).contains(&v), "an integer from 1 to 512"
 }
 
 checked_number! {
@@ -84,7 +88,7 @@ pub struct RepairParams {
     /// How to repair the mesh before the stages: auto, local, voxel or none.
     #[cfg_attr(feature = "clap", arg(long, value_enum, default_value_t))]
     pub repair: RepairMode,
-    /// Voxel repair: cells on the longest side of the bounding box (1–4096).
+    /// Voxel repair: cells on the longest side of the bounding box (1–512).
     #[cfg_attr(feature = "clap", arg(long, value_name = "N", default_value_t))]
     pub resolution: Resolution,
     /// Voxel repair: ray directions of the parity vote, 3 (axes) or 13 (with diagonals).

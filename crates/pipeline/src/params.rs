@@ -278,6 +278,15 @@ mod tests {
     }
 
     #[test]
+    fn a_forged_resolution_is_refused_when_the_parameters_are_read() {
+        // Issue 20, case 13: an index catalogue or run file from disk cannot impose a voxel
+        // grid that would not finish.
+        let err = PipelineParams::from_toml("resolution = 4096\n").unwrap_err();
+        assert!(err.to_string().contains("1 to 512"), "{err}");
+        assert!(PipelineParams::from_toml("resolution = 512\n").is_ok());
+    }
+
+    #[test]
     fn keys_are_unique_across_stages() {
         let mut keys = PipelineParams::keys();
         let n = keys.len();

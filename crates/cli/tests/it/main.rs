@@ -1354,7 +1354,7 @@ fn repair_refuses_what_it_cannot_repair() {
         assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
         assert!(!Path::new(&path("out.ply")).exists(), "no partial output");
     }
-    for resolution in ["0", "4097"] {
+    for resolution in ["0", "513", "4096"] {
         let out = morphoseg(&[
             "repair",
             &path("flat.obj"),
@@ -1366,7 +1366,7 @@ fn repair_refuses_what_it_cannot_repair() {
         assert_eq!(out.status.code(), Some(1), "{resolution}");
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(
-            stderr.contains("--resolution") && stderr.contains("1 to 4096"),
+            stderr.contains("--resolution") && stderr.contains("1 to 512"),
             "{stderr}"
         );
         assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");

@@ -801,7 +801,7 @@ mod tests {
 
     #[test]
     fn resolution_out_of_range_cannot_be_asked_for() {
-        for resolution in [0, 4097] {
+        for resolution in [0, 513, 4096] {
             assert_eq!(
                 crate::Resolution::try_from(resolution).unwrap_err(),
                 format!("must be {}", crate::Resolution::RULE)
