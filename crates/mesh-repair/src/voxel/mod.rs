@@ -22,7 +22,8 @@
 //!    Cavities are filled (the union has no inner walls); voxel-size islands far from the input
 //!    are dropped, and so are islands under 10⁻⁴ of the volume unless the input has a part
 //!    that small there (debris the grid broke off a thin or doubled wall).
-//! 6. Taubin smoothing, then quadric decimation to the target face count.
+//! 6. Taubin smoothing, then quadric decimation to the target face count; islands smoothing
+//!    shrank under 10⁻⁴ of the volume are dropped too.
 //! 7. Each output face maps to the nearest input face, each input face to the nearest output
 //!    face (a bounding volume hierarchy on each side).
 
@@ -131,6 +132,13 @@ pub(crate) fn repair(mesh: &Mesh, params: &RepairParams) -> Result<Repaired, Rep
     // Nothing may move more than a cell (Taubin moves a vertex well under that).
     let surface = report.time("decimate", |_| {
         decimate::decimate(&surface, target, grid.cell)
+    });
+    // Smoothing shrinks a blob of a few voxels most: one just over the debris volume before it
+    // can end under it, so the output is checked again.
+    let surface = report.time("drop debris", |report| {
+        let (kept, dropped) = drop_specks(&surface, grid.cell, &input_index, &parts);
+        report.dropped_specks += dropped;
+        kept
     });
     let provenance = report.time("face map", |_| nearest_faces(mesh, &input_index, &surface));
     Ok(Repaired {
