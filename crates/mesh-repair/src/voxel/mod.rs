@@ -11,14 +11,19 @@
 //!    with an odd total (through a hole) does not vote, and the majority decides.
 //! 3. Voxels an open surface passes through are inside too, so a sheet that encloses nothing
 //!    survives as a thin closed shell; so do the voxels of a closed part thinner than a cell.
-//!    An open component with a hole too wide to bridge (a car body without a floor, a
-//!    bathtub) is only a shell: closing it would put a cap far from any input face.
+//!    An open component whose hole is too wide to bridge by distance and is the mouth of an
+//!    open container or the edge of a sheet (a car body without a floor, a bowl: its cap is at
+//!    least a quarter of its area projected on the cap's normal) is only a shell: closing it would
+//!    invent a lid. A closed surface with a few wide holes (a head open at the neck) is voted
+//!    on like the others and comes out as the capped solid.
 //! 4. Optional closing (dilate then erode by a cube of side 2K + 1) seals gaps narrower than
 //!    about 2K cells.
 //! 5. Marching cubes on the binary volume ([`mc`]): closed and 2-manifold by construction.
-//!    Cavities are filled (the union has no inner walls) and voxel-size islands far from the
-//!    input dropped.
-//! 6. Taubin smoothing, then quadric decimation to the target face count.
+//!    Cavities are filled (the union has no inner walls); voxel-size islands far from the input
+//!    are dropped, and so are islands under 10⁻⁴ of the volume unless the input has a part
+//!    that small there (debris the grid broke off a thin or doubled wall).
+//! 6. Taubin smoothing, then quadric decimation to the target face count; islands smoothing
+//!    shrank under 10⁻⁴ of the volume are dropped too.
 //! 7. Each output face maps to the nearest input face, each input face to the nearest output
 //!    face (a bounding volume hierarchy on each side).
 
@@ -67,8 +72,9 @@ fn repair_within(
     report.duplicate_faces = cleaned.duplicates;
     let work = &cleaned.mesh;
     let (component, closed) = report.time("components", |_| components(work));
-    // An open component with a hole too wide to bridge (its cap would stand farther than
-    // MAX_HOLE_RADIUS from any input face) is not voted on: it becomes a shell, like a sheet.
+    // An open component whose wide hole (its cap would stand farther than MAX_HOLE_RADIUS from
+    // any input face) is a mouth, not a hole in a closed surface, is not voted on: it becomes a
+    // shell, like a sheet.
     let mut wide_open = report.time("holes", |_| {
         wide_open_components(work, &component, closed.len())
     });
@@ -94,20 +100,21 @@ fn repair_within(
         report.grid = grid.dims.map(|d| d as u32);
         report.cell_size = grid.cell;
         report.resolution = resolution;
-        let parts = Parts {
+        let split = Split {
             component: &component,
             closed: &closed,
             wide_open: &wide_open,
         };
-        match voxelize(work, &grid, &parts, params, max_extracted, &mut report) {
+        match voxelize(work, &grid, &split, params, max_extracted, &mut report) {
             Ok(surface) => break (grid, surface),
             Err(estimate) => resolution = coarser(resolution, estimate, max_extracted),
         }
     };
     report.extracted_faces = surface.faces.len();
     let input_index = FaceIndex::new(mesh);
+    let parts = part_boxes(work, &component);
     let surface = report.time("drop specks", |report| {
-        let (kept, dropped) = drop_specks(&surface, grid.cell, &input_index);
+        let (kept, dropped) = drop_specks(&surface, grid.cell, &input_index, &parts);
         report.dropped_specks = dropped;
         kept
     });
@@ -126,6 +133,13 @@ fn repair_within(
     let surface = report.time("decimate", |_| {
         decimate::decimate(&surface, target, grid.cell)
     });
+    // Smoothing shrinks a blob of a few voxels most: one just over the debris volume before it
+    // can end under it, so the output is checked again.
+    let surface = report.time("drop debris", |report| {
+        let (kept, dropped) = drop_specks(&surface, grid.cell, &input_index, &parts);
+        report.dropped_specks += dropped;
+        kept
+    });
     let provenance = report.time("face map", |_| nearest_faces(mesh, &input_index, &surface));
     Ok(Repaired {
         mesh: surface,
@@ -139,7 +153,7 @@ fn repair_within(
 pub const MAX_EXTRACTED_FACES: usize = 6_000_000;
 
 /// The edge-connected components of the welded input, and how each is voxelized.
-struct Parts<'a> {
+struct Split<'a> {
     /// Per face, its component.
     component: &'a [u32],
     /// Per component: closed (every edge with two faces).
@@ -153,14 +167,14 @@ struct Parts<'a> {
 fn voxelize(
     work: &Mesh,
     grid: &Grid,
-    parts: &Parts<'_>,
+    split: &Split<'_>,
     params: &RepairParams,
     max_extracted: usize,
     report: &mut RepairReport,
 ) -> Result<Mesh, usize> {
     let (closed_triangles, open_triangles, shell_triangles) =
-        split_triangles(work, grid, parts.component, parts.closed, parts.wide_open);
-    report.shell_components = parts.wide_open.iter().filter(|w| **w).count();
+        split_triangles(work, grid, split.component, split.closed, split.wide_open);
+    report.shell_components = split.wide_open.iter().filter(|w| **w).count();
     let directions: Vec<Direction> = match params.directions.get() {
         3 => Direction::AXES.to_vec(),
         _ => Direction::AXES
@@ -206,13 +220,35 @@ fn coarser(resolution: u32, faces: usize, max_extracted: usize) -> u32 {
     ((f64::from(resolution) * ratio) as u32).clamp(1, resolution.saturating_sub(1).max(1))
 }
 
+/// Output components under this fraction of the total volume are voxel debris (bits the grid
+/// broke off a thin or doubled wall) unless the input has a part that small there.
+pub const MIN_PART_VOLUME: f64 = 1e-4;
+
 /// Holes whose inradius (estimated as 2 · area / perimeter of the boundary loop) exceeds this
-/// fraction of the bounding-box diagonal are not closed by the vote.
+/// fraction of the bounding-box diagonal are wide: the vote would put a cap far from any input
+/// face, so it only closes them on a closed surface with a few holes (see [`MOUTH_SHARE`]).
 pub const MAX_HOLE_RADIUS: f64 = 0.04;
 
-/// Open components with a boundary loop wider than [`MAX_HOLE_RADIUS`] of the diagonal.
+/// A wide hole is the mouth of an open container or the edge of a sheet when its cap area is
+/// at least this share of the component's area projected on the cap's normal (Σ |n·n̂| area).
+/// Through a mouth, rays meet the surface once: the share is 1 for a bowl, a tub or a flat
+/// sheet. Through a hole in a closed surface they meet the far wall and the rest twice: 0.22
+/// for a sphere open above z = 0.8 (0.25 at z = 0.775), less for a head open at the neck,
+/// 0.18 for the largest window of `truck.obj`, 0.01 for the bottom of `bunny-trimesh.ply`.
+/// Between 0.25 and 1 lie the floor of `bathtub.obj` (0.33: a tub open underneath) and the
+/// top of `teapot.obj`'s body (0.32, under its lid): capping those puts a lid up to 10 % of
+/// the diagonal from any input face, so they stay shells, as before.
+pub const MOUTH_SHARE: f64 = 0.25;
+
+/// A component with more wide holes than this is a lattice or a sheet (each hole costs a pass
+/// over its faces), not a closed surface with a few holes.
+pub const MAX_WIDE_HOLES: usize = 16;
+
+/// Open components with a boundary loop wider than [`MAX_HOLE_RADIUS`] of the diagonal that is
+/// a mouth ([`MOUTH_SHARE`]), or with more than [`MAX_WIDE_HOLES`] wide loops: they become
+/// shells.
 fn wide_open_components(mesh: &Mesh, component: &[u32], count: usize) -> Vec<bool> {
-    use morphoseg_mesh::mesh::{cross, norm, sub};
+    use morphoseg_mesh::mesh::{cross, dot, norm, sub};
     let table = EdgeTable::new(mesh);
     let diagonal = mesh.diagonal();
     let side = |s: u32| {
@@ -230,7 +266,8 @@ fn wide_open_components(mesh: &Mesh, component: &[u32], count: usize) -> Vec<boo
         }
     }
     let mut used = rustc_hash::FxHashSet::default();
-    let mut wide = vec![false; count];
+    // Per component, the vector areas (twice the cap's area along its normal) of its wide loops.
+    let mut wide_loops: Vec<Vec<[f64; 3]>> = vec![Vec::new(); count];
     for &start in &boundary {
         if !used.insert(start) {
             continue;
@@ -261,10 +298,36 @@ fn wide_open_components(mesh: &Mesh, component: &[u32], count: usize) -> Vec<boo
             0.0
         };
         if inradius > MAX_HOLE_RADIUS * diagonal {
-            wide[component[start as usize / 3] as usize] = true;
+            wide_loops[component[start as usize / 3] as usize].push(area);
         }
     }
-    wide
+    let mut faces_of: Vec<Vec<usize>> = vec![Vec::new(); count];
+    for (f, &c) in component.iter().enumerate() {
+        if !wide_loops[c as usize].is_empty() {
+            faces_of[c as usize].push(f);
+        }
+    }
+    (0..count)
+        .map(|c| {
+            let loops = &wide_loops[c];
+            if loops.len() > MAX_WIDE_HOLES {
+                return true;
+            }
+            loops.iter().any(|&area| {
+                let cap = norm(area);
+                let axis = scale(area, 1.0 / cap);
+                // Twice the faces' areas projected on the cap's normal, like `cap`.
+                let projected: f64 = faces_of[c]
+                    .iter()
+                    .map(|&f| {
+                        let [p, q, r] = mesh.triangle(f);
+                        dot(cross(sub(q, p), sub(r, p)), axis).abs()
+                    })
+                    .sum();
+                cap >= MOUTH_SHARE * projected
+            })
+        })
+        .collect()
 }
 
 /// The faces as triangles in grid units: those of closed components tagged by their closed
@@ -358,9 +421,16 @@ fn components(mesh: &Mesh) -> (Vec<u32>, Vec<bool>) {
 /// Cavities (components of negative volume: outside voxels enclosed by the inside, from the
 /// vote or between intersecting sheets) are filled, in keeping with the union of the parts,
 /// and so are the islands they held (components inside another); islands of less than a cell
-/// farther than two cells from every input face are voxel noise. Returns the surface without
-/// them and how many were dropped.
-fn drop_specks(surface: &Mesh, cell: f64, input: &FaceIndex) -> (Mesh, usize) {
+/// farther than two cells from every input face are voxel noise, and so are those under
+/// [`MIN_PART_VOLUME`] of the total unless an input part (`parts`: the boxes of the input's
+/// edge-connected components) is that small there. Returns the surface without them and how
+/// many were dropped.
+fn drop_specks(
+    surface: &Mesh,
+    cell: f64,
+    input: &FaceIndex,
+    parts: &[([f64; 3], [f64; 3])],
+) -> (Mesh, usize) {
     let (labels, count) = EdgeTable::new(surface).face_components();
     let volume = morphoseg_mesh::geometry::component_volumes(surface, &labels, count);
     let origin = surface.positions.first().copied().unwrap_or([0.0; 3]);
@@ -375,10 +445,23 @@ fn drop_specks(surface: &Mesh, cell: f64, input: &FaceIndex) -> (Mesh, usize) {
         faces[l] += 1;
     }
     let cell_volume = cell * cell * cell;
+    let total: f64 = volume.iter().filter(|v| **v > 0.0).sum();
+    let boxes = component_boxes(surface, &labels, count);
+    // An input part whose box fits in the component's box widened by two cells (the shell
+    // around a sheet is about a cell thick) is as small as the component and there.
+    let small_part_there = |l: usize| {
+        let (lo, hi) = boxes[l];
+        parts.iter().any(|(plo, phi)| {
+            (0..3).all(|k| lo[k] - 2.0 * cell <= plo[k] && phi[k] <= hi[k] + 2.0 * cell)
+        })
+    };
     let keep: Vec<bool> = (0..count)
         .map(|l| {
             let v = volume[l] / cell_volume;
             if v < 0.0 {
+                return false;
+            }
+            if volume[l] < MIN_PART_VOLUME * total && !small_part_there(l) {
                 return false;
             }
             if v >= 1.0 {
@@ -389,7 +472,7 @@ fn drop_specks(surface: &Mesh, cell: f64, input: &FaceIndex) -> (Mesh, usize) {
         })
         .collect();
     let mut keep = keep;
-    drop_enclosed(surface, &labels, &mut keep);
+    drop_enclosed(surface, &labels, &boxes, &mut keep);
     let dropped = keep.iter().filter(|k| !**k).count();
     if dropped == 0 {
         return (surface.clone(), 0);
@@ -415,28 +498,48 @@ fn drop_specks(surface: &Mesh, cell: f64, input: &FaceIndex) -> (Mesh, usize) {
     (out, dropped)
 }
 
+/// The bounding box of each edge-connected component of `mesh` (`component`: its label per
+/// face).
+fn part_boxes(mesh: &Mesh, component: &[u32]) -> Vec<([f64; 3], [f64; 3])> {
+    let count = component.iter().max().map_or(0, |&c| c as usize + 1);
+    component_boxes(mesh, component, count)
+}
+
+/// The bounding box of each of the `count` components (`labels`: one per face).
+fn component_boxes(mesh: &Mesh, labels: &[u32], count: usize) -> Vec<([f64; 3], [f64; 3])> {
+    let mut boxes = vec![([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]); count];
+    for (f, &label) in labels.iter().enumerate() {
+        let b = &mut boxes[label as usize];
+        for p in mesh.triangle(f) {
+            for k in 0..3 {
+                b.0[k] = b.0[k].min(p[k]);
+                b.1[k] = b.1[k].max(p[k]);
+            }
+        }
+    }
+    boxes
+}
+
 /// Drops the kept components that lie inside another kept one (islands a filled cavity held):
 /// a ray from one of the island's vertices crosses the others an odd number of times. Only
 /// components whose bounding box lies inside another's are tested, each against the faces of
 /// the components whose boxes hold it (a scan; there are few such islands).
-fn drop_enclosed(surface: &Mesh, labels: &[u32], keep: &mut [bool]) {
+fn drop_enclosed(
+    surface: &Mesh,
+    labels: &[u32],
+    boxes: &[([f64; 3], [f64; 3])],
+    keep: &mut [bool],
+) {
     use morphoseg_mesh::spatial::ray_triangle;
     let count = keep.len();
     if count < 2 {
         return;
     }
-    let mut boxes = vec![([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]); count];
     let mut first_vertex = vec![u32::MAX; count];
     for (f, &label) in labels.iter().enumerate() {
         let l = label as usize;
         if first_vertex[l] == u32::MAX {
             first_vertex[l] = surface.faces[f][0];
-        }
-        for p in surface.triangle(f) {
-            for k in 0..3 {
-                boxes[l].0[k] = boxes[l].0[k].min(p[k]);
-                boxes[l].1[k] = boxes[l].1[k].max(p[k]);
-            }
         }
     }
     let inside_box = |inner: usize, outer: usize| {
@@ -517,36 +620,163 @@ mod tests {
         check_manifold(mesh).volume
     }
 
+    /// `cube` scaled by `side` and moved to `at`, appended to `mesh`.
+    fn add_box(mesh: &mut Mesh, at: [f64; 3], side: f64) {
+        let offset = mesh.positions.len() as u32;
+        let corners =
+            (0..8).map(|c: u32| std::array::from_fn(|k| at[k] + side * f64::from(c >> k & 1)));
+        mesh.positions.extend(corners);
+        // Outward, counter-clockwise seen from outside; corner c = x + 2y + 4z.
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        for [a, b, c, d] in quads {
+            mesh.faces.push([a + offset, b + offset, c + offset]);
+            mesh.faces.push([a + offset, c + offset, d + offset]);
+        }
+    }
+
     #[test]
-    fn a_small_hole_is_closed_and_a_wide_one_makes_a_shell() {
-        // An icosphere without the few faces at its pole: the hole is narrow enough to bridge.
-        let mut sphere = shapes::icosphere(4);
-        sphere
+    fn voxel_debris_is_dropped_unless_the_input_has_a_part_that_small() {
+        // An extracted surface: a unit box and, a cell from its side, a box of 1.5 cells
+        // (3.4 cells of volume, 3e-5 of the total): what a grid breaks off a thin wall.
+        let cell = 0.01;
+        let mut surface = Mesh::default();
+        add_box(&mut surface, [0.0; 3], 1.0);
+        add_box(&mut surface, [1.0 + cell, 0.5, 0.5], 1.5 * cell);
+        // The input is the unit box alone: the small box is debris.
+        let mut input = Mesh::default();
+        add_box(&mut input, [0.0; 3], 1.0);
+        let parts = part_boxes(&input, &components(&input).0);
+        let (kept, dropped) = drop_specks(&surface, cell, &FaceIndex::new(&input), &parts);
+        assert_eq!(dropped, 1);
+        assert_eq!(kept.faces.len(), 12);
+        // The input has a part that small there (a bolt): it stays.
+        add_box(
+            &mut input,
+            [1.0 + 1.2 * cell, 0.5 + 0.2 * cell, 0.5 + 0.2 * cell],
+            cell,
+        );
+        let parts = part_boxes(&input, &components(&input).0);
+        let (kept, dropped) = drop_specks(&surface, cell, &FaceIndex::new(&input), &parts);
+        assert_eq!(dropped, 0);
+        assert_eq!(kept.faces.len(), 24);
+    }
+
+    /// A UV sphere of radius 1 (`segments` around z, `rings` from pole to pole) without the
+    /// faces above `cut` (a polar hole of `segments` edges), and the volume of the sphere with
+    /// that hole capped flat.
+    fn sphere_with_polar_hole(segments: u32, rings: u32, cut: f64) -> (Mesh, f64) {
+        use std::f64::consts::{PI, TAU};
+        let mut mesh = Mesh::default();
+        mesh.positions.push([0.0, 0.0, -1.0]);
+        for r in 1..rings {
+            let theta = PI * f64::from(r) / f64::from(rings);
+            for s in 0..segments {
+                let phi = TAU * f64::from(s) / f64::from(segments);
+                let (z, rho) = (-theta.cos(), theta.sin());
+                mesh.positions.push([rho * phi.cos(), rho * phi.sin(), z]);
+            }
+        }
+        mesh.positions.push([0.0, 0.0, 1.0]);
+        let top = mesh.positions.len() as u32 - 1;
+        let id = |r: u32, s: u32| 1 + (r - 1) * segments + s % segments;
+        for s in 0..segments {
+            mesh.faces.push([0, id(1, s + 1), id(1, s)]);
+            mesh.faces
+                .push([top, id(rings - 1, s), id(rings - 1, s + 1)]);
+        }
+        for r in 1..rings - 1 {
+            for s in 0..segments {
+                let (a, b, c, d) = (id(r, s), id(r, s + 1), id(r + 1, s + 1), id(r + 1, s));
+                mesh.faces.push([a, b, c]);
+                mesh.faces.push([a, c, d]);
+            }
+        }
+        mesh.faces
+            .retain(|f| f.iter().any(|&v| mesh.positions[v as usize][2] <= cut));
+        // The kept faces' highest ring is the rim: the capped solid is the polyhedron.
+        let rim = mesh
             .faces
-            .retain(|f| f.iter().any(|&v| sphere.positions[v as usize][2] <= 0.997));
+            .iter()
+            .flatten()
+            .map(|&v| mesh.positions[v as usize][2])
+            .fold(f64::NEG_INFINITY, f64::max);
+        let mut capped = mesh.clone();
+        capped.positions.push([0.0, 0.0, rim]);
+        let centre = capped.positions.len() as u32 - 1;
+        let table = EdgeTable::new(&mesh);
+        for e in 0..table.len() {
+            if let [side] = table.sides(e) {
+                let f = mesh.faces[*side as usize / 3];
+                let k = *side as usize % 3;
+                capped.faces.push([f[(k + 1) % 3], f[k], centre]);
+            }
+        }
+        let volume = check_manifold(&capped).volume;
+        (mesh, volume)
+    }
+
+    #[test]
+    fn a_surface_with_one_wide_hole_becomes_the_capped_solid() {
+        // Issue 20, case 22: a head open at the neck came out as a thin double wall. A sphere
+        // open above z = 0.8 (the guide's `sphere_hole`: a hole of 56 edges, inradius 0.6,
+        // far too wide for the vote to bridge by distance) is a closed surface with a hole:
+        // it is voted on and comes out as the capped solid.
+        let (sphere, capped) = sphere_with_polar_hole(56, 40, 0.8);
+        let table = EdgeTable::new(&sphere);
+        let rim = (0..table.len())
+            .filter(|&e| table.sides(e).len() == 1)
+            .count();
+        assert_eq!(rim, 56);
         let out = voxel(&sphere, 64);
         let check = check_manifold(&out.mesh);
         assert!(check.is_closed_manifold(), "{check:?}");
         assert_eq!(check.topology.components, 1);
-        // Nearly the ball. The open surface's own cells count as inside (its shell), which
-        // adds under one cell of skin: area 4π × cell 1/32.
-        let skin = 4.0 * std::f64::consts::PI / 32.0;
+        assert_eq!(out.report.shell_components, 0);
         assert!(
-            check.volume > 4.0 && check.volume < 4.19 + skin,
-            "{}",
+            (check.volume / capped - 1.0).abs() < 0.1,
+            "{} vs {capped}",
             check.volume
         );
         out.provenance.validate(out.mesh.faces.len()).unwrap();
-        // The guide's `sphere_hole` (no cap above z = 0.8: an inradius of 0.6): a cap would
-        // stand 17 % of the diagonal from the input, so the surface stays a shell instead.
-        sphere
-            .faces
-            .retain(|f| f.iter().any(|&v| sphere.positions[v as usize][2] <= 0.8));
-        let shell = voxel(&sphere, 64);
-        let check = check_manifold(&shell.mesh);
-        assert!(check.is_closed_manifold(), "{check:?}");
-        assert_eq!(shell.report.shell_components, 1);
-        assert!(check.volume < 3.0 * skin, "{}", check.volume);
+        // A neck-sized hole (inradius 0.3) and a narrow one (the few faces at the pole).
+        for cut in [0.95, 0.997] {
+            let (sphere, capped) = sphere_with_polar_hole(56, 40, cut);
+            let volume = volume(&voxel(&sphere, 64).mesh);
+            assert!(
+                (volume / capped - 1.0).abs() < 0.1,
+                "{cut}: {volume} vs {capped}"
+            );
+        }
+    }
+
+    #[test]
+    fn an_open_container_stays_a_shell() {
+        // An open box without its top (a tub) and a hemisphere (a bowl): their openings are
+        // their whole silhouettes, so capping them would invent a lid. They stay shells.
+        let mut tub = Mesh::default();
+        add_box(&mut tub, [0.0; 3], 1.0);
+        tub.faces.truncate(12);
+        tub.faces.drain(2..4); // the z = 1 face
+        let (bowl, half_ball) = sphere_with_polar_hole(56, 40, 0.0);
+        for (name, mesh, solid) in [("tub", tub, 1.0), ("bowl", bowl, half_ball)] {
+            let out = voxel(&mesh, 64);
+            let check = check_manifold(&out.mesh);
+            assert!(check.is_closed_manifold(), "{name}: {check:?}");
+            assert_eq!(out.report.shell_components, 1, "{name}");
+            // About a cell thick: under a fifth of the capped solid (a cell is 1/64 of the side).
+            assert!(
+                check.volume < 0.2 * solid,
+                "{name}: {} vs {solid}",
+                check.volume
+            );
+        }
     }
 
     #[test]
@@ -672,7 +902,7 @@ mod tests {
 
     #[test]
     fn resolution_out_of_range_cannot_be_asked_for() {
-        for resolution in [0, 4097] {
+        for resolution in [0, 513, 4096] {
             assert_eq!(
                 crate::Resolution::try_from(resolution).unwrap_err(),
                 format!("must be {}", crate::Resolution::RULE)
