@@ -1,6 +1,8 @@
 //! The local repair: keeps the input's faces and fixes what can be fixed around them.
 //!
-//! 1. Weld coincident vertices; drop degenerate and duplicate faces.
+//! 1. Weld coincident vertices; mend zero-area faces (a cap's two close corners merged, the
+//!    face across a needle split at its apex) so that closed stays closed; drop degenerate and
+//!    duplicate faces.
 //! 2. Pair the faces around every edge: two faces on a manifold edge; on a non-manifold edge
 //!    the faces in angular order, each with the neighbour on its inner side, so that two solids
 //!    touching along an edge stay two closed sheets.
@@ -9,7 +11,8 @@
 //!    outward (positive volume), open ones keep the winding most of their faces had.
 //! 5. Optionally fill boundary loops up to a length (a fan from the loop's centroid).
 //!
-//! Every output face is one input face, in input order, or a fill face that maps to none.
+//! Every output face is one input face, in input order (a face split to mend a needle twice),
+//! or a fill face that maps to none.
 
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::mesh::{cross, dot, norm, normalize, sub};
@@ -658,6 +661,73 @@ mod tests {
         )
         .unwrap();
         assert_eq!(open.report.filled_holes, 0);
+    }
+
+    /// The octahedron (±x, ±y, ±z), wound outward.
+    fn octahedron() -> Mesh {
+        Mesh {
+            positions: vec![
+                [1.0, 0.0, 0.0],
+                [-1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, -1.0, 0.0],
+                [0.0, 0.0, 1.0],
+                [0.0, 0.0, -1.0],
+            ],
+            faces: vec![
+                [0, 2, 4],
+                [2, 1, 4],
+                [1, 3, 4],
+                [3, 0, 4],
+                [2, 0, 5],
+                [1, 2, 5],
+                [3, 1, 5],
+                [0, 3, 5],
+            ],
+        }
+    }
+
+    #[test]
+    fn a_needle_is_mended_by_splitting_the_face_across_it_so_closed_stays_closed() {
+        // Vertex 6 on edge 0–2: face 0 split in two at it, closed by the needle [6, 0, 2].
+        let mut mesh = octahedron();
+        mesh.positions.push([0.5, 0.5, 0.0]);
+        mesh.faces[0] = [0, 6, 4];
+        mesh.faces.push([6, 2, 4]);
+        mesh.faces.push([6, 0, 2]);
+        assert!(morphoseg_mesh::topology::analyze(&mesh).closed);
+        let out = local(&mesh);
+        let after = morphoseg_mesh::topology::analyze(&out.mesh);
+        assert!(after.closed && after.manifold, "{after:?}");
+        assert_eq!(out.report.degenerate_faces, 1);
+        // The face across the needle's long edge (input face 4) is now two faces.
+        assert_eq!(out.mesh.faces.len(), 10);
+        assert_eq!(
+            out.provenance
+                .input_of_face
+                .iter()
+                .filter(|&&f| f == 4)
+                .count(),
+            2
+        );
+        assert!((out.mesh.area() - octahedron().area()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_cap_is_mended_by_merging_its_two_close_corners_so_closed_stays_closed() {
+        // Vertex 4 split into 4 and 6 (1e-14 apart), the gap closed by two caps.
+        let mut mesh = octahedron();
+        mesh.positions.push([0.0, 0.0, 1.0 + 1e-14]);
+        mesh.faces[2] = [1, 3, 6];
+        mesh.faces[3] = [3, 0, 6];
+        mesh.faces.push([6, 0, 4]);
+        mesh.faces.push([4, 1, 6]);
+        assert!(morphoseg_mesh::topology::analyze(&mesh).closed);
+        let out = local(&mesh);
+        let after = morphoseg_mesh::topology::analyze(&out.mesh);
+        assert!(after.closed && after.manifold, "{after:?}");
+        assert_eq!(out.mesh.faces.len(), 8);
+        assert_eq!(out.report.degenerate_faces, 2);
     }
 
     #[test]

@@ -22,7 +22,8 @@ pub struct Cleaned {
     pub duplicates: usize,
 }
 
-/// Welds (exactly, or within `tolerance`), then drops degenerate and duplicate faces.
+/// Welds (exactly, or within `tolerance`), mends zero-area faces so that a closed surface stays
+/// closed (see [`mend_slivers`]), then drops degenerate and duplicate faces.
 pub fn clean(mesh: &Mesh, tolerance: f64) -> Cleaned {
     let map = weld(&mesh.positions, tolerance.max(0.0));
     let welded = map
@@ -30,41 +31,174 @@ pub fn clean(mesh: &Mesh, tolerance: f64) -> Cleaned {
         .enumerate()
         .filter(|&(v, &m)| m as usize != v)
         .count();
-    let welded_mesh = Mesh {
-        positions: mesh.positions.clone(),
-        faces: mesh
-            .faces
-            .iter()
-            .map(|f| f.map(|v| map[v as usize]))
-            .collect(),
-    };
     let threshold = degenerate_area(mesh);
-    let duplicate_of = duplicates(&welded_mesh.faces);
-    let (mut kept, mut degenerate, mut duplicate_count) = (Vec::new(), 0, 0);
-    for f in 0..mesh.faces.len() {
-        if is_degenerate(&welded_mesh, f, threshold) {
-            degenerate += 1;
-        } else if duplicate_of[f].is_some() {
-            duplicate_count += 1;
-        } else {
-            kept.push(f as u32);
-        }
-    }
-    let faces = kept
+    let welded_faces: Vec<[u32; 3]> = mesh
+        .faces
         .iter()
-        .map(|&f| welded_mesh.faces[f as usize])
+        .map(|f| f.map(|v| map[v as usize]))
         .collect();
+    let (faces, source) = mend_slivers(&mesh.positions, welded_faces, threshold);
+    let candidates = Mesh {
+        positions: mesh.positions.clone(),
+        faces,
+    };
+    let duplicate_among = duplicates(&candidates.faces);
+    let mut duplicate_of = vec![None; mesh.faces.len()];
+    let (mut kept, mut kept_faces) = (Vec::new(), Vec::new());
+    let mut dropped = vec![true; mesh.faces.len()];
+    for (c, &f) in source.iter().enumerate() {
+        if is_degenerate(&candidates, c, threshold) {
+            continue;
+        }
+        if let Some(earlier) = duplicate_among[c] {
+            if duplicate_of[f as usize].is_none() && source[earlier as usize] != f {
+                duplicate_of[f as usize] = Some(source[earlier as usize]);
+            }
+            continue;
+        }
+        dropped[f as usize] = false;
+        kept.push(f);
+        kept_faces.push(candidates.faces[c]);
+    }
+    // Counted per input face: dropped as a duplicate when it has an earlier twin, else as
+    // degenerate (its area was zero, or mending it merged two of its vertices).
+    let duplicates = (0..mesh.faces.len())
+        .filter(|&f| dropped[f] && duplicate_of[f].is_some())
+        .count();
+    let degenerate = dropped.iter().filter(|d| **d).count() - duplicates;
     Cleaned {
         mesh: Mesh {
-            positions: welded_mesh.positions,
-            faces,
+            positions: candidates.positions,
+            faces: kept_faces,
         },
         kept,
         duplicate_of,
         welded,
         degenerate,
-        duplicates: duplicate_count,
+        duplicates,
     }
+}
+
+/// Below this ratio of its shortest to its longest edge, a zero-area face is a cap (two corners
+/// at one point: they are merged); above it, a needle (a corner on the opposite edge: the face
+/// across that edge is split at the corner). Either way the surface keeps its shape, and a
+/// closed surface stays closed once the zero-area face is dropped (dropping alone would open
+/// it along the face's three edges).
+pub const CAP_EDGE_RATIO: f64 = 1e-3;
+
+/// Mends the zero-area faces of `faces` (three distinct vertices, area at most `threshold`):
+/// caps merge their shortest edge, needles split the face across their longest edge. Returns
+/// the faces, in input order with each split face's second half right after it, and each
+/// one's input face. The zero-area faces stay, for the caller to drop.
+fn mend_slivers(
+    positions: &[[f64; 3]],
+    mut faces: Vec<[u32; 3]>,
+    threshold: f64,
+) -> (Vec<[u32; 3]>, Vec<u32>) {
+    use morphoseg_mesh::mesh::{norm, sub};
+    let point = |v: u32| positions[v as usize];
+    let slivers: Vec<usize> = (0..faces.len())
+        .filter(|&f| {
+            let [a, b, c] = faces[f];
+            a != b
+                && b != c
+                && a != c
+                && morphoseg_mesh::mesh::triangle_area([point(a), point(b), point(c)]) <= threshold
+        })
+        .collect();
+    let identity = |faces: Vec<[u32; 3]>| {
+        let source = (0..faces.len() as u32).collect();
+        (faces, source)
+    };
+    if slivers.is_empty() {
+        return identity(faces);
+    }
+    // Each sliver's edges from longest to shortest, as (from, to, opposite corner).
+    let edges = |face: [u32; 3]| {
+        let mut e: [(u32, u32, u32); 3] =
+            std::array::from_fn(|k| (face[k], face[(k + 1) % 3], face[(k + 2) % 3]));
+        let length = |&(a, b, _): &(u32, u32, u32)| norm(sub(point(a), point(b)));
+        e.sort_by(|x, y| length(y).total_cmp(&length(x)));
+        (e, length(&e[2]) <= CAP_EDGE_RATIO * length(&e[0]))
+    };
+    // Caps: merge each one's shortest edge into its lower vertex.
+    let mut merged: FxHashMap<u32, u32> = FxHashMap::default();
+    let resolve = |merged: &FxHashMap<u32, u32>, mut v: u32| {
+        while let Some(&to) = merged.get(&v) {
+            v = to;
+        }
+        v
+    };
+    let mut needles = Vec::new();
+    for &f in &slivers {
+        let (e, cap) = edges(faces[f]);
+        if cap {
+            let (a, b) = (resolve(&merged, e[2].0), resolve(&merged, e[2].1));
+            if a != b {
+                merged.insert(a.max(b), a.min(b));
+            }
+        } else {
+            needles.push((f, e[0]));
+        }
+    }
+    if !merged.is_empty() {
+        for face in &mut faces {
+            *face = face.map(|v| resolve(&merged, v));
+        }
+    }
+    // Needles: the one other face on the long edge, split at the needle's apex.
+    let wanted: FxHashMap<(u32, u32), usize> = needles
+        .iter()
+        .enumerate()
+        .map(|(n, &(_, (a, b, _)))| ((a.min(b), a.max(b)), n))
+        .collect();
+    let mut across: Vec<Vec<usize>> = vec![Vec::new(); needles.len()];
+    for (f, face) in faces.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (face[k], face[(k + 1) % 3]);
+            if let Some(&n) = wanted.get(&(a.min(b), a.max(b))) {
+                across[n].push(f);
+            }
+        }
+    }
+    let mut second_half: FxHashMap<usize, [u32; 3]> = FxHashMap::default();
+    for (n, &(needle, (a, b, apex))) in needles.iter().enumerate() {
+        let others: Vec<usize> = across[n].iter().copied().filter(|&g| g != needle).collect();
+        let [other] = others[..] else { continue };
+        let face = faces[other];
+        if second_half.contains_key(&other)
+            || face.contains(&apex)
+            || !is_rotation(faces[needle], [a, b, apex])
+        {
+            continue;
+        }
+        // `other` runs b → a (opposite to the needle's a → b) and has a third corner e.
+        let Some(k) = (0..3).find(|&k| face[k] == b && face[(k + 1) % 3] == a) else {
+            continue;
+        };
+        let e = face[(k + 2) % 3];
+        faces[other] = [b, apex, e];
+        second_half.insert(other, [apex, a, e]);
+    }
+    if second_half.is_empty() {
+        return identity(faces);
+    }
+    let mut out = Vec::with_capacity(faces.len() + second_half.len());
+    let mut source = Vec::with_capacity(out.capacity());
+    for (f, face) in faces.into_iter().enumerate() {
+        out.push(face);
+        source.push(f as u32);
+        if let Some(&half) = second_half.get(&f) {
+            out.push(half);
+            source.push(f as u32);
+        }
+    }
+    (out, source)
+}
+
+/// Whether `x` is `y` rotated (the same face, the same winding).
+fn is_rotation(x: [u32; 3], y: [u32; 3]) -> bool {
+    (0..3).any(|k| x == [y[k], y[(k + 1) % 3], y[(k + 2) % 3]])
 }
 
 /// The area under which a face counts as degenerate: `core`'s definition (a fraction of the

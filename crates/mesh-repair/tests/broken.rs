@@ -43,10 +43,11 @@ fn local_repair_makes_every_broken_file_a_manifold_by_index_and_keeps_clean_ones
         let t = analyze(&out.mesh);
         assert!(t.manifold && t.oriented, "{name}: {t:?}");
         assert_eq!(t.degenerate_faces + t.duplicate_faces, 0, "{name}");
-        // Every output face is one input face, in input order.
+        // Every output face is one input face, in input order (twice for a face split to
+        // mend a needle).
         out.provenance.validate(out.mesh.faces.len()).unwrap();
         let sources = &out.provenance.input_of_face;
-        assert!(sources.windows(2).all(|w| w[0] < w[1]), "{name}");
+        assert!(sources.windows(2).all(|w| w[0] <= w[1]), "{name}");
     }
     for name in CLEAN {
         let Some(mesh) = load(&format!("models/{name}")) else {
