@@ -75,18 +75,7 @@ fn repair_within(
     // An open component whose wide hole (its cap would stand farther than MAX_HOLE_RADIUS from
     // any input face) is a mouth, not a hole in a closed surface, is not voted on: it becomes a
     // shell, like a sheet.
-    let mut wide_open = report.time("holes", |_| {
-        wide_open_components(work, &component, closed.len())
-    });
-    // One or two faces enclose nothing, so they are shells too; voting on each of a soup's
-    // loose triangles would cost every voxel a pass over every piece its rays cross.
-    let mut faces_of = vec![0u32; closed.len()];
-    for &c in &component {
-        faces_of[c as usize] += 1;
-    }
-    for (c, wide) in wide_open.iter_mut().enumerate() {
-        *wide |= !closed[c] && faces_of[c] < 3;
-    }
+    let wide_open = report.time("holes", |_| wide_open_components(work, &component, &closed));
     let closed_count = closed.iter().filter(|&&c| c).count();
     report.closed_components = closed_count;
     report.open_components = closed.len() - closed_count;
@@ -245,10 +234,21 @@ pub const MOUTH_SHARE: f64 = 0.25;
 pub const MAX_WIDE_HOLES: usize = 16;
 
 /// Open components with a boundary loop wider than [`MAX_HOLE_RADIUS`] of the diagonal that is
-/// a mouth ([`MOUTH_SHARE`]), or with more than [`MAX_WIDE_HOLES`] wide loops: they become
-/// shells.
-fn wide_open_components(mesh: &Mesh, component: &[u32], count: usize) -> Vec<bool> {
+/// a mouth ([`MOUTH_SHARE`]), with more than [`MAX_WIDE_HOLES`] wide loops, or of one or two
+/// faces: they become shells.
+fn wide_open_components(mesh: &Mesh, component: &[u32], closed: &[bool]) -> Vec<bool> {
     use morphoseg_mesh::mesh::{cross, dot, norm, sub};
+    let count = closed.len();
+    // One or two faces enclose nothing, so they are shells whatever their holes: voting on
+    // each of a soup's loose triangles would cost every voxel a pass over every piece its rays
+    // cross, and their loops need not be walked.
+    let mut face_count = vec![0u32; count];
+    for &c in component {
+        face_count[c as usize] += 1;
+    }
+    let loose: Vec<bool> = (0..count)
+        .map(|c| !closed[c] && face_count[c] < 3)
+        .collect();
     let table = EdgeTable::new(mesh);
     let diagonal = mesh.diagonal();
     let side = |s: u32| {
@@ -260,7 +260,9 @@ fn wide_open_components(mesh: &Mesh, component: &[u32], count: usize) -> Vec<boo
     let mut leaving: rustc_hash::FxHashMap<u32, Vec<u32>> = rustc_hash::FxHashMap::default();
     let mut boundary = Vec::new();
     for e in 0..table.len() {
-        if let [s] = table.sides(e) {
+        if let [s] = table.sides(e)
+            && !loose[component[*s as usize / 3] as usize]
+        {
             leaving.entry(side(*s)[0]).or_default().push(*s);
             boundary.push(*s);
         }
@@ -310,7 +312,7 @@ fn wide_open_components(mesh: &Mesh, component: &[u32], count: usize) -> Vec<boo
     (0..count)
         .map(|c| {
             let loops = &wide_loops[c];
-            if loops.len() > MAX_WIDE_HOLES {
+            if loose[c] || loops.len() > MAX_WIDE_HOLES {
                 return true;
             }
             loops.iter().any(|&area| {
@@ -886,6 +888,19 @@ mod tests {
             let check = check_manifold(&out.mesh);
             assert!(check.is_closed_manifold(), "{params:?}: {check:?}");
         }
+    }
+
+    #[test]
+    fn a_small_loose_triangle_is_a_shell_not_voted_on() {
+        // A sphere and, beside it, a triangle far smaller than a wide hole.
+        let mut mesh = shapes::icosphere(2);
+        let base = mesh.positions.len() as u32;
+        mesh.positions
+            .extend([[1.5, 0.0, 0.0], [1.55, 0.0, 0.0], [1.5, 0.05, 0.0]]);
+        mesh.faces.push([base, base + 1, base + 2]);
+        let out = voxel(&mesh, 64);
+        assert_eq!(out.report.shell_components, 1, "{:?}", out.report);
+        assert!(morphoseg_mesh::topology::analyze(&out.mesh).closed);
     }
 
     #[test]
