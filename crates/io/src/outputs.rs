@@ -29,6 +29,9 @@ pub enum OutputError {
     /// `-` where only a file will do.
     #[error("-: standard output is only for text outputs (.seg, JSON)")]
     NoStdout,
+    /// Standard output was closed when the command started (`>&-`).
+    #[error("{}: standard output is closed; nothing could be written", .0.display())]
+    StdoutClosed(PathBuf),
     /// The folder does not exist.
     #[error("{}: folder {} does not exist", .0.display(), .1.display())]
     NoFolder(PathBuf, PathBuf),
@@ -81,6 +84,29 @@ fn descriptor_target(path: &Path) -> Option<Target> {
         ("/dev/stderr", _) | (_, Some(2)) => Some(Target::Stderr),
         (_, Some(_)) => Some(Target::Special(path.to_path_buf())),
         _ => None,
+    }
+}
+
+/// Whether standard output was closed when the process started. Rust's runtime opens
+/// `/dev/null` read-write on a closed descriptor 0–2 before `main`, so such a descriptor is
+/// told from a `> /dev/null` redirection (write-only) by its access mode.
+fn standard_output_closed() -> bool {
+    #[cfg(target_os = "linux")]
+    {
+        let on_null =
+            fs::read_link("/proc/self/fd/1").is_ok_and(|target| target == Path::new("/dev/null"));
+        let read_write = || {
+            let info = fs::read_to_string("/proc/self/fdinfo/1").unwrap_or_default();
+            info.lines()
+                .find_map(|line| line.strip_prefix("flags:"))
+                .and_then(|flags| u32::from_str_radix(flags.trim(), 8).ok())
+                .is_some_and(|flags| flags & 0o3 == 0o2)
+        };
+        on_null && read_write()
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        false
     }
 }
 
@@ -252,6 +278,11 @@ impl Outputs {
     /// Checks `path` as an output and reserves it (`-`: standard output, when
     /// `allow_stdout`).
     pub fn claim(&mut self, path: &Path, allow_stdout: bool) -> Result<(), OutputError> {
+        let names_stdout =
+            path == Path::new("-") || matches!(descriptor_target(path), Some(Target::Stdout));
+        if names_stdout && standard_output_closed() {
+            return Err(OutputError::StdoutClosed(path.to_path_buf()));
+        }
         if path == Path::new("-") {
             if !allow_stdout {
                 return Err(OutputError::NoStdout);

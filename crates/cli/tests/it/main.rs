@@ -1458,6 +1458,33 @@ fn standard_streams_by_name_append_to_redirected_files() {
     assert!(err.contains("\"command\": \"segment\""));
 }
 
+/// Issue 20 (case 19): `--seg -` with standard output closed fails with one line instead of
+/// exiting 0 with the labels lost; `> /dev/null` still succeeds.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_closed_standard_output_is_an_error_and_dev_null_is_not() {
+    let mesh = testdata("meshes/figure.obj");
+    let run = |redirect: &str| {
+        let script = format!(
+            "exec '{}' segment '{}' --seg - {redirect}",
+            env!("CARGO_BIN_EXE_morphoseg"),
+            mesh.display()
+        );
+        Command::new("sh").args(["-c", &script]).output().unwrap()
+    };
+    let closed = run(">&-");
+    let stderr = String::from_utf8_lossy(&closed.stderr);
+    assert_eq!(closed.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("standard output is closed"), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    let null = run("> /dev/null");
+    assert!(
+        null.status.success(),
+        "{}",
+        String::from_utf8_lossy(&null.stderr)
+    );
+}
+
 /// Issue 20 (case 11): the figure with one unreferenced vertex far away (at 10³ or 10⁶)
 /// segments exactly as the figure.
 #[test]
