@@ -23,7 +23,7 @@ pub struct Input {
 /// Reads a mesh file or an artifact holding a mesh; reader warnings go to `warn`.
 pub fn load_mesh(path: &Path, warn: impl Fn(&str)) -> Result<Input> {
     let started = Instant::now();
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let bytes = morphoseg_io::read_input(path, &morphoseg_artifact::is_artifact)?;
     let read_time = started.elapsed();
     let started = Instant::now();
     morphoseg_pipeline::refuse_misnamed_artifact(path, &bytes)?;

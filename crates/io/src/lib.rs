@@ -22,6 +22,7 @@ pub mod outputs;
 mod ply;
 mod seg;
 mod stl;
+pub mod stream;
 mod text;
 
 use std::fs;
@@ -185,28 +186,40 @@ impl LoadedMesh {
 
 /// Reads a mesh, choosing the format by extension, else by content.
 pub fn read_mesh(path: &Path) -> Result<LoadedMesh, MeshIoError> {
-    let bytes = fs::read(path).map_err(|e| FormatError::from(e).at_path(path))?;
+    let bytes = read_input(path, &|_| false)?;
     parse_mesh_file(path, &bytes)
 }
 
-/// The most bytes a gzip-compressed mesh may decompress to (a compression bomb stops here).
+/// The bytes of an input file: a regular file whole (its length backs them), anything else
+/// (a pipe, a device, `/dev/stdin`) through [`stream::read_bounded`], which stops as soon as
+/// the bytes cannot be a mesh of reasonable size. `known_binary` tells a binary container the
+/// caller reads itself (a mesh artifact), which is not bounded as a binary STL.
+pub fn read_input(
+    path: &Path,
+    known_binary: &dyn Fn(&[u8]) -> bool,
+) -> Result<Vec<u8>, MeshIoError> {
+    let failed = |e: FormatError| e.at_path(path);
+    let file = fs::File::open(path).map_err(|e| failed(e.into()))?;
+    let regular = file.metadata().is_ok_and(|m| m.is_file());
+    if regular {
+        return fs::read(path).map_err(|e| failed(e.into()));
+    }
+    stream::read_bounded(file, known_binary).map_err(failed)
+}
+
+/// The most bytes a gzip-compressed mesh may decompress to (a compression bomb stops here, or
+/// earlier at [`stream::read_bounded`]'s bounds).
 pub const MAX_DECOMPRESSED: u64 = 1 << 32;
 
-/// The bytes of a gzip-compressed file (any number of members), at most [`MAX_DECOMPRESSED`].
+/// The bytes of a gzip-compressed file (any number of members), read as a stream: a bomb of
+/// comments or zeros stops at [`stream::read_bounded`]'s bounds.
 fn gunzip(bytes: &[u8]) -> FormatResult<Vec<u8>> {
-    use std::io::Read;
-    let mut out = Vec::new();
-    flate2::read::MultiGzDecoder::new(bytes)
-        .take(MAX_DECOMPRESSED + 1)
-        .read_to_end(&mut out)
-        .map_err(|e| FormatError::Gzip(e.to_string()))?;
-    if out.len() as u64 > MAX_DECOMPRESSED {
-        return Err(FormatError::Gzip(format!(
-            "decompresses to more than {} GiB",
-            MAX_DECOMPRESSED >> 30
-        )));
-    }
-    Ok(out)
+    stream::read_bounded(flate2::read::MultiGzDecoder::new(bytes), &|_| false).map_err(
+        |e| match e {
+            FormatError::Io(message) => FormatError::Gzip(message),
+            other => other,
+        },
+    )
 }
 
 /// True for the gzip magic bytes.

@@ -100,8 +100,7 @@ pub struct Source<'a> {
 impl<'a> Source<'a> {
     /// Reads `path`: an artifact is opened (its header only), a mesh file is read whole.
     pub fn open(path: &'a Path, warn: Warn<'a>) -> Result<Self> {
-        let bytes = std::fs::read(path)
-            .map_err(|e| Error::io(format!("cannot read {}", path.display()), &e))?;
+        let bytes = morphoseg_io::read_input(path, &artifact::is_artifact)?;
         refuse_misnamed_artifact(path, &bytes)?;
         let input = if artifact::is_artifact(&bytes) {
             drop(bytes);

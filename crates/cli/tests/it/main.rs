@@ -1485,6 +1485,40 @@ fn a_closed_standard_output_is_an_error_and_dev_null_is_not() {
     );
 }
 
+/// Issue 20 (case 15): streams are read with a bound tied to what a mesh needs: `/dev/zero`
+/// stops at its (binary STL) header, `yes |` at the bound on lines without mesh data; a mesh
+/// through a pipe still reads.
+#[cfg(target_os = "linux")]
+#[test]
+fn endless_streams_fail_early_and_a_mesh_through_a_pipe_reads() {
+    let zero = morphoseg(&["info", "/dev/zero"]);
+    let stderr = String::from_utf8_lossy(&zero.stderr);
+    assert_eq!(zero.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("its STL header counts"), "{stderr}");
+    let bin = env!("CARGO_BIN_EXE_morphoseg");
+    let yes = Command::new("sh")
+        .args(["-c", &format!("yes | '{bin}' info /dev/stdin")])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&yes.stderr);
+    assert_eq!(yes.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("lines without mesh data"), "{stderr}");
+    let mesh = testdata("meshes/figure.obj");
+    let piped = Command::new("sh")
+        .args([
+            "-c",
+            &format!("cat '{}' | '{bin}' info /dev/stdin", mesh.display()),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        piped.status.success(),
+        "{}",
+        String::from_utf8_lossy(&piped.stderr)
+    );
+    assert!(String::from_utf8_lossy(&piped.stdout).contains("3360"));
+}
+
 /// Issue 20 (case 11): the figure with one unreferenced vertex far away (at 10³ or 10⁶)
 /// segments exactly as the figure.
 #[test]
