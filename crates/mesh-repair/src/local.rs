@@ -9,7 +9,8 @@
 //! 3. Cut: every vertex gets one copy per fan of faces joined through paired edges.
 //! 4. Orient: faces of a component agree across their shared edges; closed components point
 //!    outward (positive volume), open ones keep the winding most of their faces had.
-//! 5. Optionally fill boundary loops up to a length (a fan from the loop's centroid).
+//! 5. Optionally fill boundary loops up to a width (the diagonal of the loop's bounding box; a
+//!    fan from the loop's centroid).
 //!
 //! Every output face is one input face, in input order (a face split to mend a needle twice),
 //! or a fill face that maps to none.
@@ -31,7 +32,8 @@ use crate::{RepairError, RepairParams, RepairReport, Repaired, check_input};
 pub(crate) struct LocalLengths {
     /// Vertices closer than this are merged (0: only bit-identical positions).
     pub weld_tolerance: f64,
-    /// Boundary loops at most this long (in mesh units) are filled (0: none).
+    /// Boundary loops at most this wide (the diagonal of their bounding box, in mesh units)
+    /// are filled (0: none).
     pub max_hole: f64,
 }
 
@@ -403,7 +405,7 @@ fn oriented(positions: &[[f64; 3]], face: [u32; 3], flip: bool) -> [[f64; 3]; 3]
 
 /// Fills boundary loops of length at most `max_length` with a fan from the loop's centroid.
 /// Returns (holes filled, faces added).
-fn fill_holes(mesh: &mut Mesh, max_length: f64) -> (usize, usize) {
+fn fill_holes(mesh: &mut Mesh, max_width: f64) -> (usize, usize) {
     let table = EdgeTable::new(mesh);
     // Boundary sides, and for each vertex the boundary side leaving it (one per vertex on a
     // manifold boundary).
@@ -424,14 +426,12 @@ fn fill_holes(mesh: &mut Mesh, max_length: f64) -> (usize, usize) {
         }
         // Walk the loop: the hole runs against the faces' winding.
         let mut loop_vertices = Vec::new();
-        let mut length = 0.0;
         let mut s = start;
         let mut closed = false;
         for _ in 0..=boundary.len() {
             used[s as usize] = true;
             let [a, b] = side_vertices(&mesh.faces, s);
             loop_vertices.push(a);
-            length += norm(sub(mesh.positions[b as usize], mesh.positions[a as usize]));
             let next = next_side[b as usize];
             if next == NO_SIDE {
                 break;
@@ -445,7 +445,20 @@ fn fill_holes(mesh: &mut Mesh, max_length: f64) -> (usize, usize) {
             }
             s = next;
         }
-        if !closed || loop_vertices.len() < 3 || length > max_length {
+        // A hole is measured by its width, so that a fraction of 1 of the mesh's diagonal
+        // (which bounds every loop's box) fills every hole; a perimeter would leave a round
+        // hole wider than a third of the diagonal open at 1.
+        let (lo, hi) = loop_vertices.iter().fold(
+            ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
+            |(lo, hi), &v| {
+                let p = mesh.positions[v as usize];
+                (
+                    std::array::from_fn(|i| lo[i].min(p[i])),
+                    std::array::from_fn(|i| hi[i].max(p[i])),
+                )
+            },
+        );
+        if !closed || loop_vertices.len() < 3 || norm(sub(hi, lo)) > max_width {
             continue;
         }
         let count = loop_vertices.len() as f64;
@@ -661,6 +674,27 @@ mod tests {
         )
         .unwrap();
         assert_eq!(open.report.filled_holes, 0);
+    }
+
+    /// Issue 20 (case 22): a hole wider than a third of the diagonal (its rim longer than the
+    /// diagonal) is filled at a fraction of 1, which means every hole.
+    #[test]
+    fn a_fraction_of_one_fills_a_wide_hole() {
+        let mut sphere = shapes::icosphere(3);
+        sphere
+            .faces
+            .retain(|f| !f.iter().all(|&v| sphere.positions[v as usize][2] > -0.2));
+        let diagonal = sphere.diagonal();
+        let filled = repair(
+            &sphere,
+            &LocalLengths {
+                max_hole: diagonal,
+                ..LocalLengths::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(filled.report.filled_holes, 1);
+        assert!(check_manifold(&filled.mesh).is_closed_manifold());
     }
 
     /// The octahedron (±x, ±y, ±z), wound outward.

@@ -109,8 +109,8 @@ pub struct RepairParams {
     /// identical positions).
     #[cfg_attr(feature = "clap", arg(long, value_name = "F", default_value_t))]
     pub weld: DiagonalFraction,
-    /// Local repair: fill holes whose boundary is at most this fraction of the diagonal long
-    /// (0: none).
+    /// Local repair: fill holes at most this fraction of the diagonal wide (the diagonal of the
+    /// hole's bounding box; 0: none, 1: every hole).
     #[cfg_attr(feature = "clap", arg(long, value_name = "F", default_value_t))]
     pub fill_holes: DiagonalFraction,
 }

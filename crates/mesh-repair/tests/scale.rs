@@ -53,19 +53,20 @@ fn the_weld_fraction_means_the_same_at_every_scale() {
 
 #[test]
 fn the_hole_fraction_means_the_same_at_every_scale() {
-    // An icosphere without one face: a hole whose boundary is three edges long.
+    // An icosphere without one face: a hole as wide as that face's bounding box.
     let mut mesh = shapes::icosphere(2);
     let removed = mesh.faces.remove(0);
-    let perimeter: f64 = (0..3)
-        .map(|i| {
-            let (a, b) = (removed[i] as usize, removed[(i + 1) % 3] as usize);
-            morphoseg_mesh::mesh::norm(morphoseg_mesh::mesh::sub(
-                mesh.positions[a],
-                mesh.positions[b],
-            ))
-        })
-        .sum();
-    let fraction = perimeter / mesh.diagonal();
+    let corners = removed.map(|v| mesh.positions[v as usize]);
+    let lo: [f64; 3] =
+        std::array::from_fn(|i| corners.iter().map(|p| p[i]).fold(f64::INFINITY, f64::min));
+    let hi: [f64; 3] = std::array::from_fn(|i| {
+        corners
+            .iter()
+            .map(|p| p[i])
+            .fold(f64::NEG_INFINITY, f64::max)
+    });
+    let width = morphoseg_mesh::mesh::norm(morphoseg_mesh::mesh::sub(hi, lo));
+    let fraction = width / mesh.diagonal();
     for (fill, filled) in [(0.9 * fraction, 0), (1.1 * fraction, 1)] {
         for scale in scales() {
             let repaired = local(&mesh.scaled(scale), &local_with(0.0, fill)).unwrap();
