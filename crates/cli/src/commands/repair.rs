@@ -25,11 +25,11 @@ use crate::staged::Staged;
     after_long_help = "\
 local keeps the input's faces: it welds coincident vertices (--weld: also those closer than a
 fraction of the diagonal), mends zero-area faces (so that closed stays closed), drops degenerate
-and duplicate faces, cuts non-manifold edges and
-vertices into manifold sheets (one copy of a vertex per fan of faces; faces around an edge
-paired with their neighbour on the inner side), makes the winding consistent per component
-(outward on closed ones) and fills holes up to --fill-holes wide (a fraction of the diagonal).
-Every output face is one input face, in order.
+and duplicate faces, cuts non-manifold edges and vertices into manifold sheets (one copy of a
+vertex per fan of faces; faces around an edge paired with their neighbour on the inner side),
+makes the winding consistent per component (outward on closed ones) and fills holes up to
+--fill-holes wide (a fraction of the diagonal; 1: every hole). Every output face is one input
+face, in order (a face split to mend a zero-area needle twice).
 
 voxel rebuilds a closed 2-manifold: an exact parity count along rays through every cell centre
 (3 axes, or 13 directions with the diagonals), closed components each by themselves and
