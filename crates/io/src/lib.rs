@@ -199,12 +199,16 @@ pub fn read_input(
     known_binary: &dyn Fn(&[u8]) -> bool,
 ) -> Result<Vec<u8>, MeshIoError> {
     let failed = |e: FormatError| e.at_path(path);
-    let file = fs::File::open(path).map_err(|e| failed(e.into()))?;
-    let regular = file.metadata().is_ok_and(|m| m.is_file());
-    if regular {
-        return fs::read(path).map_err(|e| failed(e.into()));
+    let mut file = fs::File::open(path).map_err(|e| failed(e.into()))?;
+    match file.metadata() {
+        Ok(metadata) if metadata.is_file() => {
+            use std::io::Read;
+            let mut bytes = Vec::with_capacity(usize::try_from(metadata.len()).unwrap_or(0));
+            file.read_to_end(&mut bytes).map_err(|e| failed(e.into()))?;
+            Ok(bytes)
+        }
+        _ => stream::read_bounded(file, known_binary).map_err(failed),
     }
-    stream::read_bounded(file, known_binary).map_err(failed)
 }
 
 /// The most bytes a gzip-compressed mesh may decompress to (a compression bomb stops here, or

@@ -571,37 +571,14 @@ mod tests {
         assert!(check_manifold(&out.mesh).is_closed_manifold());
     }
 
-    /// Two unit cubes of triangles.
+    /// A unit cube of triangles.
     fn cube(offset: [f64; 3]) -> Mesh {
-        let mut m = Mesh::default();
-        for i in 0..8u32 {
-            m.positions.push([
-                f64::from(i & 1) + offset[0],
-                f64::from((i >> 1) & 1) + offset[1],
-                f64::from((i >> 2) & 1) + offset[2],
-            ]);
-        }
-        let quads = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
-        for [a, b, c, d] in quads {
-            m.faces.push([a, b, c]);
-            m.faces.push([a, c, d]);
-        }
-        m
+        shapes::axis_cube(offset, 1.0)
     }
 
     fn union(a: &Mesh, b: &Mesh) -> Mesh {
         let mut m = a.clone();
-        let offset = m.positions.len() as u32;
-        m.positions.extend_from_slice(&b.positions);
-        m.faces
-            .extend(b.faces.iter().map(|f| f.map(|v| v + offset)));
+        shapes::append(&mut m, b);
         m
     }
 
@@ -697,34 +674,10 @@ mod tests {
         assert!(check_manifold(&filled.mesh).is_closed_manifold());
     }
 
-    /// The octahedron (±x, ±y, ±z), wound outward.
-    fn octahedron() -> Mesh {
-        Mesh {
-            positions: vec![
-                [1.0, 0.0, 0.0],
-                [-1.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0],
-                [0.0, -1.0, 0.0],
-                [0.0, 0.0, 1.0],
-                [0.0, 0.0, -1.0],
-            ],
-            faces: vec![
-                [0, 2, 4],
-                [2, 1, 4],
-                [1, 3, 4],
-                [3, 0, 4],
-                [2, 0, 5],
-                [1, 2, 5],
-                [3, 1, 5],
-                [0, 3, 5],
-            ],
-        }
-    }
-
     #[test]
     fn a_needle_is_mended_by_splitting_the_face_across_it_so_closed_stays_closed() {
         // Vertex 6 on edge 0–2: face 0 split in two at it, closed by the needle [6, 0, 2].
-        let mut mesh = octahedron();
+        let mut mesh = shapes::octahedron();
         mesh.positions.push([0.5, 0.5, 0.0]);
         mesh.faces[0] = [0, 6, 4];
         mesh.faces.push([6, 2, 4]);
@@ -744,13 +697,13 @@ mod tests {
                 .count(),
             2
         );
-        assert!((out.mesh.area() - octahedron().area()).abs() < 1e-12);
+        assert!((out.mesh.area() - shapes::octahedron().area()).abs() < 1e-12);
     }
 
     #[test]
     fn a_cap_is_mended_by_merging_its_two_close_corners_so_closed_stays_closed() {
         // Vertex 4 split into 4 and 6 (1e-14 apart), the gap closed by two caps.
-        let mut mesh = octahedron();
+        let mut mesh = shapes::octahedron();
         mesh.positions.push([0.0, 0.0, 1.0 + 1e-14]);
         mesh.faces[2] = [1, 3, 6];
         mesh.faces[3] = [3, 0, 6];

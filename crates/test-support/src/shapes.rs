@@ -20,6 +20,61 @@ pub fn tetrahedron() -> Mesh {
     }
 }
 
+/// The octahedron with corners at ±x, ±y, ±z, faces outward.
+#[must_use]
+pub fn octahedron() -> Mesh {
+    Mesh {
+        positions: vec![
+            [1.0, 0.0, 0.0],
+            [-1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, -1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, -1.0],
+        ],
+        faces: vec![
+            [0, 2, 4],
+            [2, 1, 4],
+            [1, 3, 4],
+            [3, 0, 4],
+            [2, 0, 5],
+            [1, 2, 5],
+            [3, 1, 5],
+            [0, 3, 5],
+        ],
+    }
+}
+
+/// The axis-aligned cube of edge `side` with its lowest corner at `at`, two triangles per
+/// side, faces outward; corner `c` is at `at + side · (c & 1, c >> 1 & 1, c >> 2 & 1)`.
+#[must_use]
+pub fn axis_cube(at: [f64; 3], side: f64) -> Mesh {
+    let positions = (0..8u32)
+        .map(|c| std::array::from_fn(|k| at[k] + side * f64::from(c >> k & 1)))
+        .collect();
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let faces = quads
+        .iter()
+        .flat_map(|&[a, b, c, d]| [[a, b, c], [a, c, d]])
+        .collect();
+    Mesh { positions, faces }
+}
+
+/// Appends `other`'s vertices and faces to `mesh` (the faces renumbered), as separate parts.
+pub fn append(mesh: &mut Mesh, other: &Mesh) {
+    let offset = mesh.positions.len() as u32;
+    mesh.positions.extend_from_slice(&other.positions);
+    mesh.faces
+        .extend(other.faces.iter().map(|f| f.map(|v| v + offset)));
+}
+
 /// A torus around the z axis with tube radius `minor` at distance `major` from the axis,
 /// `rings × sides` quads split into two triangles each; outward-oriented, closed, genus 1.
 #[must_use]

@@ -622,25 +622,9 @@ mod tests {
         check_manifold(mesh).volume
     }
 
-    /// `cube` scaled by `side` and moved to `at`, appended to `mesh`.
+    /// A cube of edge `side` with its lowest corner at `at`, appended to `mesh`.
     fn add_box(mesh: &mut Mesh, at: [f64; 3], side: f64) {
-        let offset = mesh.positions.len() as u32;
-        let corners =
-            (0..8).map(|c: u32| std::array::from_fn(|k| at[k] + side * f64::from(c >> k & 1)));
-        mesh.positions.extend(corners);
-        // Outward, counter-clockwise seen from outside; corner c = x + 2y + 4z.
-        let quads = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
-        for [a, b, c, d] in quads {
-            mesh.faces.push([a + offset, b + offset, c + offset]);
-            mesh.faces.push([a + offset, c + offset, d + offset]);
-        }
+        shapes::append(mesh, &shapes::axis_cube(at, side));
     }
 
     #[test]

@@ -197,26 +197,7 @@ mod tests {
     #[test]
     fn a_closed_mesh_is_crossed_an_even_number_of_times_by_every_ray() {
         // An octahedron placed so that rays run exactly through its vertices and edges.
-        let mesh = morphoseg_mesh::Mesh {
-            positions: vec![
-                [2.0, 0.0, 0.0],
-                [-2.0, 0.0, 0.0],
-                [0.0, 2.0, 0.0],
-                [0.0, -2.0, 0.0],
-                [0.0, 0.0, 2.0],
-                [0.0, 0.0, -2.0],
-            ],
-            faces: vec![
-                [0, 2, 4],
-                [2, 1, 4],
-                [1, 3, 4],
-                [3, 0, 4],
-                [2, 0, 5],
-                [1, 2, 5],
-                [3, 1, 5],
-                [0, 3, 5],
-            ],
-        };
+        let mesh = shapes::octahedron().scaled(2.0);
         let grid = Grid::around(&mesh, 8, 2);
         let tris = triangles(&mesh, &grid);
         for dir in Direction::AXES.iter().chain(&Direction::DIAGONALS) {
