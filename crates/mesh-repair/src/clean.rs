@@ -2,8 +2,10 @@
 //! lets a clean mesh pay next to nothing for `--repair auto`.
 
 use morphoseg_mesh::Mesh;
-use morphoseg_mesh::geometry::{component_volumes, weld_key};
-use morphoseg_mesh::topology::{EdgeTable, analyze_with};
+use morphoseg_mesh::geometry::{face_areas_and_volumes, sum_by_component, weld_key};
+use morphoseg_mesh::topology::{DEGENERATE_AREA_FRACTION, EdgeTable, analyze_with};
+use morphoseg_mesh::union_find::UnionFind;
+use rayon::prelude::*;
 use rustc_hash::FxHashSet;
 
 /// Below this share of `area^1.5` a closed component's volume is too near 0 for its sign to be
@@ -12,10 +14,11 @@ const VOLUME_MARGIN: f64 = 1e-6;
 
 /// Whether the local repair without welding tolerance or hole filling would give `mesh` back
 /// unchanged (same faces, same order, identity face map), and into how many edge-connected
-/// components it falls. Sufficient conditions, all from one edge table: every vertex
-/// referenced and at its own position, no degenerate or duplicate face, every edge with one
-/// or two faces, one fan of faces around every vertex, neighbours consistently wound, and
-/// every closed component of clearly positive volume (the repair turns inward ones outward).
+/// components it falls. Sufficient conditions: every vertex referenced and at its own
+/// position, no degenerate or duplicate face, every edge with one or two faces, one fan of
+/// faces around every vertex, neighbours consistently wound, and every closed component of
+/// clearly positive volume (the repair turns inward ones outward). A closed mesh is checked
+/// on its vertex links ([`closed_manifold_components`]), anything else on an edge table.
 /// `fill_holes` says whether holes would be filled (then a boundary is a change). `None`
 /// means "not shown clean": the full repair runs and decides, so the answer is never wrong,
 /// only sometimes slow.
@@ -23,6 +26,41 @@ pub(crate) fn clean_components(mesh: &Mesh, fill_holes: bool) -> Option<usize> {
     if mesh.validate().is_err() || mesh.faces.is_empty() {
         return None;
     }
+    let (areas, volumes): (Vec<f64>, Vec<f64>) = face_areas_and_volumes(mesh).into_iter().unzip();
+    let (components, distinct) = rayon::join(
+        || closed_manifold_components(mesh, &areas).or_else(|| table_components(mesh, fill_holes)),
+        || {
+            let mut seen = FxHashSet::default();
+            seen.reserve(mesh.positions.len());
+            mesh.positions.iter().all(|&p| seen.insert(weld_key(p)))
+        },
+    );
+    let Components {
+        labels,
+        count,
+        closed,
+    } = components?;
+    if !distinct {
+        return None;
+    }
+    let area = sum_by_component(&labels, areas, count);
+    let volumes = sum_by_component(&labels, volumes, count);
+    let outward = (0..count)
+        .filter(|&c| closed[c])
+        .all(|c| volumes[c] > VOLUME_MARGIN * area[c].powf(1.5));
+    outward.then_some(count)
+}
+
+/// The edge-connected components of a mesh shown free of topological defects, and which of
+/// them are closed.
+struct Components {
+    labels: Vec<u32>,
+    count: usize,
+    closed: Vec<bool>,
+}
+
+/// The general check, on an edge table: any mesh, open or closed (see [`clean_components`]).
+fn table_components(mesh: &Mesh, fill_holes: bool) -> Option<Components> {
     let table = EdgeTable::new(mesh);
     let topology = analyze_with(mesh, &table);
     let defects = topology.nonmanifold_edges
@@ -34,27 +72,110 @@ pub(crate) fn clean_components(mesh: &Mesh, fill_holes: bool) -> Option<usize> {
     if defects > 0 || (fill_holes && topology.boundary_edges > 0) {
         return None;
     }
-    let mut seen = FxHashSet::default();
-    seen.reserve(mesh.positions.len());
-    if !mesh.positions.iter().all(|&p| seen.insert(weld_key(p))) {
-        return None;
-    }
     let (labels, count) = table.face_components();
     let mut closed = vec![true; count];
-    let mut area = vec![0.0; count];
     for e in 0..table.len() {
         if let [side] = table.sides(e) {
             closed[labels[*side as usize / 3] as usize] = false;
         }
     }
-    for (f, &label) in labels.iter().enumerate() {
-        area[label as usize] += mesh.face_area(f);
+    Some(Components {
+        labels,
+        count,
+        closed,
+    })
+}
+
+/// The fast check for the common case, a closed mesh, on the link of each vertex instead of
+/// an edge table. Each face `(u, v, w)` gives `u` the link edge `v → w` (and likewise `v` and
+/// `w`). The mesh is a closed, consistently wound 2-manifold exactly when every vertex's link
+/// edges form one cycle through distinct vertices: a side `u → v` is used once when `v` heads
+/// one link edge of `u`, its reverse `v → u` once when `v` ends one, and the cycle is the single
+/// fan. A cycle of at least three also rules out a face repeated with either winding.
+/// Everything is local to one vertex, so the check runs in parallel over the vertices, on
+/// memory grouped by vertex. `Some` when it passes (and no face is degenerate: `areas` are the
+/// face areas); `None` leaves the decision to [`table_components`].
+fn closed_manifold_components(mesh: &Mesh, areas: &[f64]) -> Option<Components> {
+    let faces = &mesh.faces;
+    let vertex_count = mesh.positions.len();
+    let threshold = DEGENERATE_AREA_FRACTION * mesh.diagonal_squared();
+    if faces.iter().any(|&[a, b, c]| a == b || b == c || a == c)
+        || !areas.par_iter().all(|&area| area > threshold)
+    {
+        return None;
     }
-    let volumes = component_volumes(mesh, &labels, count);
-    let outward = (0..count)
-        .filter(|&c| closed[c])
-        .all(|c| volumes[c] > VOLUME_MARGIN * area[c].powf(1.5));
-    outward.then_some(count)
+
+    // The link edges of each vertex, grouped by a counting sort, as `(head << 32) | tail`.
+    let mut start = vec![0u32; vertex_count + 1];
+    for face in faces {
+        for &v in face {
+            start[v as usize + 1] += 1;
+        }
+    }
+    for v in 0..vertex_count {
+        start[v + 1] += start[v];
+    }
+    let mut cursor = start.clone();
+    let mut link = vec![0u64; faces.len() * 3];
+    for &[a, b, c] in faces {
+        for (u, v, w) in [(a, b, c), (b, c, a), (c, a, b)] {
+            let slot = &mut cursor[u as usize];
+            link[*slot as usize] = (u64::from(v) << 32) | u64::from(w);
+            *slot += 1;
+        }
+    }
+    drop(cursor);
+    let one_cycle = |u: usize| {
+        let edges = &link[start[u] as usize..start[u + 1] as usize];
+        let from = |e: u64| (e >> 32) as u32;
+        let to = |e: u64| e as u32;
+        let distinct = |key: fn(u64) -> u32| {
+            edges
+                .iter()
+                .enumerate()
+                .all(|(i, &e)| edges[..i].iter().all(|&d| key(d) != key(e)))
+        };
+        if edges.len() < 3 || !distinct(from) || !distinct(to) {
+            return false;
+        }
+        // With distinct tails and heads, following each edge to the one leaving its head
+        // is a walk on a cycle: back at the first edge after exactly `len` steps, or not one.
+        let mut at = edges[0];
+        for step in 1..=edges.len() {
+            let Some(&next) = edges.iter().find(|&&e| from(e) == to(at)) else {
+                return false; // a side without its reverse
+            };
+            at = next;
+            if at == edges[0] {
+                return step == edges.len();
+            }
+        }
+        false
+    };
+    if !(0..vertex_count).into_par_iter().all(one_cycle) {
+        return None;
+    }
+
+    // One fan around every vertex: vertex-connected is edge-connected.
+    let mut sets = UnionFind::new(vertex_count);
+    for &[a, b, c] in faces {
+        sets.union(a, b);
+        sets.union(a, c);
+    }
+    let (vertex_labels, count) = sets.labels();
+    let labels = if count == 1 {
+        vec![0; faces.len()]
+    } else {
+        faces
+            .par_iter()
+            .map(|face| vertex_labels[face[0] as usize])
+            .collect()
+    };
+    Some(Components {
+        labels,
+        count,
+        closed: vec![true; count],
+    })
 }
 
 #[cfg(test)]
@@ -62,7 +183,7 @@ mod tests {
     use morphoseg_test_support::shapes;
     use proptest::prelude::*;
 
-    use super::clean_components;
+    use super::{clean_components, closed_manifold_components, table_components};
     use crate::local::{LocalLengths, repair};
     use morphoseg_mesh::Mesh;
 
@@ -70,6 +191,44 @@ mod tests {
     fn repair_changes_nothing(mesh: &Mesh) -> bool {
         repair(mesh, &LocalLengths::default())
             .is_ok_and(|r| r.provenance.is_identity() && r.mesh == *mesh)
+    }
+
+    /// The fast closed-mesh check, with the face areas it needs.
+    fn fast(mesh: &Mesh) -> Option<usize> {
+        let areas: Vec<f64> = (0..mesh.faces.len()).map(|f| mesh.face_area(f)).collect();
+        closed_manifold_components(mesh, &areas).map(|c| c.count)
+    }
+
+    #[test]
+    fn vertex_links_tell_closed_manifolds_from_near_misses() {
+        let tet = shapes::tetrahedron();
+        assert_eq!(fast(&tet), Some(1));
+        assert_eq!(fast(&shapes::torus(1.0, 0.3, 12, 8)), Some(1));
+        // Two tetrahedra sharing vertex 0: two fans there.
+        let mut bowtie = tet.clone();
+        bowtie
+            .positions
+            .extend(tet.positions[1..].iter().map(|p| [-p[0], -p[1], -p[2]]));
+        bowtie.faces.extend(
+            tet.faces
+                .iter()
+                .map(|f| f.map(|v| if v == 0 { 0 } else { v + 3 })),
+        );
+        assert_eq!(table_components(&bowtie, false).map(|c| c.count), None);
+        assert_eq!(fast(&bowtie), None);
+        // One triangle twice, once each way: closed and every link a cycle, of two.
+        let pillow = Mesh {
+            positions: tet.positions[..3].to_vec(),
+            faces: vec![[0, 1, 2], [0, 2, 1]],
+        };
+        assert_eq!(fast(&pillow), None);
+        let mut reversed = tet.clone();
+        reversed.faces[0].swap(1, 2);
+        assert_eq!(fast(&reversed), None);
+        let mut open = tet.clone();
+        open.faces.pop();
+        assert_eq!(fast(&open), None);
+        assert_eq!(table_components(&open, false).map(|c| c.count), Some(1));
     }
 
     #[test]
@@ -154,6 +313,19 @@ mod tests {
     }
 
     proptest! {
+        /// On a closed mesh the vertex links decide as the edge table does; on any other they
+        /// leave the decision to it.
+        #[test]
+        fn vertex_links_agree_with_the_edge_table(mesh in near_clean()) {
+            prop_assume!(mesh.validate().is_ok());
+            let table = table_components(&mesh, false);
+            let closed_and_clean = table
+                .as_ref()
+                .filter(|c| c.closed.iter().all(|&closed| closed))
+                .map(|c| c.count);
+            prop_assert_eq!(fast(&mesh), closed_and_clean);
+        }
+
         /// The fast path never says "clean" where the full repair would change something.
         #[test]
         fn clean_means_the_local_repair_changes_nothing(mesh in near_clean()) {

@@ -5,6 +5,8 @@
 //! bounding-box diagonal is [`Mesh::diagonal`], face components are
 //! [`crate::topology::EdgeTable::face_components`], small linear solves use nalgebra.
 
+use rayon::prelude::*;
+
 use crate::Mesh;
 use crate::mesh::{cross, dot, sub};
 
@@ -20,7 +22,7 @@ pub fn weld_key(p: [f64; 3]) -> [u64; 3] {
 /// conditioned far from the origin. Summed in face order: the same at any thread count.
 #[must_use]
 pub fn signed_volume(mesh: &Mesh) -> f64 {
-    let origin = mesh.positions.first().copied().unwrap_or([0.0; 3]);
+    let origin = volume_origin(mesh);
     (0..mesh.faces.len())
         .map(|f| tetrahedron_volume(mesh, f, origin))
         .sum()
@@ -29,12 +31,43 @@ pub fn signed_volume(mesh: &Mesh) -> f64 {
 /// The signed volume of each component: `labels` gives each face's component (of `count`).
 #[must_use]
 pub fn component_volumes(mesh: &Mesh, labels: &[u32], count: usize) -> Vec<f64> {
-    let origin = mesh.positions.first().copied().unwrap_or([0.0; 3]);
-    let mut volumes = vec![0.0; count];
-    for (f, &label) in labels.iter().enumerate() {
-        volumes[label as usize] += tetrahedron_volume(mesh, f, origin);
+    let origin = volume_origin(mesh);
+    let per_face: Vec<f64> = (0..labels.len())
+        .into_par_iter()
+        .map(|f| tetrahedron_volume(mesh, f, origin))
+        .collect();
+    sum_by_component(labels, per_face, count)
+}
+
+/// Each face's area and its share of [`component_volumes`], in one parallel pass over the faces.
+#[must_use]
+pub fn face_areas_and_volumes(mesh: &Mesh) -> Vec<(f64, f64)> {
+    let origin = volume_origin(mesh);
+    (0..mesh.faces.len())
+        .into_par_iter()
+        .map(|f| (mesh.face_area(f), tetrahedron_volume(mesh, f, origin)))
+        .collect()
+}
+
+/// Per-face values summed by component (`labels`, of `count`) in face order, so the sums do
+/// not depend on the thread count.
+#[must_use]
+pub fn sum_by_component(
+    labels: &[u32],
+    values: impl IntoIterator<Item = f64>,
+    count: usize,
+) -> Vec<f64> {
+    let mut sums = vec![0.0; count];
+    for (&label, value) in labels.iter().zip(values) {
+        sums[label as usize] += value;
     }
-    volumes
+    sums
+}
+
+/// The point volumes are taken about: the first vertex, which keeps the sums well conditioned
+/// far from the origin.
+fn volume_origin(mesh: &Mesh) -> [f64; 3] {
+    mesh.positions.first().copied().unwrap_or([0.0; 3])
 }
 
 /// The signed volume of the tetrahedron of face `f` and `origin`.
