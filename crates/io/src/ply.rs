@@ -782,33 +782,49 @@ pub(super) fn write(
         }
         return Ok(());
     }
-    for p in &mesh.positions {
-        if single {
-            for c in p {
-                w.write_all(&(*c as f32).to_le_bytes())?;
-            }
-        } else {
-            for c in p {
-                w.write_all(&c.to_le_bytes())?;
+    // Records go out in blocks, not one small write each.
+    let mut block = Vec::with_capacity(24 * 4096);
+    for positions in mesh.positions.chunks(4096) {
+        block.clear();
+        for c in positions.iter().flatten() {
+            if single {
+                block.extend_from_slice(&(*c as f32).to_le_bytes());
+            } else {
+                block.extend_from_slice(&c.to_le_bytes());
             }
         }
+        w.write_all(&block)?;
     }
-    let mut record = [0u8; 24];
-    for (f, tri) in mesh.faces.iter().enumerate() {
-        record[0] = 3;
-        for (k, &i) in tri.iter().enumerate() {
-            record[1 + 4 * k..5 + 4 * k].copy_from_slice(&(i as i32).to_le_bytes());
+    // A label's colour, asked once per label (a face takes a table lookup) when the labels
+    // are region numbers, as they are from a segmentation.
+    let palette: Vec<[u8; 3]> = options
+        .face_labels
+        .and_then(|l| {
+            let top = l.labels.iter().filter(|&&x| x != u32::MAX).max()?;
+            (*top as usize <= l.labels.len()).then(|| (0..=*top).map(l.colour).collect())
+        })
+        .unwrap_or_default();
+    let colour = |label: u32| {
+        palette
+            .get(label as usize)
+            .copied()
+            .unwrap_or_else(|| colour(label))
+    };
+    for (chunk, faces) in mesh.faces.chunks(4096).enumerate() {
+        block.clear();
+        for (k, tri) in faces.iter().enumerate() {
+            block.push(3);
+            for &i in tri {
+                block.extend_from_slice(&(i as i32).to_le_bytes());
+            }
+            if let Some(label) = label_of(chunk * 4096 + k) {
+                block.extend_from_slice(&colour(label));
+                let s = signed(label);
+                block.extend_from_slice(&(s as f32).to_le_bytes());
+                block.extend_from_slice(&s.to_le_bytes());
+            }
         }
-        let len = if let Some(label) = label_of(f) {
-            record[13..16].copy_from_slice(&colour(label));
-            let s = signed(label);
-            record[16..20].copy_from_slice(&(s as f32).to_le_bytes());
-            record[20..24].copy_from_slice(&s.to_le_bytes());
-            24
-        } else {
-            13
-        };
-        w.write_all(&record[..len])?;
+        w.write_all(&block)?;
     }
     Ok(())
 }

@@ -70,12 +70,17 @@ pub fn write_seg_to(
 ) -> Result<(), MeshIoError> {
     outputs
         .write(path, |w| {
-            let mut text = String::with_capacity(labels.len() * 4);
-            for label in labels {
-                text.push_str(&label.to_string());
-                text.push('\n');
+            let mut digits = itoa::Buffer::new();
+            let mut text = Vec::with_capacity(64 << 10);
+            for chunk in labels.chunks(8192) {
+                text.clear();
+                for &label in chunk {
+                    text.extend_from_slice(digits.format(label).as_bytes());
+                    text.push(b'\n');
+                }
+                w.write_all(&text)?;
             }
-            w.write_all(text.as_bytes())
+            Ok(())
         })
         .map_err(|e| crate::output_failed(path, &e))
 }

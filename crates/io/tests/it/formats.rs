@@ -154,6 +154,58 @@ fn every_format_to_every_other_and_back() {
     }
 }
 
+/// Binary PLY face records carry each face's own colour and label, for region numbers (a
+/// colour table) and for labels past the face count or unassigned (asked each time).
+#[test]
+fn binary_ply_records_carry_each_faces_colour_and_label() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = shapes::icosphere(1);
+    let mut labels: Vec<u32> = (0..mesh.faces.len() as u32).map(|f| f % 7).collect();
+    for (case, extra) in [(0, None), (1, Some(u32::MAX)), (2, Some(1_000_000))] {
+        if let Some(label) = extra {
+            labels[5] = label;
+        }
+        let path = dir.path().join(format!("records{case}.ply"));
+        let options = WriteOptions {
+            face_labels: Some(morphoseg_io::FaceLabels {
+                labels: &labels,
+                colour: &test_colour,
+            }),
+            ascii: false,
+        };
+        morphoseg_io::write_mesh(&path, &mesh, &options).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let body = bytes
+            .windows(11)
+            .position(|w| w == b"end_header\n")
+            .unwrap()
+            + 11;
+        let header = String::from_utf8_lossy(&bytes[..body]);
+        let coordinate = if header.contains("property float x") {
+            4
+        } else {
+            8
+        };
+        let faces = &bytes[body + mesh.positions.len() * 3 * coordinate..];
+        assert_eq!(faces.len(), mesh.faces.len() * 24, "case {case}");
+        for (f, record) in faces.chunks_exact(24).enumerate() {
+            let label = labels[f];
+            let signed = if label == u32::MAX { -1 } else { label as i32 };
+            assert_eq!(record[0], 3);
+            assert_eq!(
+                &record[13..16],
+                &test_colour(label),
+                "case {case}, face {f}"
+            );
+            assert_eq!(
+                record[20..24],
+                signed.to_le_bytes(),
+                "case {case}, face {f}"
+            );
+        }
+    }
+}
+
 #[test]
 fn labelled_outputs_keep_the_mesh_and_carry_labels() {
     let dir = tempfile::tempdir().unwrap();
@@ -235,6 +287,20 @@ fn seg_round_trip_and_face_count_check() {
     assert!(
         error.contains("a.seg") && error.contains("5 labels for a mesh of 6 faces"),
         "{error}"
+    );
+    // Past one write block, with the widest labels.
+    let many: Vec<u32> = (0..20_000u32)
+        .map(|i| i.wrapping_mul(2_654_435_761))
+        .collect();
+    morphoseg_io::write_seg(&path, &many).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(
+        text.lines().nth(12_345),
+        Some(many[12_345].to_string().as_str())
+    );
+    assert_eq!(
+        morphoseg_io::read_seg(&path, Some(many.len())).unwrap(),
+        many
     );
 }
 
