@@ -100,6 +100,16 @@ impl MeshBuilder {
         self.polygon_count += 1;
     }
 
+    /// Indices at or past this are out of range (the header's vertex count, when it gave one).
+    pub fn index_limit(&self) -> u64 {
+        self.declared_vertices.unwrap_or(u32::MAX as usize) as u64
+    }
+
+    /// How many more triangles fit in `u32` face ids.
+    pub fn triangles_left(&self) -> usize {
+        MAX_FACES - self.faces.len()
+    }
+
     /// Polygons added so far (the number the next polygon gets).
     pub fn face_count_polygons(&self) -> usize {
         self.polygon_count

@@ -521,8 +521,17 @@ fn read_index_lists(
         && element.properties.len() == 1
         && count_ty == Scalar::U8
         && matches!(item, Scalar::I32 | Scalar::U32);
+    let run = if plain_triangles {
+        if big_endian {
+            triangle_run::<true>(cursor, element.count, item, builder)
+        } else {
+            triangle_run::<false>(cursor, element.count, item, builder)
+        }
+    } else {
+        0
+    };
     let mut indices: Vec<i64> = Vec::with_capacity(16);
-    for f in 0..element.count {
+    for f in run..element.count {
         let start = cursor.offset;
         if plain_triangles && cursor.bytes.get(start) == Some(&3) {
             let b = cursor.take(13, name, f)?;
@@ -560,6 +569,52 @@ fn read_index_lists(
         }
     }
     Ok(())
+}
+
+/// Takes the leading run of `3 a b c` records with 4-byte indices in range in one tight loop
+/// and returns how many it took. The general loop goes on from the first record that is not
+/// one, so every error is still its own.
+fn triangle_run<const BIG_ENDIAN: bool>(
+    cursor: &mut Cursor<'_>,
+    count: u64,
+    item: Scalar,
+    builder: &mut MeshBuilder,
+) -> u64 {
+    // As `u32`, a negative `int` is at least 2^31: past any vertex count a 32-bit id allows
+    // for `int`, so one bound covers both.
+    let bound = if item == Scalar::I32 {
+        builder.index_limit().min(1 << 31)
+    } else {
+        builder.index_limit()
+    };
+    let room = builder.triangles_left();
+    let mut taken = 0;
+    for record in cursor.bytes[cursor.offset..]
+        .chunks_exact(13)
+        .take(usize::try_from(count).unwrap_or(usize::MAX).min(room))
+    {
+        let index = |k: usize| {
+            let b = [
+                record[1 + 4 * k],
+                record[2 + 4 * k],
+                record[3 + 4 * k],
+                record[4 + 4 * k],
+            ];
+            if BIG_ENDIAN {
+                u32::from_be_bytes(b)
+            } else {
+                u32::from_le_bytes(b)
+            }
+        };
+        let tri = [index(0), index(1), index(2)];
+        if record[0] != 3 || tri.iter().any(|&v| u64::from(v) >= bound) {
+            break;
+        }
+        builder.push_triangle_unchecked_range(tri);
+        taken += 1;
+    }
+    cursor.offset += taken * 13;
+    taken as u64
 }
 
 /// Decodes triangle strips: `-1` ends a strip, every second triangle is flipped to keep the

@@ -173,3 +173,49 @@ proptest! {
         prop_assert_eq!(fast.encoding, reference.encoding);
     }
 }
+
+/// A run of plain triangles read in the tight loop, then a bad one: the error is the general
+/// path's, naming the face and the index as written (negative `int`, past the vertices, or
+/// past 2^31 as `uint`).
+#[test]
+fn a_bad_index_after_a_run_of_triangles_is_named() {
+    for (index_type, bad, expected) in [
+        ("int", -1i64, "): vertex index -1 out of range"),
+        ("int", 4, "): vertex index 4 out of range"),
+        ("uint", 1 << 31, "): vertex index 2147483648 out of range"),
+    ] {
+        let layout = Layout {
+            big_endian: false,
+            double: false,
+            extra_vertex_before: false,
+            extra_vertex_list: false,
+            face_count_type: "uchar",
+            face_index_type: index_type,
+            extra_face_scalar: false,
+            extra_element: false,
+        };
+        let positions = [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let good = write_ply(&layout, &positions, &[vec![0, 1, 2], vec![0, 2, 3]]);
+        let mut bytes = write_ply(
+            &layout,
+            &positions,
+            &[vec![0, 1, 2], vec![0, 2, 3], vec![1, 2, 3]],
+        );
+        assert!(morphoseg_io::parse_mesh_file(std::path::Path::new("g.ply"), &good).is_ok());
+        // The last record's first index becomes the bad one.
+        let at = bytes.len() - 12;
+        let mut out = Out {
+            bytes: Vec::new(),
+            big_endian: false,
+        };
+        out.put_int(index_type, bad);
+        bytes[at..at + 4].copy_from_slice(&out.bytes);
+        let error = morphoseg_io::parse_mesh_file(std::path::Path::new("t.ply"), &bytes)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("face 3 (byte ") && error.contains(expected),
+            "{index_type} {bad}: {error}"
+        );
+    }
+}
