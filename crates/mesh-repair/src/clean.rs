@@ -125,33 +125,7 @@ fn closed_manifold_components(mesh: &Mesh, areas: &[f64]) -> Option<Components> 
         }
     }
     drop(cursor);
-    let one_cycle = |u: usize| {
-        let edges = &link[start[u] as usize..start[u + 1] as usize];
-        let from = |e: u64| (e >> 32) as u32;
-        let to = |e: u64| e as u32;
-        let distinct = |key: fn(u64) -> u32| {
-            edges
-                .iter()
-                .enumerate()
-                .all(|(i, &e)| edges[..i].iter().all(|&d| key(d) != key(e)))
-        };
-        if edges.len() < 3 || !distinct(from) || !distinct(to) {
-            return false;
-        }
-        // With distinct tails and heads, following each edge to the one leaving its head
-        // is a walk on a cycle: back at the first edge after exactly `len` steps, or not one.
-        let mut at = edges[0];
-        for step in 1..=edges.len() {
-            let Some(&next) = edges.iter().find(|&&e| from(e) == to(at)) else {
-                return false; // a side without its reverse
-            };
-            at = next;
-            if at == edges[0] {
-                return step == edges.len();
-            }
-        }
-        false
-    };
+    let one_cycle = |u: usize| is_one_cycle(&link[start[u] as usize..start[u + 1] as usize]);
     if !(0..vertex_count).into_par_iter().all(one_cycle) {
         return None;
     }
@@ -176,6 +150,65 @@ fn closed_manifold_components(mesh: &Mesh, areas: &[f64]) -> Option<Components> 
         count,
         closed: vec![true; count],
     })
+}
+
+/// The tail and head of a link edge `(tail << 32) | head`.
+fn tail(edge: u64) -> u32 {
+    (edge >> 32) as u32
+}
+fn head(edge: u64) -> u32 {
+    edge as u32
+}
+
+/// Links up to this long are checked by scanning; longer ones are sorted first, so that a
+/// vertex of degree 3,000 (a fan of slivers) costs `d log d`, not `d²`.
+const SCANNED_LINK: usize = 32;
+
+/// Whether one vertex's link edges form a single cycle through distinct vertices (at least
+/// three: see [`closed_manifold_components`]).
+fn is_one_cycle(edges: &[u64]) -> bool {
+    if edges.len() < 3 {
+        return false;
+    }
+    if edges.len() <= SCANNED_LINK {
+        let distinct = |key: fn(u64) -> u32| {
+            edges
+                .iter()
+                .enumerate()
+                .all(|(i, &e)| edges[..i].iter().all(|&d| key(d) != key(e)))
+        };
+        return distinct(tail)
+            && distinct(head)
+            && walks_once(edges, |v| edges.iter().copied().find(|&e| tail(e) == v));
+    }
+    let mut by_tail = edges.to_vec();
+    by_tail.sort_unstable();
+    let mut heads: Vec<u32> = edges.iter().map(|&e| head(e)).collect();
+    heads.sort_unstable();
+    by_tail.windows(2).all(|w| tail(w[0]) != tail(w[1]))
+        && heads.windows(2).all(|w| w[0] != w[1])
+        && walks_once(edges, |v| {
+            by_tail
+                .binary_search_by_key(&v, |&e| tail(e))
+                .ok()
+                .map(|i| by_tail[i])
+        })
+}
+
+/// With distinct tails and heads, following each edge to the one leaving its head (`leaving`)
+/// is a walk on a cycle: back at the first edge after exactly `len` steps, or not one.
+fn walks_once(edges: &[u64], leaving: impl Fn(u32) -> Option<u64>) -> bool {
+    let mut at = edges[0];
+    for step in 1..=edges.len() {
+        let Some(next) = leaving(head(at)) else {
+            return false; // a side without its reverse
+        };
+        at = next;
+        if at == edges[0] {
+            return step == edges.len();
+        }
+    }
+    false
 }
 
 #[cfg(test)]
@@ -228,6 +261,26 @@ mod tests {
         let mut open = tet.clone();
         open.faces.pop();
         assert_eq!(fast(&open), None);
+        // Two apexes of degree 40 (past the scanned links): sorted links decide alike.
+        let rim = 40u32;
+        let mut bipyramid = Mesh {
+            positions: vec![[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]],
+            faces: Vec::new(),
+        };
+        for i in 0..rim {
+            let angle = f64::from(i) * std::f64::consts::TAU / f64::from(rim);
+            bipyramid.positions.push([angle.cos(), angle.sin(), 0.0]);
+            let (a, b) = (2 + i, 2 + (i + 1) % rim);
+            bipyramid.faces.push([0, a, b]);
+            bipyramid.faces.push([1, b, a]);
+        }
+        assert_eq!(fast(&bipyramid), Some(1));
+        let mut flipped = bipyramid.clone();
+        flipped.faces[10].swap(1, 2);
+        assert_eq!(fast(&flipped), None);
+        let mut pinched = bipyramid.clone();
+        pinched.faces[10][0] = 1; // apex 1 on a face of apex 0's fan: a repeated side
+        assert_eq!(fast(&pinched), None);
         assert_eq!(table_components(&open, false).map(|c| c.count), Some(1));
     }
 
