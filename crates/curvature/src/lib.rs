@@ -96,6 +96,14 @@ impl StageParams for CurvatureParams {
         }
     }
 
+    fn ignored(&self) -> Vec<&'static str> {
+        if self.method == Method::Rusinkiewicz && self.rings != Rings::default() {
+            vec!["rings"]
+        } else {
+            Vec::new()
+        }
+    }
+
     fn label(&self) -> Option<String> {
         Some(match self.method {
             Method::Rusinkiewicz => "rusinkiewicz".into(),

@@ -37,6 +37,12 @@ pub trait StageParams:
         Ok(())
     }
 
+    /// The keys of options set away from their default that have no effect with the others
+    /// (what [`StageParams::effective`] resets), so that a front end can say so.
+    fn ignored(&self) -> Vec<&'static str> {
+        Vec::new()
+    }
+
     /// A short label for reports (`quadric rings=5`), when the generic `key=value` list of the
     /// effective parameters would say it less well.
     fn label(&self) -> Option<String> {

@@ -61,6 +61,25 @@ impl PipelineParams {
         Ok(())
     }
 
+    /// One line for each option that is set but has no effect with the others (`fill_holes`
+    /// with the voxel repair, `rings` with Rusinkiewicz's curvature), for a front end to warn.
+    #[must_use]
+    pub fn ignored(&self) -> Vec<String> {
+        StageId::ALL
+            .iter()
+            .flat_map(|&id| {
+                let label = self.stage_label(id).unwrap_or_else(|| id.name().to_owned());
+                self.ignored_of_stage(id).into_iter().map(move |key| {
+                    let flag = key.replace('_', "-");
+                    format!(
+                        "--{flag} (`{key}`) has no effect with this {} ({label})",
+                        id.name()
+                    )
+                })
+            })
+            .collect()
+    }
+
     /// The effective parameters of `stages` as one flat JSON object (options that do not
     /// apply reset, an optional stage that is off left out). It reads back with
     /// [`PipelineParams::from_json`] and as a `[segment]` table.
@@ -392,6 +411,31 @@ mod tests {
              auto_fraction=0.05"
         );
         assert_eq!(table("").unwrap(), PipelineParams::default());
+    }
+
+    #[test]
+    fn options_set_without_effect_are_named() {
+        let repair = |mode: &str, extra: &[(&str, &str)]| {
+            let mut params = PipelineParams::default();
+            let mut value = serde_json::json!({ "repair": mode });
+            for (k, v) in extra {
+                value[*k] = serde_json::from_str(v).unwrap();
+            }
+            params
+                .set_stage_json(StageId::Repair, value)
+                .map(|()| params.ignored())
+                .unwrap()
+        };
+        assert!(repair("auto", &[("weld", "0.01"), ("resolution", "64")]).is_empty());
+        let local = repair("local", &[("weld", "0.01"), ("resolution", "64")]);
+        assert_eq!(local.len(), 1, "{local:?}");
+        assert!(
+            local[0].starts_with("--resolution (`resolution`)"),
+            "{local:?}"
+        );
+        let none = repair("none", &[("fill_holes", "0.1"), ("taubin", "3")]);
+        assert_eq!(none.len(), 2, "{none:?}");
+        assert!(repair("voxel", &[]).is_empty(), "defaults are never named");
     }
 
     #[test]

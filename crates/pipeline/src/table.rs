@@ -167,6 +167,13 @@ macro_rules! stage_table {
                 }
             }
 
+            /// Stage `id`'s options that are set but have no effect with its others.
+            pub(crate) fn ignored_of_stage(&self, id: StageId) -> Vec<&'static str> {
+                match id {
+                    $(StageId::$id => self.$field.ignored()),*
+                }
+            }
+
             /// Stage `id`'s own label, when it has one.
             pub(crate) fn stage_label(&self, id: StageId) -> Option<String> {
                 match id {

@@ -65,6 +65,7 @@ fn range(values: &[f64]) -> Range {
 pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()> {
     let started = Instant::now();
     let warn = |w: &str| global.warn(w);
+    super::warn_ignored(&args.options.params, global);
     let mut staged = Staged::new(&[&args.mesh]);
     staged.file(args.output.as_deref())?;
     staged.text(args.export_tsv.as_deref())?;

@@ -251,6 +251,7 @@ fn human_bytes(bytes: u64) -> String {
 fn build(args: &BuildArgs, global: Global) -> Result<()> {
     let started = Instant::now();
     args.params.check()?;
+    super::warn_ignored(&args.params, global);
     let paths = mesh_paths(&args.meshes, args.list.as_deref())?;
     let mut staged = index_output(&args.output, &paths, args.work.as_deref())?;
     let described = describe_all(&paths, &args.params, args.work.as_deref(), global);

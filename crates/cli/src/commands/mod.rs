@@ -37,6 +37,13 @@ pub fn write_stage_artifact<S: Stage>(
     staged.bytes(path, &bytes)
 }
 
+/// Warns (once per command) about every option that is set but has no effect with the others.
+pub fn warn_ignored(params: &PipelineParams, global: crate::Global) {
+    for line in params.ignored() {
+        global.warn(&line);
+    }
+}
+
 /// The mesh of a command's input: a mesh file, or an artifact that holds one.
 pub fn input_mesh(path: &Path, warn: &(dyn Fn(&str) + Sync)) -> Result<Arc<MeshArtifact>> {
     let params = PipelineParams::default();

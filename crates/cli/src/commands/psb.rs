@@ -229,6 +229,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         );
     }
     args.params.check().map_err(anyhow::Error::msg)?;
+    super::warn_ignored(&args.params, global);
     let models = benchmark_models(&args.data, global)?;
     let progress = crate::progress::bar(models.len() as u64, "segmenting and scoring", global);
     let results: Vec<ModelResult> = models

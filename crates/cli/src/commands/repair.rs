@@ -126,6 +126,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         );
     }
     let params = &args.options.params;
+    super::warn_ignored(params, global);
     let mut staged = Staged::new(&[&args.input]);
     staged.mesh(Some(&args.output), false)?;
     staged.text(args.face_map.as_deref())?;

@@ -202,6 +202,7 @@ struct Report {
 pub fn run(args: &Args, global: Global) -> Result<()> {
     let started = Instant::now();
     args.params.check()?;
+    super::warn_ignored(&args.params, global);
     let labels = if args.labels.exists() {
         args.labels.clone()
     } else {

@@ -261,6 +261,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     let text = std::fs::read_to_string(&args.pipeline)
         .with_context(|| format!("cannot read {}", args.pipeline.display()))?;
     let (pipeline, params) = parse_pipeline(&args.pipeline, &text)?;
+    super::warn_ignored(&params, global);
     let base = args
         .pipeline
         .parent()

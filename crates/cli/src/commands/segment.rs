@@ -103,6 +103,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         );
     }
     args.params.check()?;
+    super::warn_ignored(&args.params, global);
     if args.png.is_some() {
         args.picture.check()?;
     }

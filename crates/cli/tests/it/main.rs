@@ -135,6 +135,53 @@ fn usage_errors_exit_2() {
 /// Issue 18: a command accepts exactly the options of the stages it runs, derived from the
 /// table: an ancestor's options are there, a later stage's are not, and graph-watershed (a
 /// plain graph: no thickness) refuses the thickness contrast.
+/// An option that has no effect with the others (`--fill-holes` with the voxel repair,
+/// `--rings` with Rusinkiewicz's curvature) is named in one warning, and `-q` silences it.
+#[test]
+fn options_without_effect_are_named_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = testdata("meshes/cube_quads.obj");
+    let mesh = mesh.to_str().unwrap();
+    let out = dir.path().join("o.ply");
+    let out = out.to_str().unwrap();
+    let warnings = |args: &[&str]| {
+        let run = morphoseg(args);
+        succeeded(&run);
+        String::from_utf8_lossy(&run.stderr)
+            .lines()
+            .filter(|l| l.starts_with("warning: "))
+            .map(str::to_owned)
+            .collect::<Vec<_>>()
+    };
+    let voxel = warnings(&[
+        "repair",
+        mesh,
+        "-o",
+        out,
+        "--method",
+        "voxel",
+        "--resolution",
+        "32",
+        "--fill-holes",
+        "0.5",
+    ]);
+    assert_eq!(voxel.len(), 1, "{voxel:?}");
+    assert!(
+        voxel[0].contains("--fill-holes (`fill_holes`) has no effect with this repair (voxel"),
+        "{voxel:?}"
+    );
+    let rings = warnings(&["segment", mesh, "-o", out, "--rings", "3"]);
+    assert_eq!(rings.len(), 1, "{rings:?}");
+    assert!(rings[0].contains("--rings"), "{rings:?}");
+    assert!(
+        warnings(&[
+            "segment", mesh, "-o", out, "--rings", "3", "--method", "quadric"
+        ])
+        .is_empty()
+    );
+    assert!(warnings(&["segment", mesh, "-o", out, "--rings", "3", "-q"]).is_empty());
+}
+
 #[test]
 fn commands_take_the_options_of_the_stages_they_run() {
     let mesh = testdata("meshes/cube_quads.obj");
