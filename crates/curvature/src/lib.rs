@@ -97,10 +97,10 @@ impl StageParams for CurvatureParams {
     }
 
     fn ignored(&self) -> Vec<&'static str> {
-        if self.method == Method::Rusinkiewicz && self.rings != Rings::default() {
-            vec!["rings"]
-        } else {
+        if self.rings == self.effective().rings {
             Vec::new()
+        } else {
+            vec!["rings"]
         }
     }
 

@@ -819,7 +819,19 @@ pub(super) fn write(
     }
     w.write_all(b"end_header\n")?;
     let label_of = |f: usize| options.face_labels.map(|l| l.labels[f]);
-    let colour = |label: u32| options.face_labels.map_or([0; 3], |l| (l.colour)(label));
+    // A label's colour, asked once per label (a face takes a table lookup) when the labels
+    // are region numbers, as they are from a segmentation.
+    let palette: Vec<[u8; 3]> = options
+        .face_labels
+        .and_then(|l| {
+            let top = l.labels.iter().filter(|&&x| x != u32::MAX).max()?;
+            (*top as usize <= l.labels.len()).then(|| (0..=*top).map(l.colour).collect())
+        })
+        .unwrap_or_default();
+    let colour = |label: u32| match palette.get(label as usize) {
+        Some(&known) => known,
+        None => options.face_labels.map_or([0; 3], |l| (l.colour)(label)),
+    };
     // `u32::MAX` (unassigned) is written as label -1.
     let signed = |label: u32| if label == u32::MAX { -1 } else { label as i32 };
     if options.ascii {
@@ -850,21 +862,6 @@ pub(super) fn write(
         }
         w.write_all(&block)?;
     }
-    // A label's colour, asked once per label (a face takes a table lookup) when the labels
-    // are region numbers, as they are from a segmentation.
-    let palette: Vec<[u8; 3]> = options
-        .face_labels
-        .and_then(|l| {
-            let top = l.labels.iter().filter(|&&x| x != u32::MAX).max()?;
-            (*top as usize <= l.labels.len()).then(|| (0..=*top).map(l.colour).collect())
-        })
-        .unwrap_or_default();
-    let colour = |label: u32| {
-        palette
-            .get(label as usize)
-            .copied()
-            .unwrap_or_else(|| colour(label))
-    };
     for (chunk, faces) in mesh.faces.chunks(4096).enumerate() {
         block.clear();
         for (k, tri) in faces.iter().enumerate() {

@@ -26,7 +26,7 @@ pub(crate) fn clean_components(mesh: &Mesh, fill_holes: bool) -> Option<usize> {
     if mesh.validate().is_err() || mesh.faces.is_empty() {
         return None;
     }
-    let (areas, volumes): (Vec<f64>, Vec<f64>) = face_areas_and_volumes(mesh).into_iter().unzip();
+    let (areas, volumes) = face_areas_and_volumes(mesh);
     let (components, distinct) = rayon::join(
         || closed_manifold_components(mesh, &areas).or_else(|| table_components(mesh, fill_holes)),
         || {
@@ -98,14 +98,13 @@ fn table_components(mesh: &Mesh, fill_holes: bool) -> Option<Components> {
 fn closed_manifold_components(mesh: &Mesh, areas: &[f64]) -> Option<Components> {
     let faces = &mesh.faces;
     let vertex_count = mesh.positions.len();
+    // A face with a repeated corner has area 0, so this also rules those out.
     let threshold = DEGENERATE_AREA_FRACTION * mesh.diagonal_squared();
-    if faces.iter().any(|&[a, b, c]| a == b || b == c || a == c)
-        || !areas.par_iter().all(|&area| area > threshold)
-    {
+    if !areas.par_iter().all(|&area| area > threshold) {
         return None;
     }
 
-    // The link edges of each vertex, grouped by a counting sort, as `(head << 32) | tail`.
+    // The link edges of each vertex, grouped by a counting sort, as `(tail << 32) | head`.
     let mut start = vec![0u32; vertex_count + 1];
     for face in faces {
         for &v in face {

@@ -150,29 +150,20 @@ impl StageParams for RepairParams {
     }
 
     fn ignored(&self) -> Vec<&'static str> {
-        let d = Self::default();
-        let voxel = [
-            ("resolution", self.resolution != d.resolution),
-            ("directions", self.directions != d.directions),
-            ("closing", self.closing != d.closing),
-            ("taubin", self.taubin != d.taubin),
-            ("target_faces", self.target_faces.is_some()),
-        ];
-        let local = [
-            ("weld", self.weld != d.weld),
-            ("fill_holes", self.fill_holes != d.fill_holes),
-        ];
-        let unused: Vec<(&'static str, bool)> = match self.repair {
-            RepairMode::Auto => Vec::new(),
-            RepairMode::Local => voxel.to_vec(),
-            RepairMode::Voxel => local.to_vec(),
-            RepairMode::None => voxel.iter().chain(&local).copied().collect(),
-        };
-        unused
-            .into_iter()
-            .filter(|&(_, set)| set)
-            .map(|(key, _)| key)
-            .collect()
+        let e = self.effective();
+        [
+            ("resolution", self.resolution != e.resolution),
+            ("directions", self.directions != e.directions),
+            ("closing", self.closing != e.closing),
+            ("taubin", self.taubin != e.taubin),
+            ("target_faces", self.target_faces != e.target_faces),
+            ("weld", self.weld != e.weld),
+            ("fill_holes", self.fill_holes != e.fill_holes),
+        ]
+        .into_iter()
+        .filter(|&(_, reset)| reset)
+        .map(|(key, _)| key)
+        .collect()
     }
 
     fn label(&self) -> Option<String> {

@@ -32,21 +32,18 @@ pub fn signed_volume(mesh: &Mesh) -> f64 {
 #[must_use]
 pub fn component_volumes(mesh: &Mesh, labels: &[u32], count: usize) -> Vec<f64> {
     let origin = volume_origin(mesh);
-    let per_face: Vec<f64> = (0..labels.len())
-        .into_par_iter()
-        .map(|f| tetrahedron_volume(mesh, f, origin))
-        .collect();
+    let per_face = (0..labels.len()).map(|f| tetrahedron_volume(mesh, f, origin));
     sum_by_component(labels, per_face, count)
 }
 
 /// Each face's area and its share of [`component_volumes`], in one parallel pass over the faces.
 #[must_use]
-pub fn face_areas_and_volumes(mesh: &Mesh) -> Vec<(f64, f64)> {
+pub fn face_areas_and_volumes(mesh: &Mesh) -> (Vec<f64>, Vec<f64>) {
     let origin = volume_origin(mesh);
     (0..mesh.faces.len())
         .into_par_iter()
         .map(|f| (mesh.face_area(f), tetrahedron_volume(mesh, f, origin)))
-        .collect()
+        .unzip()
 }
 
 /// Per-face values summed by component (`labels`, of `count`) in face order, so the sums do
