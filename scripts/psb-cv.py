@@ -1,54 +1,84 @@
 #!/usr/bin/env python3
-"""Two-fold cross-validation of segmentation parameters on the shared Princeton subset.
+"""Five-fold cross-validation of segmentation parameters on the 95 Princeton models.
 
-Each category has two models there; fold A holds the lower id of each category, fold B the
-higher (guides/segmentation-cues.md). For every configuration (a list of `morphoseg psb`
-options) this runs `psb --json` once, then reports each configuration's mean RI on all 38
-(in sample), on A and on B, and the cross-validated RI: the configuration best on A scored on
-B, the one best on B scored on A, the mean of the two held-out scores. A configuration file
-has one configuration per line (options as on the command line; `#` starts a comment).
+The folds are those of ../shared/testdata/psb95/README.md: five folds of 19 models, one per
+category. For every configuration (a list of `morphoseg psb` options) this runs `psb --json`
+once over the 95 and reports its in-sample scores. Then, for each fold in turn, it picks the
+configuration with the lowest mean Rand Index error on the other four folds and scores it on
+the held-out fold; the cross-validated RI is the mean of the five held-out scores, and the
+spread is their standard deviation. The first configuration is the baseline (today's
+defaults): the gain of the cross-validated choice over it is the mean of the 95 per-model
+differences, and it passes when it is larger than twice their standard error. A configuration
+file has one configuration per line (options as on the command line; `#` starts a comment; an
+empty first line is the defaults).
 
     python3 scripts/psb-cv.py configs.txt --morphoseg target/release/morphoseg
 """
 
 import argparse
 import json
+import math
 import shlex
+import statistics
 import subprocess
 import sys
 
-FOLD_A = {1, 33, 52, 73, 92, 111, 124, 142, 175, 185, 203, 236, 257, 293, 309, 324, 341, 367, 386}
-FOLD_B = {9, 37, 58, 74, 98, 114, 125, 143, 180, 200, 214, 237, 260, 298, 310, 337, 353, 378, 398}
+FOLDS = {
+    "A": [1, 32, 46, 61, 81, 101, 121, 142, 162, 184, 203, 224, 241, 293, 301, 324, 341, 367, 386],
+    "B": [3, 33, 47, 63, 83, 104, 124, 143, 165, 185, 211, 236, 243, 294, 303, 327, 342, 372, 391],
+    "C": [9, 34, 52, 72, 84, 110, 125, 152, 172, 186, 213, 237, 251, 296, 309, 333, 343, 378, 398],
+    "D": [12, 36, 58, 73, 92, 111, 128, 156, 175, 192, 214, 238, 257, 297, 310, 337, 353, 379, 399],
+    "E": [15, 37, 60, 74, 98, 114, 129, 160, 180, 200, 219, 239, 260, 298, 313, 340, 360, 380, 400],
+}
+ALL = {m for fold in FOLDS.values() for m in fold}
 METRICS = ["rand_index", "hamming", "gce", "cut_discrepancy"]
 
 
-def score(binary, data, options):
+def run_psb(binary, data, options):
+    """Per-model scores of one configuration: {model: {metric: value}}, and the categories."""
     out = subprocess.run([binary, "--quiet", "psb", "--data", data, "--json", *options],
                          check=True, capture_output=True, text=True)
     models = json.loads(out.stdout)["per_model"]
     ids = {m["model"] for m in models}
-    if ids != FOLD_A | FOLD_B:
-        sys.exit(f"the data folder holds models {sorted(ids ^ (FOLD_A | FOLD_B))} outside the two folds")
+    if ids != ALL:
+        sys.exit(f"{data} holds models {sorted(ids ^ ALL)} outside the five folds")
+    scores = {m["model"]: m["ours"] for m in models}
+    categories = {m["model"]: m["category"] for m in models}
+    return scores, categories
 
-    def mean(fold, metric="rand_index"):
-        values = [m["ours"][metric] for m in models if m["model"] in fold and m["ours"][metric] is not None]
-        return sum(values) / len(values)
 
-    result = {"A": mean(FOLD_A), "B": mean(FOLD_B)}
-    for metric in METRICS:
-        result[metric] = mean(FOLD_A | FOLD_B, metric)
-    categories = {}
-    for m in models:
-        categories.setdefault(m["category"], []).append(m["ours"]["rand_index"])
-    result["worst"] = max((sum(v) / len(v), c) for c, v in categories.items())
-    return result
+def mean_of(scores, models, metric="rand_index"):
+    values = [scores[m][metric] for m in models if scores[m][metric] is not None]
+    return sum(values) / len(values) if values else math.nan
+
+
+def summarise(scores, categories):
+    row = {metric: mean_of(scores, ALL, metric) for metric in METRICS}
+    row["folds"] = {name: mean_of(scores, fold) for name, fold in FOLDS.items()}
+    by_category = {}
+    for model, category in categories.items():
+        by_category.setdefault(category, []).append(scores[model]["rand_index"])
+    row["worst"] = max((sum(v) / len(v), c) for c, v in by_category.items())
+    return row
+
+
+def cross_validate(rows):
+    """Per fold: the configuration best on the other four, and its held-out scores."""
+    picks, held_out = {}, {}
+    for name, fold in FOLDS.items():
+        training = ALL - set(fold)
+        best = min(range(len(rows)), key=lambda i: (mean_of(rows[i]["scores"], training), i))
+        picks[name] = best
+        for model in fold:
+            held_out[model] = rows[best]["scores"][model]["rand_index"]
+    return picks, held_out
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("configs", help="file with one configuration (psb options) per line")
     parser.add_argument("--morphoseg", default="target/release/morphoseg")
-    parser.add_argument("--data", default="../shared/testdata/psb/data")
+    parser.add_argument("--data", default="../shared/testdata/psb95/data")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args()
     configs = []
@@ -59,29 +89,50 @@ def main():
                 configs.append(shlex.split(line))
     rows = []
     for options in configs:
-        r = score(args.morphoseg, args.data, options)
-        rows.append((" ".join(options) or "(defaults)", r))
+        scores, categories = run_psb(args.morphoseg, args.data, options)
+        row = {"options": " ".join(options) or "(defaults)", "scores": scores,
+               **summarise(scores, categories)}
+        rows.append(row)
         if not args.json:
-            worst = f"{r['worst'][1]} {r['worst'][0]:.3f}"
-            print(f"{r['rand_index']:.4f}  A {r['A']:.4f}  B {r['B']:.4f}  H {r['hamming']:.4f}  "
-                  f"GCE {r['gce']:.4f}  CD {r['cut_discrepancy']:.4f}  worst {worst}  {rows[-1][0]}",
-                  flush=True)
-    best_a = min(rows, key=lambda row: row[1]["A"])
-    best_b = min(rows, key=lambda row: row[1]["B"])
-    cv = (best_a[1]["B"] + best_b[1]["A"]) / 2
-    best_all = min(rows, key=lambda row: row[1]["rand_index"])
+            folds = " ".join(f"{k} {v:.4f}" for k, v in row["folds"].items())
+            print(f"{row['rand_index']:.4f}  {folds}  H {row['hamming']:.4f}  GCE {row['gce']:.4f}  "
+                  f"CD {row['cut_discrepancy']:.4f}  worst {row['worst'][1]} {row['worst'][0]:.3f}  "
+                  f"{row['options']}", flush=True)
+
+    picks, held_out = cross_validate(rows)
+    fold_scores = {name: sum(held_out[m] for m in fold) / len(fold) for name, fold in FOLDS.items()}
+    cv = sum(held_out.values()) / len(held_out)
+    baseline = rows[0]["scores"]
+    gains = [baseline[m]["rand_index"] - held_out[m] for m in sorted(ALL)]
+    gain = sum(gains) / len(gains)
+    standard_error = statistics.stdev(gains) / math.sqrt(len(gains))
+    best_all = min(range(len(rows)), key=lambda i: (rows[i]["rand_index"], i))
     summary = {
-        "picked_on_A": best_a[0], "its_B": best_a[1]["B"],
-        "picked_on_B": best_b[0], "its_A": best_b[1]["A"],
+        "picked": {name: rows[i]["options"] for name, i in picks.items()},
+        "held_out": fold_scores,
         "cross_validated_rand_index": cv,
-        "in_sample_best": best_all[0], "in_sample_rand_index": best_all[1]["rand_index"],
+        "fold_spread": statistics.stdev(fold_scores.values()),
+        "baseline": rows[0]["options"],
+        "baseline_rand_index": rows[0]["rand_index"],
+        "gain_over_baseline": gain,
+        "standard_error": standard_error,
+        "passes": gain > 2 * standard_error,
+        "in_sample_best": rows[best_all]["options"],
+        "in_sample_rand_index": rows[best_all]["rand_index"],
     }
     if args.json:
-        print(json.dumps({"configurations": [{"options": o, **r} for o, r in rows], **summary}, indent=1))
-    else:
-        print(f"picked on A: {best_a[0]} -> B {best_a[1]['B']:.4f}")
-        print(f"picked on B: {best_b[0]} -> A {best_b[1]['A']:.4f}")
-        print(f"cross-validated RI {cv:.4f}; in-sample best {best_all[1]['rand_index']:.4f} ({best_all[0]})")
+        for row in rows:
+            del row["scores"]
+        print(json.dumps({"configurations": rows, **summary}, indent=1))
+        return
+    for name in FOLDS:
+        print(f"fold {name}: picked on the other four: {summary['picked'][name]} -> held out "
+              f"{fold_scores[name]:.4f}")
+    print(f"cross-validated RI {cv:.4f} (fold spread {summary['fold_spread']:.4f}); in-sample best "
+          f"{summary['in_sample_rand_index']:.4f} ({summary['in_sample_best']})")
+    verdict = "passes" if summary["passes"] else "does not pass"
+    print(f"gain over the baseline ({summary['baseline']}, {summary['baseline_rand_index']:.4f}): "
+          f"{gain:+.4f}, standard error {standard_error:.4f}: {verdict} the 2-SE rule")
 
 
 if __name__ == "__main__":
