@@ -12,8 +12,9 @@ use serde::{Deserialize, Serialize};
 use crate::{Attribute, Selection};
 
 checked_number! {
-    /// Weight of the thickness contrast between merging basins (0: off).
-    MergeThickness(f64, wide f64) = 2.0;
+    /// Weight of the thickness contrast between merging basins (0: off, the default: its
+    /// five-fold cross-validated gain on the 95 benchmark models is under two standard errors).
+    MergeThickness(f64, wide f64) = 0.0;
     |v| v.is_finite() && (0.0..=100.0).contains(&v), "a number from 0 to 100"
 }
 

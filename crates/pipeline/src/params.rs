@@ -406,9 +406,8 @@ mod tests {
         assert_eq!(
             describe_value(&params.to_json()),
             "repair=auto resolution=256 directions=3 closing=0 taubin=10 weld=0.0 fill_holes=0.0 \
-             method=quadric rings=5 map=hinv smooth=1 dihedral=0.0 sdf_rays=16 sdf_cone=120.0 \
-             sdf_samples=2000 sdf_proxy=50000 attribute=area merge_thickness=2.0 regions=7 \
-             auto_fraction=0.05"
+             method=quadric rings=5 map=hinv smooth=1 dihedral=0.0 attribute=area \
+             merge_thickness=0.0 regions=7 auto_fraction=0.05"
         );
         assert_eq!(table("").unwrap(), PipelineParams::default());
     }

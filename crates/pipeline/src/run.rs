@@ -74,6 +74,7 @@ parents_tuple!(A);
 parents_tuple!(A, B);
 parents_tuple!(A, B, C);
 parents_tuple!(A, B, C, D);
+parents_tuple!(A, B, C, D, E);
 
 /// Where warnings go: a front end's printer (stderr unless `--quiet`, Python's `warnings`).
 pub type Warn<'a> = &'a (dyn Fn(&str) + Sync);

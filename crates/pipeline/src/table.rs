@@ -18,7 +18,7 @@ use morphoseg_artifact::{
     SegmentationArtifact,
 };
 use morphoseg_comptree::{
-    CutParams, HierarchyParams, MergeThickness, Ranking, Regions, region_count_warning,
+    CutParams, HierarchyParams, MergeThickness, Ranking, Regions, Selection, region_count_warning,
 };
 use morphoseg_curvature::CurvatureParams;
 use morphoseg_descriptors::DescribeParams;
@@ -32,7 +32,7 @@ use morphoseg_mesh::params::StageParams;
 use morphoseg_mesh::thickness::Thickness;
 use morphoseg_mesh::tree::Hierarchy;
 use morphoseg_mesh_repair::RepairParams;
-use morphoseg_regions::MergeParams;
+use morphoseg_regions::{EdgeCues, MergeParams, PartParams};
 use morphoseg_thickness::ThicknessParams;
 
 use crate::error::{Error, Result};
@@ -269,7 +269,9 @@ stage_table! {
         [morphoseg_comptree::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
     Cut:       "watershed", "seg",    code 7, [Hierarchy],             cut: CutParams => SegmentationArtifact, cut,
         [morphoseg_comptree::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
-    Merge:     "merge",     "merged", code 9, [Graph, Cut],            merge: MergeParams => SegmentationArtifact, merge,
+    Parts:     "parts",     "parts",  code 10, [Load, Repair, Graph, Hierarchy, Cut], parts: PartParams => SegmentationArtifact, parts,
+        [morphoseg_regions::IMPLEMENTATION, morphoseg_comptree::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
+    Merge:     "merge",     "merged", code 9, [Graph, Parts],          merge: MergeParams => SegmentationArtifact, merge,
         [morphoseg_regions::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
     Describe:  "describe",  "desc",   code 8, [Load, Repair, Curvature, Merge], describe: DescribeParams => Descriptors, describe,
         [morphoseg_descriptors::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
@@ -309,9 +311,16 @@ pub const OPTIONAL_ROWS: &[OptionalRow] = &[
         off: |params| params.hierarchy.merge_thickness = MergeThickness::OFF,
     },
     OptionalRow {
+        id: StageId::Parts,
+        switch: PartParams::SWITCH,
+        passes_on: Some(StageId::Cut),
+        on: |params| params.parts.is_on(),
+        off: |params| params.parts = PartParams::default(),
+    },
+    OptionalRow {
         id: StageId::Merge,
         switch: MergeParams::SWITCH,
-        passes_on: Some(StageId::Cut),
+        passes_on: Some(StageId::Parts),
         on: |params| params.merge.is_on(),
         off: |params| params.merge = MergeParams::default(),
     },
@@ -561,6 +570,50 @@ fn cut(
     Ok(SegmentationArtifact {
         segmentation,
         minima_before_filtering: minima,
+    })
+}
+
+/// What the parts row reads: the mesh (for the edge cues), the graph, the hierarchy (cut again)
+/// and the cut (its region count).
+type PartsParents = (
+    Arc<MeshArtifact>,
+    Arc<RepairArtifact>,
+    Arc<DualGraph>,
+    Arc<Hierarchy>,
+    Arc<SegmentationArtifact>,
+);
+
+/// The watershed cut again to more regions than asked, merged back to the asked count by the
+/// concavity of the boundaries.
+fn parts(
+    source: &Source<'_>,
+    (load, repair, graph, hierarchy, cut): &PartsParents,
+    params: &PartParams,
+) -> Result<SegmentationArtifact> {
+    let mesh = repair.working(load);
+    let faces = mesh.mesh.faces.len();
+    of_one_mesh(
+        source,
+        "dual graph",
+        faces,
+        graph.graph.vertex_count as usize,
+    )?;
+    of_one_mesh(
+        source,
+        "hierarchy",
+        faces,
+        hierarchy.tree.leaf_count as usize,
+    )?;
+    of_one_mesh(source, "segmentation", faces, cut.segmentation.labels.len())?;
+    let asked = cut.segmentation.region_count;
+    let over = Selection::Regions(params.over_segmentation(asked));
+    let (over, _) = morphoseg_comptree::cut(hierarchy, over);
+    let cues = EdgeCues::new(&computed_on(&mesh.mesh), graph);
+    let segmentation = morphoseg_regions::merge_parts(graph, &cues, &over, asked, params)
+        .map_err(|e| Error::stage(source.path, "parts", e))?;
+    Ok(SegmentationArtifact {
+        segmentation,
+        minima_before_filtering: cut.minima_before_filtering,
     })
 }
 

@@ -1,5 +1,6 @@
-//! Region-level operations on a segmentation of a mesh's dual graph: region adjacency and
-//! merging regions too small to be parts.
+//! Region-level operations on a segmentation of a mesh's dual graph: region adjacency,
+//! merging regions too small to be parts, and part-level merging of an over-segmentation by
+//! the concavity of the boundaries ([`parts`]).
 //!
 //! [`merge_small_regions`] folds every region whose area is below a fraction of the surface's
 //! into the neighbour it shares the most dual edges with, smallest first, until none is left
@@ -7,8 +8,8 @@
 //! regions leaves specks where the edge map has shallow minima; this is the region-level
 //! cleanup, and the region adjacency graph it builds is where part-level merging starts.
 //!
-//! A pure function of the dual graph (its edges and face areas) and labels: no IO, no other
-//! stage crate.
+//! Pure functions of the dual graph (its edges and face areas), labels and, for the part-level
+//! cues, the mesh the graph was built on: no IO, no other stage crate.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -19,6 +20,9 @@ use morphoseg_mesh::params::StageParams;
 use morphoseg_mesh::tree::Segmentation;
 use rustc_hash::FxHashMap;
 use serde::{Deserialize, Serialize};
+
+pub mod parts;
+pub use parts::{EdgeCues, PartParams, merge_parts};
 
 checked_number! {
     /// An area as a fraction of the surface's.
@@ -60,6 +64,14 @@ pub enum MergeError {
         labels: usize,
         /// Vertices (faces) of the graph.
         vertices: usize,
+    },
+    /// The edge cues are not one per edge of the graph.
+    #[error("{cues} edge cues for a graph of {edges} edges")]
+    CueMismatch {
+        /// Cues given.
+        cues: usize,
+        /// Edges of the graph.
+        edges: usize,
     },
     /// The graph or the labels break an invariant.
     #[error("invalid input: {0}")]
@@ -105,11 +117,11 @@ pub fn merge_small_regions(
     // region into a standing neighbour, so the maps above only name standing regions.
     let mut merged_into: Vec<u32> = (0..k as u32).collect();
     // Smallest first; an entry is stale when its region was merged or has grown since.
-    let mut queue: BinaryHeap<Reverse<(OrderedArea, u32)>> = (0..k as u32)
+    let mut queue: BinaryHeap<Reverse<(Ordered, u32)>> = (0..k as u32)
         .filter(|&r| area[r as usize] < threshold)
-        .map(|r| Reverse((OrderedArea(area[r as usize]), r)))
+        .map(|r| Reverse((Ordered(area[r as usize]), r)))
         .collect();
-    while let Some(Reverse((OrderedArea(a), r))) = queue.pop() {
+    while let Some(Reverse((Ordered(a), r))) = queue.pop() {
         if merged_into[r as usize] != r || a != area[r as usize] {
             continue;
         }
@@ -132,7 +144,7 @@ pub fn merge_small_regions(
         merged_into[r as usize] = target;
         area[target as usize] += area[r as usize];
         if area[target as usize] < threshold {
-            queue.push(Reverse((OrderedArea(area[target as usize]), target)));
+            queue.push(Reverse((Ordered(area[target as usize]), target)));
         }
     }
     let standing = |mut r: u32| {
@@ -145,19 +157,19 @@ pub fn merge_small_regions(
     Ok(Segmentation::from_labels(&merged))
 }
 
-/// An area ordered by `total_cmp` (areas are finite and non-negative).
+/// A finite value ordered by `total_cmp` (areas, merge costs).
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct OrderedArea(f64);
+pub(crate) struct Ordered(pub(crate) f64);
 
-impl Eq for OrderedArea {}
+impl Eq for Ordered {}
 
-impl PartialOrd for OrderedArea {
+impl PartialOrd for Ordered {
     fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
         Some(self.cmp(other))
     }
 }
 
-impl Ord for OrderedArea {
+impl Ord for Ordered {
     fn cmp(&self, other: &Self) -> std::cmp::Ordering {
         self.0.total_cmp(&other.0)
     }

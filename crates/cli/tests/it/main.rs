@@ -775,7 +775,8 @@ fn segment_writes_every_output_and_caches_its_stages() {
     let report: serde_json::Value = read_json(path("r.json"));
     assert_eq!(report["counts"]["regions"], 3);
     assert_eq!(report["region_stats"].as_array().unwrap().len(), 3);
-    assert_eq!(report["cached_stages"].as_array().unwrap().len(), 0);
+    // Every stage computed; the thickness, off by default, is not needed (and so not computed).
+    assert_eq!(report["cached_stages"], serde_json::json!(["thickness"]));
     for stage in [
         "load",
         "curvature",
@@ -839,11 +840,14 @@ fn a_new_region_count_or_contrast_reuses_what_it_can() {
     let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
     let mesh = path("torus.obj");
     std::fs::write(&mesh, morphoseg_core_torus_obj()).unwrap();
+    // With the thickness contrast (off by default), so the thickness stage is cached too.
     succeeded(&morphoseg(&[
         "segment",
         &mesh,
         "--regions",
         "3",
+        "--merge-thickness",
+        "2",
         "--report",
         &path("r0.json"),
         "--work",
@@ -884,6 +888,8 @@ fn a_new_region_count_or_contrast_reuses_what_it_can() {
         &mesh,
         "--regions",
         "2",
+        "--merge-thickness",
+        "2",
         "--report",
         &path("r3.json"),
         "--work",
@@ -916,7 +922,10 @@ fn a_new_region_count_or_contrast_reuses_what_it_can() {
     assert_eq!(report["stages"]["thickness"]["status"], "cached");
     assert_eq!(report["stages"]["tree"]["reason"], "changed");
     assert_eq!(report["stages"]["graph"]["reason"], "not_kept");
-    let report = rerun(&["--sdf-rays", "8"], &path("r5.json"));
+    let report = rerun(
+        &["--merge-thickness", "1", "--sdf-rays", "8"],
+        &path("r5.json"),
+    );
     assert_eq!(report["stages"]["load"]["status"], "cached");
     assert_eq!(report["stages"]["thickness"]["reason"], "changed");
     assert_eq!(report["stages"]["tree"]["reason"], "changed");

@@ -11,6 +11,7 @@ use morphoseg_graph::maps::CurvatureMap;
 use morphoseg_mesh_repair::{RepairMode, RepairParams};
 use morphoseg_pipeline::table::{kept_in_work_dir, key_of};
 use morphoseg_pipeline::{PipelineParams, Reason, Run, StageId, Status, stage};
+use morphoseg_regions::PartParams;
 use morphoseg_thickness::ThicknessParams;
 
 /// Every stage's key, in table order, computed without running anything.
@@ -23,6 +24,18 @@ fn all_keys(path: &Path, params: &PipelineParams) -> Vec<CacheKey> {
         .collect();
     assert!(run.records.iter().all(|r| r.status == Status::Unused));
     keys
+}
+
+/// The defaults with the thickness contrast on (it is off by default), so that every row
+/// has a key of its own.
+fn with_contrast() -> PipelineParams {
+    PipelineParams {
+        hierarchy: HierarchyParams {
+            merge_thickness: 2.0.try_into().unwrap(),
+            ..HierarchyParams::default()
+        },
+        ..PipelineParams::default()
+    }
 }
 
 /// A tetrahedron as an OBJ file in `dir`.
@@ -72,7 +85,7 @@ fn the_table_lists_parents_before_their_stages_and_walks_both_ways() {
 fn a_parameter_changes_the_keys_of_its_stage_and_descendants_only() {
     let dir = tempfile::tempdir().unwrap();
     let mesh = tetrahedron_file(dir.path());
-    let base = PipelineParams::default();
+    let base = with_contrast();
     let base_keys = all_keys(&mesh, &base);
     let variations = [
         (
@@ -117,7 +130,7 @@ fn a_parameter_changes_the_keys_of_its_stage_and_descendants_only() {
             PipelineParams {
                 hierarchy: HierarchyParams {
                     attribute: Attribute::Area,
-                    ..HierarchyParams::default()
+                    ..base.hierarchy.clone()
                 },
                 ..base.clone()
             },
@@ -126,6 +139,16 @@ fn a_parameter_changes_the_keys_of_its_stage_and_descendants_only() {
             StageId::Cut,
             PipelineParams {
                 cut: CutParams::exact(3),
+                ..base.clone()
+            },
+        ),
+        (
+            StageId::Parts,
+            PipelineParams {
+                parts: PartParams {
+                    part_merge: 2.0.try_into().unwrap(),
+                    ..PartParams::default()
+                },
                 ..base.clone()
             },
         ),
@@ -157,7 +180,7 @@ fn a_parameter_changes_the_keys_of_its_stage_and_descendants_only() {
 fn the_thickness_stage_is_off_without_the_contrast() {
     let dir = tempfile::tempdir().unwrap();
     let mesh = tetrahedron_file(dir.path());
-    let base = PipelineParams::default();
+    let base = with_contrast();
     let base_keys = all_keys(&mesh, &base);
     // Its parameters change no key, and it is never computed.
     let off = PipelineParams {

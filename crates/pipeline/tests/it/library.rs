@@ -147,7 +147,9 @@ fn a_cache_file_of_another_container_version_is_out_of_date_not_damaged() {
 #[test]
 fn sections_of_two_meshes_are_refused_not_trusted() {
     let dir = tempfile::tempdir().unwrap();
-    let params = PipelineParams::default();
+    // With the thickness contrast (off by default), so the tree reads a thickness.
+    let mut params = PipelineParams::default();
+    params.hierarchy.merge_thickness = 2.0.try_into().unwrap();
     let warn = |_: &str| {};
     let figure = figure();
     let torus = morphoseg_test_support::repo_testdata("meshes/wavy_torus.obj");
@@ -202,4 +204,39 @@ fn sections_of_two_meshes_are_refused_not_trusted() {
         "{}",
         error.message
     );
+}
+
+/// The part-level merge: off by default (the segmentation is the cut's), on with `part_merge`,
+/// when it over-cuts the same hierarchy and merges back to the cut's region count, each
+/// over-cut region inside one final region.
+#[test]
+fn the_parts_row_merges_an_over_cut_back_to_the_asked_count() {
+    let warn = |_: &str| {};
+    let figure = figure();
+    let mut params = PipelineParams {
+        cut: morphoseg_comptree::CutParams::exact(4),
+        ..PipelineParams::default()
+    };
+    let mut plain = Run::open(&figure, &params, None, &warn).unwrap();
+    let cut = plain.output::<stage::Cut>().unwrap();
+    let segmentation = Segmented::of(&mut plain).unwrap().segmentation;
+    assert_eq!(segmentation.segmentation, cut.segmentation);
+    assert_eq!(plain.records[StageId::Parts.index()].status, Status::Unused);
+
+    params.parts.part_merge = 3.0.try_into().unwrap();
+    let mut merged = Run::open(&figure, &params, None, &warn).unwrap();
+    let parts = Segmented::of(&mut merged).unwrap().segmentation;
+    assert!(matches!(
+        merged.records[StageId::Parts.index()].status,
+        Status::Computed(_)
+    ));
+    assert_eq!(parts.segmentation.region_count, 4);
+    let hierarchy = merged.output::<stage::Hierarchy>().unwrap();
+    let (over, _) = morphoseg_comptree::cut(&hierarchy, morphoseg_comptree::Selection::Regions(12));
+    assert!(over.region_count > 4);
+    let mut image = vec![u32::MAX; over.region_count as usize];
+    for (&o, &p) in over.labels.iter().zip(&parts.segmentation.labels) {
+        assert!(image[o as usize] == u32::MAX || image[o as usize] == p);
+        image[o as usize] = p;
+    }
 }
