@@ -17,6 +17,7 @@ use crate::maps::{CurvatureMap, characteristic_length_of_area};
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::checked_number;
 use morphoseg_mesh::curvature::CurvatureField;
+use morphoseg_mesh::geometry::dihedral_fold;
 use morphoseg_mesh::graph::DualGraph;
 use morphoseg_mesh::graph::EdgeWeightedGraph;
 use morphoseg_mesh::params::StageParams;
@@ -29,6 +30,15 @@ checked_number! {
     SmoothPasses(u32, wide i64) = 2;
     |v| (0..=100).contains(&v), "an integer from 0 to 100"
 }
+
+checked_number! {
+    /// Weight of the sharp-crease term.
+    SharpWeight(f64, wide f64) = 0.5;
+    |v| v.is_finite() && (0.0..=100.0).contains(&v), "a number from 0 to 100"
+}
+
+/// The fold `1 − cos θ` past which an edge is a sharp crease: θ = 30°.
+pub const SHARP_FOLD: f64 = 1.0 - 0.866_025_403_784_438_6;
 
 checked_number! {
     /// Weight of the concave dihedral term.
@@ -51,6 +61,10 @@ pub struct GraphParams {
     /// Weight of the concave dihedral term W·(1 − cos θ) on valley edges (0 turns it off).
     #[cfg_attr(feature = "clap", arg(long, value_name = "W", default_value_t))]
     pub dihedral: DihedralWeight,
+    /// Weight of the sharp-crease term W·(1 − cos θ) on edges where the faces meet at more
+    /// than 30°, convex or concave: the creases of machined parts (0 turns it off).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "W", default_value_t))]
+    pub sharp: SharpWeight,
 }
 
 impl Default for GraphParams {
@@ -59,6 +73,7 @@ impl Default for GraphParams {
             map: CurvatureMap::ConcaveMinimal,
             smooth: SmoothPasses::default(),
             dihedral: DihedralWeight::default(),
+            sharp: SharpWeight::default(),
         }
     }
 }
@@ -71,14 +86,20 @@ impl GraphParams {
             map,
             smooth: SmoothPasses(0),
             dihedral: DihedralWeight(0.0),
+            sharp: SharpWeight(0.0),
         }
     }
 }
 
 impl StageParams for GraphParams {
     fn label(&self) -> Option<String> {
+        let sharp = if self.sharp.get() == 0.0 {
+            String::new()
+        } else {
+            format!(" sharp={}", self.sharp)
+        };
         Some(format!(
-            "map {} smooth={} dihedral={}",
+            "map {} smooth={} dihedral={}{sharp}",
             self.map, self.smooth, self.dihedral
         ))
     }
@@ -137,26 +158,6 @@ fn smooth(table: &EdgeTable, kmax: &[f64], kmin: &[f64], passes: u32) -> (Vec<f6
     (a, b)
 }
 
-/// `1 − cos θ` for the dihedral fold θ between faces `f` and `g` when they form a valley (each
-/// lies above the other's plane along its normal), 0 when convex or flat or degenerate.
-fn concavity(mesh: &Mesh, f: u32, g: u32) -> f64 {
-    use morphoseg_mesh::mesh::{cross, dot, normalize, sub};
-    let normal = |face: u32| {
-        let t = mesh.triangle(face as usize);
-        normalize(cross(sub(t[1], t[0]), sub(t[2], t[0])))
-    };
-    let centroid = |face: u32| {
-        let t = mesh.triangle(face as usize);
-        std::array::from_fn::<f64, 3, _>(|i| (t[0][i] + t[1][i] + t[2][i]) / 3.0)
-    };
-    let (nf, ng) = (normal(f), normal(g));
-    if dot(sub(centroid(g), centroid(f)), nf) > 0.0 {
-        (1.0 - dot(nf, ng)).max(0.0)
-    } else {
-        0.0
-    }
-}
-
 /// Builds the dual graph of `mesh` weighted by `params.map` of `field`.
 pub fn dual_graph(
     mesh: &Mesh,
@@ -213,7 +214,7 @@ pub fn dual_graph(
     } else {
         (&field.kmax, &field.kmin)
     };
-    let dihedral = params.dihedral.get();
+    let (dihedral, sharp) = (params.dihedral.get(), params.sharp.get());
     let weights: Vec<f64> = interior
         .par_iter()
         .with_min_len(1 << 12)
@@ -223,9 +224,15 @@ pub fn dual_graph(
             let k1 = 0.5 * length * (kmax[a] + kmax[b]);
             let k2 = 0.5 * length * (kmin[a] + kmin[b]);
             let mut w = map.apply(k1, k2);
-            if dihedral != 0.0 {
+            if dihedral != 0.0 || sharp != 0.0 {
                 let sides = table.sides(e);
-                w += dihedral * concavity(mesh, sides[0] / 3, sides[1] / 3);
+                let fold = dihedral_fold(mesh, sides[0] / 3, sides[1] / 3);
+                if dihedral != 0.0 {
+                    w += dihedral * if fold > 0.0 { fold } else { 0.0 };
+                }
+                if sharp != 0.0 && fold.abs() > SHARP_FOLD {
+                    w += sharp * fold.abs();
+                }
             }
             if w.is_finite() { w } else { 0.0 }
         })

@@ -224,6 +224,40 @@ fn concave_dihedral_term_marks_valleys_only() {
 }
 
 #[test]
+fn sharp_term_marks_creases_past_30_degrees_either_way() {
+    // The two triangles of the test above with the far corners raised (valley) or lowered
+    // (ridge) by h: cos θ = (1 − 2h²)/(1 + 2h²), θ ≈ 70.5° at h = 0.5 (1 − cos θ = 2/3) and
+    // ≈ 16° at h = 0.1.
+    let fold = |height: f64| Mesh {
+        positions: vec![
+            [0.0, 0.0, height],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [1.0, 1.0, height],
+        ],
+        faces: vec![[0, 1, 2], [2, 1, 3]],
+    };
+    let zero = CurvatureField {
+        kmax: vec![0.0; 4],
+        kmin: vec![0.0; 4],
+        dir_max: vec![[0.0; 3]; 4],
+        dir_min: vec![[0.0; 3]; 4],
+        normals: vec![[0.0; 3]; 4],
+    };
+    let params = GraphParams {
+        sharp: 2.0.try_into().unwrap(),
+        ..GraphParams::plain(CurvatureMap::Mean)
+    };
+    let weight = |h: f64| dual_graph(&fold(h), &zero, &params).unwrap().graph.weights[0];
+    for h in [0.5, -0.5] {
+        assert!((weight(h) - 4.0 / 3.0).abs() < 1e-12, "{h}: {}", weight(h));
+    }
+    for h in [0.1, -0.1, 0.0] {
+        assert_eq!(weight(h), 0.0, "{h}");
+    }
+}
+
+#[test]
 fn smoothing_keeps_constant_fields_and_shrinks_noise() {
     let mesh = shapes::jittered_torus(1.0, 0.4, 60, 30, 0.2, 3);
     let params = |passes: i64| GraphParams {

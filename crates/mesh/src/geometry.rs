@@ -1,5 +1,6 @@
 //! The geometry kernel the stages share, each rule in one place: the key that welds vertices at
-//! bit-identical positions, and signed volumes (whole and per component).
+//! bit-identical positions, signed volumes (whole and per component), and the fold between two
+//! adjacent faces.
 //!
 //! Vector arithmetic on `[f64; 3]` is in [`crate::mesh`] (`sub`, `cross`, `dot`, …), the
 //! bounding-box diagonal is [`Mesh::diagonal`], face components are
@@ -8,13 +9,35 @@
 use rayon::prelude::*;
 
 use crate::Mesh;
-use crate::mesh::{cross, dot, sub};
+use crate::mesh::{cross, dot, normalize, sub};
 
 /// The key two vertices share exactly when their positions are bit-identical, with `-0.0` and
 /// `+0.0` alike: what "the same position" means for STL loading and the exact weld.
 #[must_use]
 pub fn weld_key(p: [f64; 3]) -> [u64; 3] {
     p.map(|c| (c + 0.0).to_bits())
+}
+
+/// The fold between adjacent faces `f` and `g`: `1 − cos θ` for the angle θ between their
+/// normals (0 flat, 1 at a right angle), positive where they form a valley (the centroid of `g`
+/// lies above the plane of `f`, along its normal), negative at a ridge, 0 when degenerate.
+#[must_use]
+pub fn dihedral_fold(mesh: &Mesh, f: u32, g: u32) -> f64 {
+    let normal = |face: u32| {
+        let t = mesh.triangle(face as usize);
+        normalize(cross(sub(t[1], t[0]), sub(t[2], t[0])))
+    };
+    let centroid = |face: u32| {
+        let t = mesh.triangle(face as usize);
+        std::array::from_fn::<f64, 3, _>(|i| (t[0][i] + t[1][i] + t[2][i]) / 3.0)
+    };
+    let (nf, ng) = (normal(f), normal(g));
+    let fold = (1.0 - dot(nf, ng)).max(0.0);
+    if dot(sub(centroid(g), centroid(f)), nf) > 0.0 {
+        fold
+    } else {
+        -fold
+    }
 }
 
 /// The signed volume the faces enclose (positive when they face outwards; a closed surface's

@@ -406,7 +406,7 @@ mod tests {
         assert_eq!(
             describe_value(&params.to_json()),
             "repair=auto resolution=256 directions=3 closing=0 taubin=10 weld=0.0 fill_holes=0.0 \
-             method=quadric rings=5 map=hinv smooth=1 dihedral=0.0 attribute=area \
+             method=quadric rings=5 map=hinv smooth=1 dihedral=0.0 sharp=0.5 attribute=area \
              merge_thickness=0.0 regions=7 auto_fraction=0.05"
         );
         assert_eq!(table("").unwrap(), PipelineParams::default());

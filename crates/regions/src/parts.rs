@@ -4,8 +4,8 @@
 //! People cut a shape where one part stops being convex; the watershed ranks a boundary by its
 //! weakest point (the pass between two basins), so one gap in a concave crease joins two parts
 //! while a faint groove inside a part can survive. Here each dual edge carries the concavity of
-//! its mesh edge (`(1 − cos θ) / 2` for a concave dihedral angle θ between the face normals, 0
-//! for a convex or flat one), each pair of adjacent regions the length-weighted mean of it
+//! its mesh edge (`1 − cos θ` for a concave dihedral angle θ between the face normals, 0 for
+//! a convex or flat one), each pair of adjacent regions the length-weighted mean of it
 //! along their whole boundary, and the pair whose boundary is least concave merges first
 //! (weighted by the smaller region's share of the area to a power, so specks go first), as in a
 //! binary partition tree with an updatable (mean) linkage.
@@ -18,8 +18,9 @@ mod tests;
 
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::checked_number;
+use morphoseg_mesh::geometry::{dihedral_fold, signed_volume};
 use morphoseg_mesh::graph::DualGraph;
-use morphoseg_mesh::mesh::{cross, dot, norm, normalize, sub};
+use morphoseg_mesh::mesh::{norm, sub};
 use morphoseg_mesh::params::StageParams;
 use morphoseg_mesh::tree::Segmentation;
 use rustc_hash::FxHashMap;
@@ -92,13 +93,14 @@ impl StageParams for PartParams {
 }
 
 /// What the merge reads of each dual edge's mesh edge: its length, and its concavity
-/// `(1 − cos θ) / 2` where the two faces meet at a concave dihedral angle θ (0 where they meet
-/// convex or flat; outward is the side the mesh's signed volume says).
+/// `1 − cos θ` where the two faces meet at a concave dihedral angle θ
+/// ([`dihedral_fold`]; 0 where they meet convex or flat, outward being the side the mesh's
+/// signed volume says).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct EdgeCues {
     /// #E: the mesh edge's length.
     pub length: Vec<f64>,
-    /// #E: its concavity, in [0, 1].
+    /// #E: its concavity, in [0, 2].
     pub concavity: Vec<f64>,
 }
 
@@ -106,15 +108,7 @@ impl EdgeCues {
     /// The cues of `graph`'s edges on `mesh` (the mesh the graph was built on).
     #[must_use]
     pub fn new(mesh: &Mesh, graph: &DualGraph) -> Self {
-        let outward = if morphoseg_mesh::geometry::signed_volume(mesh) < 0.0 {
-            -1.0
-        } else {
-            1.0
-        };
-        let normal = |f: u32| {
-            let [a, b, c] = mesh.triangle(f as usize);
-            normalize(cross(sub(b, a), sub(c, a)))
-        };
+        let outward = if signed_volume(mesh) < 0.0 { -1.0 } else { 1.0 };
         let position = |v: u32| mesh.positions[v as usize];
         let (length, concavity) = graph
             .graph
@@ -123,19 +117,7 @@ impl EdgeCues {
             .zip(&graph.mesh_edges)
             .map(|(&[f, g], &[a, b])| {
                 let length = norm(sub(position(a), position(b)));
-                let (nf, ng) = (normal(f), normal(g));
-                let rise = mesh.faces[g as usize]
-                    .iter()
-                    .find(|&&v| v != a && v != b)
-                    .map_or(0.0, |&opposite| {
-                        dot(sub(position(opposite), position(a)), nf)
-                    });
-                let concavity = if outward * rise > 0.0 {
-                    ((1.0 - dot(nf, ng)) / 2.0).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                (length, concavity)
+                (length, (outward * dihedral_fold(mesh, f, g)).max(0.0))
             })
             .unzip();
         Self { length, concavity }

@@ -36,14 +36,23 @@ enum IndexCommand {
     Info(InfoArgs),
 }
 
+/// The default of `--sharp` where segmentations feed retrieval (`index build`,
+/// `retrieval-eval`): 0, the segmentation the retrieval weights were fitted on.
+pub fn retrieval_default(arg: clap::Arg) -> clap::Arg {
+    arg.default_value("0")
+}
+
 /// Arguments of `morphoseg index build`.
 #[derive(Debug, clap::Args)]
+#[command(mut_arg("sharp", retrieval_default))]
 #[command(after_long_help = "\
 Every mesh goes through the segment pipeline (with the segment options given here, cached in
 --work when given) and the descriptor stage; the index stores the options, and `index add` and
-`query` process their meshes with them; the defaults are `segment`'s (with the thickness
-contrast, --merge-thickness 2, the cross-validated DCG on the shared labelled subset drops from
-0.876 to 0.853). A mesh that fails is reported and skipped; the index
+`query` process their meshes with them. One default differs from `segment`'s: --sharp is 0,
+the segmentation the retrieval weights were fitted on (with the sharp-crease term, fragments
+find their source first 83 % of the time on the shared labelled subset instead of 87 %; with
+the thickness contrast, --merge-thickness 2, the cross-validated DCG drops from 0.876 to
+0.853). A mesh that fails is reported and skipped; the index
 holds the others and the exit code is 1. The index is written only when the command has
 finished, so an interrupted or failed build never leaves a partial file under its name.")]
 pub struct BuildArgs {

@@ -1616,3 +1616,34 @@ fn a_file_size_limit_is_an_error_not_a_signal() {
     let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
     assert!(left.is_empty(), "{left:?}");
 }
+
+/// Issue 21 (CAD parts): the 12-triangle cube gives its six faces with `--regions 6` and with
+/// `--regions auto` (the sharp-crease term), and one region without that term.
+#[test]
+fn a_cube_is_cut_along_its_edges() {
+    let dir = tempfile::tempdir().unwrap();
+    let seg = dir.path().join("cube.seg");
+    let seg = seg.to_str().unwrap();
+    let cube = testdata("meshes/cube_quads.obj");
+    let cube = cube.to_str().unwrap();
+    let labels = |extra: &[&str]| {
+        let mut args = vec!["segment", cube, "--seg", seg];
+        args.extend_from_slice(extra);
+        succeeded(&morphoseg(&args));
+        std::fs::read_to_string(seg)
+            .unwrap()
+            .lines()
+            .map(|l| l.parse::<u32>().unwrap())
+            .collect::<Vec<u32>>()
+    };
+    for regions in ["6", "auto"] {
+        // One label per input polygon: the file's six quads, each a side of the cube.
+        let mut sides = labels(&["--regions", regions]);
+        assert_eq!(sides.len(), 6);
+        sides.sort_unstable();
+        sides.dedup();
+        assert_eq!(sides.len(), 6, "--regions {regions}: {sides:?}");
+    }
+    let without = labels(&["--regions", "6", "--sharp", "0"]);
+    assert!(without.iter().all(|&l| l == without[0]), "{without:?}");
+}

@@ -72,8 +72,10 @@ fn an_index_finds_each_of_its_meshes_first_and_grows_with_add() {
     let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
     assert_eq!(info["objects"], 4);
     assert!(info["regions"].as_u64().unwrap() >= 4);
-    // Indexes segment without the thickness contrast unless asked (index build --help).
+    // Indexes segment without the thickness contrast and the sharp-crease term unless asked
+    // (index build --help).
     assert_eq!(info["pipeline"]["merge_thickness"], 0.0);
+    assert_eq!(info["pipeline"]["sharp"], 0.0);
 
     let mut args = vec!["query", s(&index), "--json", "-k", "4"];
     args.extend(paths.iter().map(|p| s(p)));

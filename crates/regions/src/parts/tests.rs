@@ -99,9 +99,9 @@ fn the_reflex_corner_of_an_l_prism_is_its_only_concave_edge() {
         assert_eq!(graph.graph.edges.len(), 3 * mesh.faces.len() / 2, "closed");
         let cues = EdgeCues::new(&mesh, &graph);
         for (e, &c) in cues.concavity.iter().enumerate() {
-            // A right angle: (1 − cos 90°) / 2.
+            // A right angle: 1 − cos 90°.
             let expected = if graph.mesh_edges[e] == [3, 9] {
-                0.5
+                1.0
             } else {
                 0.0
             };
