@@ -184,10 +184,10 @@ proptest::proptest! {
     }
 }
 
-#[test]
-fn concave_dihedral_term_marks_valleys_only() {
-    // Two triangles folded along the edge 1–2: a valley when the far corners are raised.
-    let fold = |height: f64| Mesh {
+/// Two triangles folded along the edge 1–2: a valley when the far corners are raised by
+/// `height`, a ridge when they are lowered.
+fn fold(height: f64) -> Mesh {
+    Mesh {
         positions: vec![
             [0.0, 0.0, height],
             [1.0, 0.0, 0.0],
@@ -195,14 +195,23 @@ fn concave_dihedral_term_marks_valleys_only() {
             [1.0, 1.0, height],
         ],
         faces: vec![[0, 1, 2], [2, 1, 3]],
-    };
-    let zero = CurvatureField {
+    }
+}
+
+/// A curvature field of zeros on [`fold`]'s four vertices: only the fold terms weigh.
+fn zero_field() -> CurvatureField {
+    CurvatureField {
         kmax: vec![0.0; 4],
         kmin: vec![0.0; 4],
         dir_max: vec![[0.0; 3]; 4],
         dir_min: vec![[0.0; 3]; 4],
         normals: vec![[0.0; 3]; 4],
-    };
+    }
+}
+
+#[test]
+fn concave_dihedral_term_marks_valleys_only() {
+    let zero = zero_field();
     let params = GraphParams {
         dihedral: 2.0.try_into().unwrap(),
         ..GraphParams::plain(CurvatureMap::Mean)
@@ -225,25 +234,9 @@ fn concave_dihedral_term_marks_valleys_only() {
 
 #[test]
 fn sharp_term_marks_creases_past_30_degrees_either_way() {
-    // The two triangles of the test above with the far corners raised (valley) or lowered
-    // (ridge) by h: cos θ = (1 − 2h²)/(1 + 2h²), θ ≈ 70.5° at h = 0.5 (1 − cos θ = 2/3) and
-    // ≈ 16° at h = 0.1.
-    let fold = |height: f64| Mesh {
-        positions: vec![
-            [0.0, 0.0, height],
-            [1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [1.0, 1.0, height],
-        ],
-        faces: vec![[0, 1, 2], [2, 1, 3]],
-    };
-    let zero = CurvatureField {
-        kmax: vec![0.0; 4],
-        kmin: vec![0.0; 4],
-        dir_max: vec![[0.0; 3]; 4],
-        dir_min: vec![[0.0; 3]; 4],
-        normals: vec![[0.0; 3]; 4],
-    };
+    // cos θ = (1 − 2h²)/(1 + 2h²) for the pair folded by h: θ ≈ 70.5° at h = 0.5
+    // (1 − cos θ = 2/3) and ≈ 16° at h = 0.1.
+    let zero = zero_field();
     let params = GraphParams {
         sharp: 2.0.try_into().unwrap(),
         ..GraphParams::plain(CurvatureMap::Mean)

@@ -147,6 +147,12 @@ pub fn merge_small_regions(
             queue.push(Reverse((Ordered(area[target as usize]), target)));
         }
     }
+    Ok(relabel(labels, &merged_into))
+}
+
+/// `labels` with every region replaced by the standing region it was merged into (following
+/// `merged_into` to a region that maps to itself), renumbered by first face.
+pub(crate) fn relabel(labels: &[u32], merged_into: &[u32]) -> Segmentation {
     let standing = |mut r: u32| {
         while merged_into[r as usize] != r {
             r = merged_into[r as usize];
@@ -154,7 +160,7 @@ pub fn merge_small_regions(
         r
     };
     let merged: Vec<u32> = labels.iter().map(|&l| standing(l)).collect();
-    Ok(Segmentation::from_labels(&merged))
+    Segmentation::from_labels(&merged)
 }
 
 /// A finite value ordered by `total_cmp` (areas, merge costs).

@@ -26,7 +26,7 @@ use morphoseg_mesh::tree::Segmentation;
 use rustc_hash::FxHashMap;
 use serde::{Deserialize, Serialize};
 
-use crate::{MergeError, Ordered};
+use crate::{MergeError, Ordered, relabel};
 
 checked_number! {
     /// How many more regions than asked the over-segmentation has (0: off).
@@ -251,12 +251,5 @@ pub fn merge_parts(
             )));
         }
     }
-    let representative = |mut r: u32| {
-        while merged_into[r as usize] != r {
-            r = merged_into[r as usize];
-        }
-        r
-    };
-    let merged: Vec<u32> = labels.iter().map(|&l| representative(l)).collect();
-    Ok(Segmentation::from_labels(&merged))
+    Ok(relabel(labels, &merged_into))
 }
