@@ -30,6 +30,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("artifact", &["mesh", "io"]),
     ("pipeline", &["mesh", "io", "artifact", "*"]),
     ("cli", &["mesh", "io", "artifact", "pipeline", "*"]),
+    ("python", &["mesh", "io", "artifact", "pipeline", "*"]),
 ];
 
 /// Every crate not in [`LAYERS`] is a stage crate: it may depend on the model only.

@@ -7,7 +7,6 @@
 
 mod commands;
 mod index_file;
-mod input;
 mod outputs;
 mod progress;
 mod staged;

@@ -120,7 +120,7 @@ pub struct GraphOptions {
 
 impl GraphOptions {
     /// The stages whose options these are.
-    pub const STAGES: &'static [StageId] = &[StageId::Hierarchy, StageId::Cut];
+    pub const STAGES: &'static [StageId] = crate::graph_cut::GRAPH_STAGES;
     /// The optional rows a plain graph cannot provide.
     const ABSENT: &'static [StageId] = &[StageId::Thickness];
 }

@@ -16,6 +16,8 @@ pub enum ErrorKind {
     Input,
     /// A stage refused the mesh (a non-manifold edge, no surface to repair, …).
     Stage,
+    /// The front end asked the run to stop (Ctrl-C in Python), between two stages.
+    Interrupted,
 }
 
 /// A failure of the pipeline, with its message already in the user's terms.

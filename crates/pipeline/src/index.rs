@@ -2,17 +2,20 @@
 //! section (region blocks by byte range), its bytes for writing, and describing a mesh with the
 //! pipeline an index was built with.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
 
 use morphoseg_artifact::{
     ArtifactError, ArtifactFile, ArtifactFileError, ArtifactKind, Bundle, CacheKey, NO_STAGE,
     Payload,
 };
 use morphoseg_mesh::descriptors::Descriptors;
-use morphoseg_retrieval::IndexBuilder;
+use morphoseg_retrieval::index::{SearchParams, resolve_mode};
 use morphoseg_retrieval::sections::{INDEX_VERSION, IndexCatalog, IndexObjects, IndexRegions};
+use morphoseg_retrieval::{IndexBuilder, Mode, Query, search};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, ErrorKind, Result};
 use crate::run::{Run, Warn};
 use crate::table::{PipelineParams, stage};
 
@@ -147,6 +150,34 @@ impl IndexReader {
         })
     }
 
+    /// The `k` indexed objects nearest to `query` (best first, ties in index order), with the
+    /// mode it resolved to (`Regions` or `Object`); `what` names the query in errors.
+    pub fn query(
+        &mut self,
+        query: &Query<'_>,
+        k: usize,
+        what: &Path,
+    ) -> Result<(Mode, Vec<(String, f32)>)> {
+        let params = SearchParams {
+            k,
+            ..SearchParams::default()
+        };
+        let Self {
+            blocks,
+            catalog,
+            objects,
+        } = self;
+        let hits = search(catalog, objects, query, &params, |entry| {
+            blocks.read(catalog, entry)
+        })
+        .map_err(|e| Error::input(format!("{}: {e}", what.display())))?;
+        let found = hits
+            .iter()
+            .map(|hit| (catalog.entries[hit.entry].path.clone(), hit.distance))
+            .collect();
+        Ok((resolve_mode(query, &params), found))
+    }
+
     /// Reads the region table too, for an index that is going to be extended.
     pub fn into_builder(mut self) -> Result<IndexBuilder> {
         let path = self.blocks.file.path().to_path_buf();
@@ -191,6 +222,43 @@ pub fn index_bytes(builder: IndexBuilder) -> Result<Vec<u8>> {
     Ok(bundle.encode())
 }
 
+/// Writes the index `builder` holds to `path`, put in place only when complete and never over
+/// one of `inputs`; returns its size in bytes.
+pub fn write_index_file(path: &Path, inputs: &[&Path], builder: IndexBuilder) -> Result<u64> {
+    let bytes = index_bytes(builder)?;
+    let failed = |e: morphoseg_io::OutputError| Error::new(ErrorKind::Io, e.to_string());
+    let mut outputs = morphoseg_io::Outputs::new(inputs);
+    outputs.claim(path, false).map_err(failed)?;
+    outputs
+        .write(path, |w| w.write_all(&bytes))
+        .map_err(failed)?;
+    outputs.commit().map_err(failed)?;
+    Ok(bytes.len() as u64)
+}
+
+/// The default of the sharp-crease weight where segmentations feed retrieval (`index build`,
+/// `retrieval-eval`, Python's `Index.build`): 0, the segmentation the retrieval weights were
+/// fitted on.
+pub const RETRIEVAL_SHARP: &str = "0";
+
+/// Describes every mesh in parallel (results in input order), calling `done` after each.
+pub fn describe_all(
+    paths: &[PathBuf],
+    params: &PipelineParams,
+    work: Option<&Path>,
+    warn: Warn<'_>,
+    done: &(dyn Fn() + Sync),
+) -> Vec<Result<(Descriptors, [u8; 32])>> {
+    paths
+        .par_iter()
+        .map(|path| {
+            let result = describe_mesh(path, params, work, warn);
+            done();
+            result
+        })
+        .collect()
+}
+
 /// A mesh file described with `params` (cached in `work` when given), and its file's digest.
 pub fn describe_mesh(
     path: &Path,
@@ -198,7 +266,12 @@ pub fn describe_mesh(
     work: Option<&Path>,
     warn: Warn<'_>,
 ) -> Result<(Descriptors, [u8; 32])> {
-    let mut run = Run::open(path, params, work, warn)?;
+    describe_run(&mut Run::open(path, params, work, warn)?)
+}
+
+/// The descriptors of `run`'s input, and the digest of its source (a file's bytes, a mesh's
+/// encoding).
+pub fn describe_run(run: &mut Run<'_>) -> Result<(Descriptors, [u8; 32])> {
     let source = run.key::<stage::Load>()?.input.0;
     let descriptors = run.output::<stage::Describe>()?;
     Ok(((*descriptors).clone(), source))

@@ -14,7 +14,9 @@
 //! end's affair (it reads inputs and writes only its own cache).
 
 pub mod error;
+pub mod graph_cut;
 pub mod index;
+pub mod info;
 pub mod params;
 pub mod report;
 pub mod run;
@@ -28,10 +30,13 @@ pub use error::{Error, ErrorKind, Result};
 pub use params::{TableError, describe_value, field_names};
 pub use report::Report;
 pub use run::{
-    Reason, Record, Run, Source, Stage, Status, Warn, WorkUsage, ms, refuse_misnamed_artifact,
+    Interrupt, Reason, Record, Run, Source, Stage, Status, Warn, WorkUsage, ms,
+    refuse_misnamed_artifact,
 };
 pub use segmented::{RegionStats, Segmented};
-pub use table::{OPTIONAL_ROWS, OptionalRow, PipelineParams, StageId, repair_mesh, stage};
+pub use table::{
+    OPTIONAL_ROWS, OptionalRow, PipelineParams, StageId, describe_segmentation, repair_mesh, stage,
+};
 
 /// The pipeline's own part of every stage's cache key (its compute functions are glue, but
 /// they shape the outputs; see [`morphoseg_mesh::implementation!`]).

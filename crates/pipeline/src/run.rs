@@ -79,6 +79,10 @@ parents_tuple!(A, B, C, D, E);
 /// Where warnings go: a front end's printer (stderr unless `--quiet`, Python's `warnings`).
 pub type Warn<'a> = &'a (dyn Fn(&str) + Sync);
 
+/// Asked before every stage that is computed: an error stops the run there (a front end's
+/// Ctrl-C; the error's kind is usually [`ErrorKind::Interrupted`](crate::ErrorKind)).
+pub type Interrupt<'a> = &'a (dyn Fn() -> Result<()> + Sync);
+
 /// What a run reads.
 enum Input {
     /// A mesh file's bytes.
@@ -376,6 +380,7 @@ pub struct Run<'a> {
     pub notes: Vec<String>,
     /// False after [`Run::recompute_without_cache`]: the work directory is written, not read.
     reads_cache: bool,
+    interrupt: Option<Interrupt<'a>>,
 }
 
 impl<'a> Run<'a> {
@@ -420,6 +425,7 @@ impl<'a> Run<'a> {
             records: std::array::from_fn(|_| Record::default()),
             notes: Vec::new(),
             reads_cache: true,
+            interrupt: None,
         };
         if let Input::Mesh(mesh, _) = &run.source.input {
             let mesh = Arc::clone(mesh);
@@ -434,6 +440,11 @@ impl<'a> Run<'a> {
     pub fn pretend_implementation(&mut self, id: StageId, implementation: &str) {
         implementation.clone_into(&mut self.implementations[id.index()]);
         self.keys = [None; STAGES];
+    }
+
+    /// Asks `interrupt` before computing each stage, and stops with its error.
+    pub fn set_interrupt(&mut self, interrupt: Interrupt<'a>) {
+        self.interrupt = Some(interrupt);
     }
 
     /// The input.
@@ -548,6 +559,9 @@ impl<'a> Run<'a> {
                         _ => Reason::NoCache,
                     };
                     let parents = S::Parents::outputs(self)?;
+                    if let Some(interrupt) = self.interrupt {
+                        interrupt()?;
+                    }
                     let computed = Instant::now();
                     let value = S::compute(&self.source, &parents, S::params(self.params))?;
                     debug_assert!(value.validate().is_ok(), "{}", S::ID.name());

@@ -11,8 +11,9 @@ use morphoseg_mesh::tree::Hierarchy;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::report::Report;
 use crate::run::Run;
-use crate::table::{Segmentation, stage};
+use crate::table::{Segmentation, StageId, stage};
 
 /// A segmentation with the meshes it refers to.
 pub struct Segmented {
@@ -60,6 +61,36 @@ impl Segmented {
     #[must_use]
     pub fn working(&self) -> &MeshArtifact {
         self.repair.working(&self.input)
+    }
+
+    /// The report of this segmentation by `command` (the schema of [`Report`]): counts, the
+    /// repair, and the region statistics when `hierarchy` is given.
+    #[must_use]
+    pub fn report(
+        &self,
+        command: &'static str,
+        run: &Run<'_>,
+        hierarchy: Option<&Hierarchy>,
+    ) -> Report {
+        let mut report = Report::of_run(command, run, StageId::ALL);
+        report.count("faces", self.input.provenance.input_faces);
+        report.count("working_faces", self.working().mesh.faces.len());
+        report.count(
+            "minima_before_filtering",
+            self.segmentation.minima_before_filtering,
+        );
+        report.count("regions", self.regions());
+        report.detail(
+            "repair",
+            serde_json::json!({
+                "method": self.repair.method,
+                "reason": self.repair.reason,
+            }),
+        );
+        if let Some(hierarchy) = hierarchy {
+            report.detail("region_stats", self.region_stats(hierarchy));
+        }
+        report
     }
 
     /// Number of regions.

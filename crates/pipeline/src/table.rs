@@ -649,12 +649,31 @@ fn describe(
     of_one_mesh(source, "curvature field", vertices, curvature.field.len())?;
     let faces = mesh.mesh.faces.len();
     of_one_mesh(source, "segmentation", faces, cut.segmentation.labels.len())?;
-    morphoseg_descriptors::describe(
-        &computed_on(&mesh.mesh),
+    describe_segmentation(
+        source.path,
+        &mesh.mesh,
         &curvature.field,
-        &cut.segmentation.labels,
-        cut.segmentation.region_count,
+        &cut.segmentation,
         params,
     )
-    .map_err(|e| Error::stage(source.path, "descriptors", e))
+}
+
+/// Shape descriptors of `mesh` (the file at `path`, for messages) segmented by
+/// `segmentation` (one label per face), with its curvature field: the descriptor stage's
+/// computation, for a segmentation from elsewhere too.
+pub fn describe_segmentation(
+    path: &Path,
+    mesh: &Mesh,
+    curvature: &morphoseg_mesh::curvature::CurvatureField,
+    segmentation: &morphoseg_mesh::tree::Segmentation,
+    params: &DescribeParams,
+) -> Result<Descriptors> {
+    morphoseg_descriptors::describe(
+        &computed_on(mesh),
+        curvature,
+        &segmentation.labels,
+        segmentation.region_count,
+        params,
+    )
+    .map_err(|e| Error::stage(path, "descriptors", e))
 }

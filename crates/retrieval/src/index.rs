@@ -195,6 +195,18 @@ pub enum Mode {
     Regions,
 }
 
+impl Mode {
+    /// The mode's name (`auto`, `object`, `regions`), as the CLI and the Python package take it.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Object => "object",
+            Self::Regions => "regions",
+        }
+    }
+}
+
 /// A query: a described mesh, optionally restricted to some of its region labels.
 #[derive(Clone, Copy, Debug)]
 pub struct Query<'a> {

@@ -4,12 +4,11 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
-use morphoseg_comptree::{Regions, region_count_warning};
+use anyhow::Result;
 use morphoseg_io::read_edge_list;
 use morphoseg_pipeline::cli::GraphOptions;
+use morphoseg_pipeline::graph_cut::graph_watershed;
 use morphoseg_pipeline::{Report, ms};
-use morphoseg_watershed::{Algorithm, watershed_cut};
 
 use crate::Global;
 use crate::staged::Staged;
@@ -49,53 +48,20 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     let started = Instant::now();
     let params = &args.options.params;
     params.check()?;
-    let (hierarchy, cut) = (&params.hierarchy, &params.cut);
     let mut staged = Staged::new(&[&args.edges]);
     staged.text(Some(&args.labels))?;
     staged.text(args.report.as_deref())?;
     staged.text(args.export_tree.as_deref())?;
     let graph = read_edge_list(&args.edges, args.vertices)?;
     let read = started.elapsed();
-    // Without a selection every minimum is a region: the plain watershed cut.
-    let filtering = cut.selects();
-    let tree_started = Instant::now();
-    let tree = if filtering || args.export_tree.is_some() {
-        let tree_params = morphoseg_comptree::TreeParams {
-            attribute: hierarchy.attribute,
-            selection: if filtering {
-                cut.selection()
-            } else {
-                morphoseg_comptree::Selection::All
-            },
-        };
-        let tree = morphoseg_comptree::component_tree(&graph, None, &tree_params)
-            .with_context(|| format!("{}: component tree", args.edges.display()))?;
-        if let Some(Regions::Exact(n)) = cut.regions
-            && let Some(warning) =
-                region_count_warning(n, tree.minima.len() as u32, tree.kept, tree.components)
-        {
-            global.warn(&warning);
-        }
-        Some(tree)
-    } else {
-        None
-    };
-    let tree_time = tree_started.elapsed();
-    let cut_started = Instant::now();
-    let weights = match (&tree, filtering) {
-        (Some(tree), true) => &tree.filtered_weights,
-        _ => &graph.weights,
-    };
-    let segmentation = watershed_cut(&graph, weights, Algorithm::SpanningForest)
-        .with_context(|| format!("{}: watershed", args.edges.display()))?;
-    let cut_time = cut_started.elapsed();
+    let what = args.edges.display().to_string();
+    let cut = graph_watershed(&graph, params, args.export_tree.is_some(), &what)?;
+    if let Some(warning) = &cut.warning {
+        global.warn(warning);
+    }
     let write_started = Instant::now();
-    morphoseg_io::write_seg_to(
-        staged.outputs(),
-        &args.labels,
-        &segmentation.segmentation.labels,
-    )?;
-    if let (Some(path), Some(tree)) = (&args.export_tree, &tree) {
+    morphoseg_io::write_seg_to(staged.outputs(), &args.labels, &cut.labels)?;
+    if let (Some(path), Some(tree)) = (&args.export_tree, &cut.tree) {
         staged.write(path, |w| {
             for (parent, altitude) in tree.tree.parents.iter().zip(&tree.tree.altitudes) {
                 writeln!(w, "{parent} {altitude}")?;
@@ -104,9 +70,6 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         })?;
     }
     if let Some(path) = &args.report {
-        let minima = tree
-            .as_ref()
-            .map_or(segmentation.minima as usize, |t| t.minima.len());
         let mut report = Report::of_steps(
             "graph-watershed",
             args.edges.display().to_string(),
@@ -115,14 +78,14 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         );
         report.count("vertices", graph.vertex_count);
         report.count("edges", graph.edges.len());
-        if let Some(tree) = &tree {
+        if let Some(tree) = &cut.tree {
             report.count("components", tree.components);
         }
-        report.count("minima", minima);
-        report.count("regions", segmentation.segmentation.region_count);
+        report.count("minima", cut.minima);
+        report.count("regions", cut.regions);
         report.time("read", ms(read));
-        report.time("tree", ms(tree_time));
-        report.time("watershed", ms(cut_time));
+        report.time("tree", cut.tree_ms);
+        report.time("watershed", cut.cut_ms);
         report.time("write", ms(write_started.elapsed()));
         report.finish(started);
         staged.line(path, &report.to_json())?;

@@ -7,12 +7,11 @@ use anyhow::{Result, bail};
 use morphoseg_descriptors::{OBJECT_LAYOUT, REGION_LAYOUT};
 use morphoseg_mesh::descriptors::Descriptors;
 use morphoseg_retrieval::IndexBuilder;
-use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::Global;
 use crate::commands::plural;
-use morphoseg_pipeline::index::{IndexLock, IndexReader, describe_mesh};
+use morphoseg_pipeline::index::{IndexLock, IndexReader};
 use morphoseg_pipeline::{PipelineParams, Report};
 
 use crate::index_file::{mesh_paths, write_index};
@@ -39,7 +38,7 @@ enum IndexCommand {
 /// The default of `--sharp` where segmentations feed retrieval (`index build`,
 /// `retrieval-eval`): 0, the segmentation the retrieval weights were fitted on.
 pub fn retrieval_default(arg: clap::Arg) -> clap::Arg {
-    arg.default_value("0")
+    arg.default_value(morphoseg_pipeline::index::RETRIEVAL_SHARP)
 }
 
 /// Arguments of `morphoseg index build`.
@@ -132,7 +131,7 @@ struct Summary {
     started: Instant,
 }
 
-type Described = Result<(Descriptors, [u8; 32])>;
+type Described = morphoseg_pipeline::Result<(Descriptors, [u8; 32])>;
 
 /// Describes every mesh in parallel (results in input order), with one progress bar.
 fn describe_all(
@@ -143,14 +142,9 @@ fn describe_all(
 ) -> Vec<Described> {
     let bar = progress::bar(paths.len() as u64, "describing", global);
     let warn = |message: &str| global.warn(message);
-    let results = paths
-        .par_iter()
-        .map(|path| {
-            let result = describe_mesh(path, params, work, &warn).map_err(anyhow::Error::from);
-            bar.inc(1);
-            result
-        })
-        .collect();
+    let results = morphoseg_pipeline::index::describe_all(paths, params, work, &warn, &|| {
+        bar.inc(1);
+    });
     bar.finish_and_clear();
     results
 }
@@ -165,11 +159,13 @@ fn add_described(
     let mut failures = Vec::new();
     for (path, result) in paths.iter().zip(described) {
         let shown = path.display().to_string();
-        let outcome = result.and_then(|(descriptors, source)| {
-            builder
-                .add(shown.clone(), source, &descriptors)
-                .map_err(|e| anyhow::anyhow!("{shown}: {e}"))
-        });
+        let outcome = result
+            .map_err(anyhow::Error::from)
+            .and_then(|(descriptors, source)| {
+                builder
+                    .add(shown.clone(), source, &descriptors)
+                    .map_err(|e| anyhow::anyhow!("{shown}: {e}"))
+            });
         if let Err(error) = outcome {
             // Printed even with --quiet: a skipped mesh changes the exit code. (A single mesh's
             // error is the command's own.)

@@ -1,15 +1,11 @@
 //! `morphoseg info`: counts and defects of a mesh, as a table or JSON.
 
 use std::path::PathBuf;
-use std::time::Instant;
 
 use anyhow::Result;
-use morphoseg_mesh::topology;
-use morphoseg_mesh::topology::TopologyReport;
-use serde::Serialize;
+use morphoseg_pipeline::info::{MeshInfo, load_mesh};
 
 use crate::Global;
-use crate::input::load_mesh;
 
 /// Arguments of `morphoseg info`.
 #[derive(Debug, clap::Args)]
@@ -24,45 +20,15 @@ pub struct Args {
     timings: bool,
 }
 
-#[derive(Serialize)]
-struct Timings {
-    read: f64,
-    parse: f64,
-    analyze: f64,
-}
-
-#[derive(Serialize)]
-struct Report {
-    file: String,
-    format: Option<&'static str>,
-    encoding: Option<morphoseg_io::Encoding>,
-    polygons: usize,
-    welded_vertices: usize,
-    #[serde(flatten)]
-    topology: TopologyReport,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    timings_ms: Option<Timings>,
-}
-
 pub fn run(args: &Args, global: Global) -> Result<()> {
-    let input = load_mesh(&args.mesh, |w| global.warn(w))?;
-    let started = Instant::now();
-    let topology = topology::analyze(&input.mesh.mesh);
-    let analyze = started.elapsed();
-    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
-    let report = Report {
-        file: args.mesh.display().to_string(),
-        format: input.source.map(|(f, _)| f.name()),
-        encoding: input.source.map(|(_, e)| e),
-        polygons: input.mesh.provenance.input_faces as usize,
-        welded_vertices: input.mesh.welded_vertices as usize,
-        topology,
-        timings_ms: args.timings.then(|| Timings {
-            read: ms(input.read_time),
-            parse: ms(input.parse_time),
-            analyze: ms(analyze),
-        }),
-    };
+    let loaded = load_mesh(&args.mesh, &|w| global.warn(w))?;
+    let report = MeshInfo::of(
+        args.mesh.display().to_string(),
+        &loaded.mesh,
+        loaded.source,
+        args.timings
+            .then_some((loaded.read_time, loaded.parse_time)),
+    );
     if args.json {
         crate::outln!("{}", serde_json::to_string_pretty(&report)?)?;
     } else {
@@ -71,7 +37,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     Ok(())
 }
 
-fn print_table(r: &Report) -> Result<()> {
+fn print_table(r: &MeshInfo) -> Result<()> {
     let t = &r.topology;
     let source = match (r.format, r.encoding) {
         (Some(format), Some(encoding)) => format!("{format}, {}", encoding.name()),

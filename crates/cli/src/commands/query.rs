@@ -2,9 +2,8 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Result, anyhow};
-use morphoseg_retrieval::index::{SearchParams, resolve_mode};
-use morphoseg_retrieval::{Mode, Query, search};
+use anyhow::Result;
+use morphoseg_retrieval::{Mode, Query};
 use serde::Serialize;
 
 use crate::Global;
@@ -71,17 +70,8 @@ struct QueryResults {
 
 /// Runs `morphoseg query`.
 pub fn run(args: &Args, global: Global) -> Result<()> {
-    let reader = IndexReader::open(&args.index)?;
+    let mut reader = IndexReader::open(&args.index)?;
     let params = reader.params()?;
-    let IndexReader {
-        catalog,
-        objects,
-        mut blocks,
-    } = reader;
-    let search_params = SearchParams {
-        k: args.k as usize,
-        ..SearchParams::default()
-    };
     let mode = match args.mode {
         ModeArg::Auto => Mode::Auto,
         ModeArg::Object => Mode::Object,
@@ -96,24 +86,17 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
             regions: args.regions.as_deref(),
             mode,
         };
-        let hits = search(&catalog, &objects, &query, &search_params, |entry| {
-            blocks.read(&catalog, entry)
-        })
-        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
-        let resolved = match resolve_mode(&query, &search_params) {
-            Mode::Regions => "regions",
-            Mode::Object | Mode::Auto => "object",
-        };
+        let (resolved, found) = reader.query(&query, args.k as usize, path)?;
         all.push(QueryResults {
             query: path.display().to_string(),
-            mode: resolved,
-            results: hits
-                .iter()
+            mode: resolved.name(),
+            results: found
+                .into_iter()
                 .enumerate()
-                .map(|(i, hit)| Result1 {
+                .map(|(i, (path, distance))| Result1 {
                     rank: i + 1,
-                    path: catalog.entries[hit.entry].path.clone(),
-                    distance: hit.distance,
+                    path,
+                    distance,
                 })
                 .collect(),
         });

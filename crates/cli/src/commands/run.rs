@@ -13,7 +13,6 @@ use morphoseg_pipeline::{PipelineParams, Run, Segmented};
 
 use crate::Global;
 use crate::commands::render::PictureOptions;
-use crate::commands::segment::segmentation_report;
 use crate::outputs::write_coloured;
 use crate::staged::Staged;
 
@@ -248,7 +247,7 @@ fn run_one(
         milliseconds: started.elapsed().as_secs_f64() * 1e3,
     };
     if let Some(path) = &json {
-        let mut report = segmentation_report("run", &run, &result, None);
+        let mut report = result.report("run", &run, None);
         report.finish(started);
         staged.line(path, &report.to_json())?;
     }

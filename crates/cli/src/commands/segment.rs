@@ -6,8 +6,7 @@ use std::time::Instant;
 
 use anyhow::{Result, bail};
 use morphoseg_io::MeshFormat;
-use morphoseg_mesh::tree::Hierarchy;
-use morphoseg_pipeline::{PipelineParams, Report, Run, Segmented, StageId, ms, stage};
+use morphoseg_pipeline::{PipelineParams, Run, Segmented, ms, stage};
 
 use crate::Global;
 use crate::outputs::write_coloured;
@@ -57,34 +56,6 @@ pub struct Args {
     /// Keep every stage's artifact here and reuse it when nothing it depends on changed.
     #[arg(long, value_name = "DIR")]
     work: Option<PathBuf>,
-}
-
-/// The report of a segmentation: counts, the repair, and the region statistics.
-pub fn segmentation_report(
-    command: &'static str,
-    run: &Run<'_>,
-    result: &Segmented,
-    hierarchy: Option<&Hierarchy>,
-) -> Report {
-    let mut report = Report::of_run(command, run, StageId::ALL);
-    report.count("faces", result.input.provenance.input_faces);
-    report.count("working_faces", result.working().mesh.faces.len());
-    report.count(
-        "minima_before_filtering",
-        result.segmentation.minima_before_filtering,
-    );
-    report.count("regions", result.regions());
-    report.detail(
-        "repair",
-        serde_json::json!({
-            "method": result.repair.method,
-            "reason": result.repair.reason,
-        }),
-    );
-    if let Some(hierarchy) = hierarchy {
-        report.detail("region_stats", result.region_stats(hierarchy));
-    }
-    report
 }
 
 pub fn run(args: &Args, global: Global) -> Result<()> {
@@ -145,7 +116,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     }
     if let Some(path) = &args.report {
         let write_ms = ms(written.elapsed());
-        let mut report = segmentation_report("segment", &run, &result, hierarchy.as_deref());
+        let mut report = result.report("segment", &run, hierarchy.as_deref());
         report.time("write", write_ms);
         report.finish(started);
         staged.line(path, &report.to_json())?;
