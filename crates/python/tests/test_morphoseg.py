@@ -386,9 +386,9 @@ def test_threads_segment_side_by_side_with_the_same_labels() -> None:
 
 
 def test_ctrl_c_interrupts_a_segmentation_between_stages() -> None:
-    vertices, faces = sphere(6)
+    vertices, faces = sphere(7)  # 327,680 faces: the quadric fit alone takes seconds
     mesh = ms.Mesh(vertices, faces)
-    timer = threading.Timer(0.05, _thread.interrupt_main)
+    timer = threading.Timer(0.3, _thread.interrupt_main)
     timer.start()
     with pytest.raises(KeyboardInterrupt):
         ms.segment(mesh, repair="local", method="quadric")
