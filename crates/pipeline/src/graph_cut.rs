@@ -26,7 +26,7 @@ pub struct GraphCut {
     pub tree: Option<FilteredTree>,
     /// Why there are fewer regions than asked, if there are.
     pub warning: Option<String>,
-    /// Milliseconds of the tree and of the cut.
+    /// Milliseconds of the component tree.
     pub tree_ms: f64,
     /// Milliseconds of the watershed cut.
     pub cut_ms: f64,

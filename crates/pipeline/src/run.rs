@@ -116,13 +116,19 @@ impl<'a> Source<'a> {
         Ok(Self::new(path, input, warn))
     }
 
-    /// A mesh in memory (`name` for messages and the cache slot): the load stage is given.
-    pub fn mesh(name: &'a Path, mesh: MeshArtifact, warn: Warn<'a>) -> Result<Self> {
+    /// A mesh in memory (`name` for messages and the cache slot): the load stage is given (an
+    /// `Arc` is shared, not copied).
+    pub fn mesh(
+        name: &'a Path,
+        mesh: impl Into<Arc<MeshArtifact>>,
+        warn: Warn<'a>,
+    ) -> Result<Self> {
+        let mesh = mesh.into();
         mesh.validate()
             .map_err(|e| Error::input(format!("{}: {e}", name.display())))?;
-        let bytes = artifact::encode(&mesh, CacheKey::default())?;
+        let bytes = artifact::encode(&*mesh, CacheKey::default())?;
         let digest = artifact::Digest::of_bytes(&bytes).0;
-        Ok(Self::new(name, Input::Mesh(Arc::new(mesh), digest), warn))
+        Ok(Self::new(name, Input::Mesh(mesh, digest), warn))
     }
 
     fn new(path: &'a Path, input: Input, warn: Warn<'a>) -> Self {
@@ -403,7 +409,7 @@ impl<'a> Run<'a> {
     /// A run of a mesh in memory (`name` for messages and the cache slot).
     pub fn of_mesh(
         name: &'a Path,
-        mesh: MeshArtifact,
+        mesh: impl Into<Arc<MeshArtifact>>,
         params: &'a PipelineParams,
         work: Option<&Path>,
         warn: Warn<'a>,

@@ -6,38 +6,5 @@ Every function runs the same pipeline as the ``morphoseg`` command line (the Rus
 ``[segment]`` keys, see :func:`defaults`) and the same results. Computations release the GIL.
 """
 
-from morphoseg._native import (
-    Curvature,
-    Index,
-    Mesh,
-    Segmentation,
-    __version__,
-    curvature,
-    defaults,
-    describe,
-    evaluate,
-    graph_watershed,
-    info,
-    load,
-    repair,
-    save,
-    segment,
-)
-
-__all__ = [
-    "Curvature",
-    "Index",
-    "Mesh",
-    "Segmentation",
-    "__version__",
-    "curvature",
-    "defaults",
-    "describe",
-    "evaluate",
-    "graph_watershed",
-    "info",
-    "load",
-    "repair",
-    "save",
-    "segment",
-]
+from morphoseg._native import *  # noqa: F403 (the native module's names, listed once there)
+from morphoseg._native import __all__ as __all__

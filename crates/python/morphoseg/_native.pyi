@@ -1,6 +1,7 @@
 """Type stubs of morphoseg's native module (checked by mypy and stubtest in CI)."""
 
 import os
+import pathlib
 from typing import Any, Optional, Protocol, Sequence, Tuple, Union, final
 
 import numpy as np
@@ -120,7 +121,7 @@ class Index:
     @property
     def parameters(self) -> dict[str, Any]: ...
     @property
-    def path(self) -> str: ...
+    def path(self) -> pathlib.Path: ...
     def __len__(self) -> int: ...
 
 def load(path: _Path) -> Mesh: ...

@@ -15,7 +15,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::{params_of, py_of_json};
-use crate::mesh::{Input, path_of};
+use crate::mesh::{Input, optional_path, required_path};
 use crate::without_gil;
 
 /// A retrieval index file: many meshes' descriptors, queried by mesh.
@@ -29,24 +29,13 @@ pub struct Index {
 fn paths_of(objects: &Bound<'_, PyAny>) -> PyResult<Vec<PathBuf>> {
     objects
         .try_iter()?
-        .map(|o| {
-            let o = o?;
-            path_of(&o)?
-                .ok_or_else(|| PyValueError::new_err("paths: expected paths (str or os.PathLike)"))
-        })
+        .enumerate()
+        .map(|(i, o)| required_path(&o?, &format!("paths[{i}]")))
         .collect()
 }
 
-fn required(object: &Bound<'_, PyAny>, what: &str) -> PyResult<PathBuf> {
-    path_of(object)?.ok_or_else(|| PyValueError::new_err(format!("{what}: expected a path")))
-}
-
-#[pymethods]
 impl Index {
-    /// Opens an index file (made by `Index.build` or `morphoseg index build`).
-    #[staticmethod]
-    fn open(py: Python<'_>, path: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let path = required(path, "path")?;
+    fn open_path(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         let (reader, params) = without_gil(py, |_| {
             let reader = IndexReader::open(&path)?;
             let params = reader.params()?;
@@ -57,6 +46,21 @@ impl Index {
             params,
             path,
         })
+    }
+
+    fn reader(&self) -> PyResult<std::sync::MutexGuard<'_, IndexReader>> {
+        self.reader
+            .lock()
+            .map_err(|_| PyRuntimeError::new_err("the index was poisoned by an earlier failure"))
+    }
+}
+
+#[pymethods]
+impl Index {
+    /// Opens an index file (made by `Index.build` or `morphoseg index build`).
+    #[staticmethod]
+    fn open(py: Python<'_>, path: &Bound<'_, PyAny>) -> PyResult<Self> {
+        Self::open_path(py, required_path(path, "path")?)
     }
 
     /// Segments and describes every mesh of `paths` (in parallel; cached in `cache_dir` when
@@ -76,11 +80,8 @@ impl Index {
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         let params = params_of("Index.build", StageId::ALL, params, &[("sharp", sharp)])?;
         let meshes = paths_of(paths)?;
-        let path = required(path, "path")?;
-        let work = match cache_dir {
-            Some(d) if !d.is_none() => Some(required(d, "cache_dir")?),
-            _ => None,
-        };
+        let path = required_path(path, "path")?;
+        let work = optional_path(cache_dir, "cache_dir")?;
         if meshes.is_empty() {
             return Err(PyValueError::new_err("paths: no mesh given"));
         }
@@ -98,7 +99,7 @@ impl Index {
             write_index_file(&path, &inputs, builder)?;
             Ok(())
         })?;
-        Self::open(py, &path.clone().into_pyobject(py)?.into_any())
+        Self::open_path(py, path)
     }
 
     /// The `k` indexed objects nearest to `mesh` (a `Mesh`, a path or a `trimesh.Trimesh`),
@@ -116,23 +117,15 @@ impl Index {
         regions: Option<&Bound<'_, PyAny>>,
         cache_dir: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Vec<(usize, String, f32)>> {
-        let mode = match mode {
-            "auto" => Mode::Auto,
-            "object" => Mode::Object,
-            "regions" => Mode::Regions,
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "mode: {other:?} is not one of \"auto\", \"object\", \"regions\""
-                )));
-            }
-        };
+        let mode = Mode::from_name(mode).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "mode: {mode:?} is not one of \"auto\", \"object\", \"regions\""
+            ))
+        })?;
         if k == 0 {
             return Err(PyValueError::new_err("k: must be at least 1"));
         }
-        let work = match cache_dir {
-            Some(d) if !d.is_none() => Some(required(d, "cache_dir")?),
-            _ => None,
-        };
+        let work = optional_path(cache_dir, "cache_dir")?;
         let regions: Option<Vec<u32>> = regions.map(PyAnyMethods::extract).transpose()?;
         let input = Input::of(mesh)?;
         let found = without_gil(py, |warn| {
@@ -159,11 +152,8 @@ impl Index {
     /// The indexed meshes' paths, in index order.
     #[getter]
     fn paths(&self) -> PyResult<Vec<String>> {
-        let reader = self
-            .reader
-            .lock()
-            .map_err(|_| PyRuntimeError::new_err("the index was poisoned"))?;
-        Ok(reader
+        Ok(self
+            .reader()?
             .catalog
             .entries
             .iter()
@@ -184,7 +174,7 @@ impl Index {
     }
 
     fn __len__(&self) -> PyResult<usize> {
-        Ok(self.paths()?.len())
+        Ok(self.reader()?.catalog.entries.len())
     }
 
     fn __repr__(&self) -> PyResult<String> {

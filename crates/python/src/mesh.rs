@@ -159,7 +159,7 @@ impl Input {
     ) -> morphoseg_pipeline::Result<Run<'a>> {
         let mut run = match self {
             Self::File(path) => Run::open(path, params, work, warn)?,
-            Self::Mesh(mesh, name) => Run::of_mesh(name, (**mesh).clone(), params, work, warn)?,
+            Self::Mesh(mesh, name) => Run::of_mesh(name, Arc::clone(mesh), params, work, warn)?,
         };
         run.set_interrupt(&crate::interrupted);
         Ok(run)
@@ -184,15 +184,26 @@ pub fn path_of(object: &Bound<'_, PyAny>) -> PyResult<Option<PathBuf>> {
     Ok(None)
 }
 
-fn required_path(object: &Bound<'_, PyAny>) -> PyResult<PathBuf> {
-    path_of(object)?.ok_or_else(|| PyTypeError::new_err("expected a path (str or os.PathLike)"))
+/// `what` as a path, which it must be.
+pub fn required_path(object: &Bound<'_, PyAny>, what: &str) -> PyResult<PathBuf> {
+    path_of(object)?.ok_or_else(|| {
+        PyTypeError::new_err(format!("{what}: expected a path (str or os.PathLike)"))
+    })
+}
+
+/// An optional path argument (`None` or absent: no path).
+pub fn optional_path(object: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Option<PathBuf>> {
+    object
+        .filter(|o| !o.is_none())
+        .map(|o| required_path(o, what))
+        .transpose()
 }
 
 /// Reads a mesh file (OBJ, PLY, OFF, STL, optionally gzip-compressed) or a mesh artifact,
 /// keeping the order of its vertices and polygons.
 #[pyfunction]
 pub fn load(py: Python<'_>, path: &Bound<'_, PyAny>) -> PyResult<Mesh> {
-    let path = required_path(path)?;
+    let path = required_path(path, "path")?;
     let name = path.display().to_string();
     let loaded = without_gil(py, |warn| load_mesh(&path, warn))?;
     Ok(Mesh::of_artifact(loaded.mesh, name))
@@ -209,7 +220,7 @@ pub fn save(
     path: &Bound<'_, PyAny>,
     labels: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<()> {
-    let path = required_path(path)?;
+    let path = required_path(path, "path")?;
     let input = Input::of(mesh)?;
     let labels = labels
         .map(|l| vector::<i64>("labels", l, "int64"))

@@ -3,7 +3,6 @@
 //! builds its parameters from the stages' declarations, runs the pipeline without the GIL
 //! and hands numpy arrays back.
 
-use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -20,7 +19,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::convert::{array_labels, array_rows, params_of, py_of_json, rows_ids, vector};
-use crate::mesh::{Input, Mesh, path_of, triangle_labels};
+use crate::mesh::{Input, Mesh, optional_path, triangle_labels};
 use crate::without_gil;
 
 /// `Some(json)` of an optional keyword given by name in a signature.
@@ -32,20 +31,6 @@ fn named(
         Some(v) if !v.is_none() => vec![(key, crate::convert::json_of(v)?)],
         _ => Vec::new(),
     })
-}
-
-/// The stage `id` and the stages it reads.
-fn stages_to(id: StageId) -> Vec<StageId> {
-    id.with_ancestors()
-}
-
-fn optional_dir(object: Option<&Bound<'_, PyAny>>) -> PyResult<Option<PathBuf>> {
-    match object {
-        Some(o) if !o.is_none() => path_of(o)?
-            .map(Some)
-            .ok_or_else(|| PyValueError::new_err("cache_dir: expected a path")),
-        _ => Ok(None),
-    }
 }
 
 /// Repairs a mesh (`method`: "auto", "local", "voxel" or "none"; the other keywords are the
@@ -62,7 +47,7 @@ pub fn repair<'py>(
 ) -> PyResult<(Mesh, Bound<'py, PyArray1<i64>>)> {
     let params = params_of(
         "repair",
-        &stages_to(StageId::Repair),
+        &StageId::Repair.with_ancestors(),
         params,
         &[("repair", method.into())],
     )?;
@@ -151,7 +136,7 @@ pub fn curvature(
 ) -> PyResult<Curvature> {
     let params = params_of(
         "curvature",
-        &stages_to(StageId::Curvature),
+        &StageId::Curvature.with_ancestors(),
         params,
         &named("method", method)?,
     )?;
@@ -236,7 +221,7 @@ pub fn segment(
 ) -> PyResult<Segmentation> {
     let started = Instant::now();
     let params = params_of("segment", StageId::ALL, params, &named("regions", regions)?)?;
-    let work = optional_dir(cache_dir)?;
+    let work = optional_path(cache_dir, "cache_dir")?;
     let input = Input::of(mesh)?;
     let name = input.name().display().to_string();
     let done = without_gil(py, |warn| {
@@ -355,14 +340,13 @@ pub fn describe<'py>(
     labels: &Bound<'py, PyAny>,
     params: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let stages = [StageId::Curvature, StageId::Describe];
-    let mut params = params_of("describe", &stages, params, &[])?;
-    params.repair = PipelineParams::from_json(&serde_json::Map::from_iter([(
-        "repair".to_owned(),
-        "none".into(),
-    )]))
-    .map_err(|e| PyValueError::new_err(e.message))?
-    .repair;
+    // No repair: the labels are of the given faces.
+    let params = params_of(
+        "describe",
+        &[StageId::Curvature, StageId::Describe],
+        params,
+        &[("repair", "none".into())],
+    )?;
     let labels = vector::<i64>("labels", labels, "int64")?;
     let input = Input::of(mesh)?;
     let descriptors = without_gil(py, |warn| {

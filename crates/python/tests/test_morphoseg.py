@@ -10,10 +10,10 @@ with a reason (shown by `pytest -rs`).
 import json
 import os
 import subprocess
+import sys
 import threading
 import _thread
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
@@ -240,6 +240,9 @@ def same_partition(a: np.ndarray, b: np.ndarray) -> bool:
 
 def test_graph_watershed_equals_higra_on_random_graphs() -> None:
     hg = pytest.importorskip("higra")
+    # The reference harness's cut into exactly n regions by merge rank, with its tie check.
+    sys.path.insert(0, str(ROOT / "tools"))
+    from higra_reference import exact_k  # type: ignore[import-not-found]
     rng = np.random.default_rng(7)
     compared = 0
     for size in [(5, 7), (20, 30), (64, 64)]:
@@ -254,29 +257,11 @@ def test_graph_watershed_equals_higra_on_random_graphs() -> None:
                 cut = ms.graph_watershed(edges, weights, vertices=graph.num_vertices(),
                                          regions=n, attribute=attribute)
                 assert cut.max() + 1 == n
-                theirs, ambiguous = higra_cut(hg, graph, weights, attribute, n)
+                theirs, ambiguous = exact_k(graph, weights, attribute, n)
                 if not ambiguous:
                     compared += 1
                     assert same_partition(cut, theirs), (size, attribute, n)
     assert compared >= 6
-
-
-def higra_cut(hg: Any, graph: Any, weights: np.ndarray, attribute: str,
-              n: int) -> tuple[np.ndarray, bool]:
-    """Higra's cut into exactly `n` regions of its binary watershed hierarchy by `attribute`
-    (merge rank), and whether it is ambiguous (the last merge undone and the first kept have
-    the same extinction value, so two valid cuts differ by tie-breaking)."""
-    build = {"area": hg.watershed_hierarchy_by_area,
-             "volume": hg.watershed_hierarchy_by_volume}[attribute]
-    tree, altitudes = build(graph, weights, canonize_tree=False)
-    leaves = tree.num_leaves()
-    internal = tree.num_vertices() - leaves
-    rank = np.zeros(tree.num_vertices())
-    rank[leaves:] = np.arange(1, internal + 1)
-    labels = hg.labelisation_horizontal_cut_from_threshold(tree, rank, internal - (n - 1))
-    persistence = np.sort(altitudes[leaves:])[::-1]
-    ambiguous = n >= 2 and n - 1 < len(persistence) and persistence[n - 2] == persistence[n - 1]
-    return labels, bool(ambiguous)
 
 
 # --- meshes from numpy and trimesh -----------------------------------------------------------
@@ -390,6 +375,7 @@ def test_ctrl_c_interrupts_a_segmentation_between_stages() -> None:
     mesh = ms.Mesh(vertices, faces)
     timer = threading.Timer(0.3, _thread.interrupt_main)
     timer.start()
-    with pytest.raises(KeyboardInterrupt):
+    # "interrupted" is the pipeline's own message: the interrupt was seen between its stages.
+    with pytest.raises(KeyboardInterrupt, match="^interrupted$"):
         ms.segment(mesh, repair="local", method="quadric")
     timer.cancel()

@@ -205,6 +205,14 @@ impl Mode {
             Self::Regions => "regions",
         }
     }
+
+    /// The mode named `name` (as [`Mode::name`] gives it).
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Self::Auto, Self::Object, Self::Regions]
+            .into_iter()
+            .find(|m| m.name() == name)
+    }
 }
 
 /// A query: a described mesh, optionally restricted to some of its region labels.
