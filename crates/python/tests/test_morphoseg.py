@@ -9,6 +9,7 @@ with a reason (shown by `pytest -rs`).
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import threading
@@ -373,9 +374,15 @@ def test_threads_segment_side_by_side_with_the_same_labels() -> None:
 def test_ctrl_c_interrupts_a_segmentation_between_stages() -> None:
     vertices, faces = sphere(7)  # 327,680 faces: the quadric fit alone takes seconds
     mesh = ms.Mesh(vertices, faces)
-    timer = threading.Timer(0.3, _thread.interrupt_main)
-    timer.start()
-    # "interrupted" is the pipeline's own message: the interrupt was seen between its stages.
-    with pytest.raises(KeyboardInterrupt, match="^interrupted$"):
-        ms.segment(mesh, repair="local", method="quadric")
-    timer.cancel()
+    # A process started in the background (CI) inherits SIGINT ignored, and then Python installs
+    # no handler and interrupt_main does nothing: install Python's own for this test.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    timer = threading.Timer(0.1, _thread.interrupt_main)
+    try:
+        timer.start()
+        # "interrupted" is the pipeline's own message: the interrupt was seen between its stages.
+        with pytest.raises(KeyboardInterrupt, match="^interrupted$"):
+            ms.segment(mesh, repair="local", method="quadric")
+    finally:
+        timer.cancel()
+        signal.signal(signal.SIGINT, previous)
