@@ -36,6 +36,33 @@ impl VertexCorners {
         Self { offsets, corners }
     }
 
+    /// The corners of every vertex of `mesh` with its faces ranked by `rank` (a permutation):
+    /// the same lists as [`VertexCorners::new`] on the mesh whose face `rank[f]` is face `f`
+    /// here, up to the renumbering. A mesh in
+    /// [`LocalityOrder`](morphoseg_mesh::locality::LocalityOrder) ranks its faces by their
+    /// index in the file (`old_face`), so each vertex sums its corners in the file's order and
+    /// the results are the same to the bit.
+    pub fn ranked(mesh: &Mesh, rank: &[u32]) -> Self {
+        let mut lists = Self::new(mesh);
+        let offsets = &lists.offsets;
+        let mut slices: Vec<&mut [u32]> = Vec::with_capacity(mesh.positions.len());
+        let mut rest = lists.corners.as_mut_slice();
+        for v in 0..mesh.positions.len() {
+            let (list, tail) = rest.split_at_mut((offsets[v + 1] - offsets[v]) as usize);
+            slices.push(list);
+            rest = tail;
+        }
+        slices
+            .par_iter_mut()
+            .with_min_len(1 << 10)
+            .for_each(|list| {
+                // A face with a repeated vertex gives it two corners: in corner order, as `new`.
+                list.sort_unstable_by_key(|&c| (rank[c as usize / 3], c % 3));
+            });
+        drop(slices);
+        lists
+    }
+
     pub fn of(&self, v: usize) -> &[u32] {
         &self.corners[self.offsets[v] as usize..self.offsets[v + 1] as usize]
     }

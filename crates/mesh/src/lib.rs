@@ -15,6 +15,7 @@ pub mod curvature;
 pub mod descriptors;
 pub mod geometry;
 pub mod graph;
+pub mod locality;
 pub mod mesh;
 pub mod params;
 pub mod provenance;

@@ -12,6 +12,7 @@
 
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::curvature::CurvatureField;
+use morphoseg_mesh::locality::LocalityOrder;
 use morphoseg_mesh::mesh::{add, cross, dot, norm, normalize, scale, sub};
 use rayon::prelude::*;
 
@@ -28,8 +29,27 @@ struct Tensor {
 }
 
 pub fn curvature(mesh: &Mesh) -> CurvatureField {
-    let corners = VertexCorners::new(mesh);
-    let normals = vertex_normals(mesh, &corners);
+    // On a scattered mesh every corner of the per-vertex passes misses the cache: compute on
+    // the mesh in locality order, its corners visited in file order (the same sums, bit for
+    // bit), and carry the field back. Bumpy sphere of 1.31M faces, written by subdivision:
+    // curvature stage 0.91 s -> 0.4 s.
+    let Some(order) = LocalityOrder::when_scattered(mesh) else {
+        return curvature_with(mesh, &VertexCorners::new(mesh));
+    };
+    let local = order.apply(mesh);
+    let field = curvature_with(&local, &VertexCorners::ranked(&local, &order.old_face));
+    CurvatureField {
+        kmax: order.vertex_values_back(&field.kmax),
+        kmin: order.vertex_values_back(&field.kmin),
+        dir_max: order.vertex_values_back(&field.dir_max),
+        dir_min: order.vertex_values_back(&field.dir_min),
+        normals: order.vertex_values_back(&field.normals),
+    }
+}
+
+/// The field of `mesh`, each vertex summing over its corners in the order `corners` lists them.
+pub(crate) fn curvature_with(mesh: &Mesh, corners: &VertexCorners) -> CurvatureField {
+    let normals = vertex_normals(mesh, corners);
     let corner_areas: Vec<[f64; 3]> = (0..mesh.faces.len())
         .into_par_iter()
         .map(|f| corner_areas(mesh.triangle(f)))
@@ -65,7 +85,7 @@ pub fn curvature(mesh: &Mesh) -> CurvatureField {
             if norm(normal) == 0.0 {
                 return;
             }
-            let (pu, pv) = initial_frame(mesh, normal, &corners, v);
+            let (pu, pv) = initial_frame(mesh, normal, corners, v);
             let point_area: f64 = corners
                 .of(v)
                 .iter()
@@ -259,7 +279,32 @@ fn diagonalize(u: Vec3, v: Vec3, t: Tensor, normal: Vec3) -> (f64, f64, Vec3, Ve
 
 #[cfg(test)]
 mod tests {
-    use super::{corner_areas, solve_ldlt};
+    use super::{VertexCorners, corner_areas, curvature, curvature_with, solve_ldlt};
+    use morphoseg_mesh::locality::is_scattered;
+    use morphoseg_test_support::shapes;
+
+    #[test]
+    fn a_scattered_mesh_computed_in_locality_order_gives_the_same_bits() {
+        let mut mesh = shapes::benchmark_icosphere(6);
+        for p in &mut mesh.positions {
+            let r = 1.0 + 0.08 * (5.0 * p[0]).sin() * (6.0 * p[1]).sin() * (7.0 * p[2]).sin();
+            *p = p.map(|c| c * r);
+        }
+        // A face with a repeated vertex (two corners of one vertex in one face), and a vertex
+        // no face uses.
+        mesh.faces.push([3, 3, 40]);
+        mesh.positions.push([9.0, 9.0, 9.0]);
+        assert!(is_scattered(&mesh), "the fixture takes the reordered path");
+        let reordered = curvature(&mesh);
+        let plain = curvature_with(&mesh, &VertexCorners::new(&mesh));
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let bits3 = |v: &[[f64; 3]]| v.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&reordered.kmax), bits(&plain.kmax));
+        assert_eq!(bits(&reordered.kmin), bits(&plain.kmin));
+        assert_eq!(bits3(&reordered.dir_max), bits3(&plain.dir_max));
+        assert_eq!(bits3(&reordered.dir_min), bits3(&plain.dir_min));
+        assert_eq!(bits3(&reordered.normals), bits3(&plain.normals));
+    }
 
     #[test]
     fn corner_areas_of_an_acute_and_an_obtuse_triangle() {

@@ -1,0 +1,58 @@
+//! The locality order: a renumbering that keeps every face, taken only when it pays.
+
+use morphoseg_mesh::locality::{LocalityOrder, MIN_FACES, is_scattered};
+use morphoseg_test_support::shapes;
+
+fn is_permutation(p: &[u32]) -> bool {
+    let mut seen = vec![false; p.len()];
+    p.iter()
+        .all(|&i| (i as usize) < p.len() && !std::mem::replace(&mut seen[i as usize], true))
+}
+
+#[test]
+fn the_order_is_a_renumbering_that_keeps_every_face() {
+    let mut mesh = shapes::benchmark_icosphere(6);
+    // A vertex no face uses, and a face with a repeated vertex.
+    mesh.positions.push([5.0, 5.0, 5.0]);
+    mesh.faces.push([7, 7, 9]);
+    let order = LocalityOrder::of(&mesh);
+    for p in [
+        &order.old_face,
+        &order.new_face,
+        &order.old_vertex,
+        &order.new_vertex,
+    ] {
+        assert!(is_permutation(p));
+    }
+    for (new, &old) in order.old_face.iter().enumerate() {
+        assert_eq!(order.new_face[old as usize] as usize, new);
+    }
+    let local = order.apply(&mesh);
+    assert_eq!(local.positions.len(), mesh.positions.len());
+    for (f, face) in local.faces.iter().enumerate() {
+        let old = mesh.faces[order.old_face[f] as usize];
+        // Same corners, in the same order.
+        for j in 0..3 {
+            assert_eq!(order.old_vertex[face[j] as usize], old[j]);
+            assert_eq!(
+                local.positions[face[j] as usize],
+                mesh.positions[old[j] as usize]
+            );
+        }
+    }
+    let ids: Vec<u32> = (0..local.positions.len() as u32).collect();
+    let back = order.vertex_values_back(&ids);
+    assert_eq!(back, order.new_vertex);
+    assert_eq!(LocalityOrder::of(&mesh), order, "a function of the mesh");
+}
+
+#[test]
+fn a_scattered_file_is_reordered_and_the_result_is_not() {
+    let scattered = shapes::benchmark_icosphere(6);
+    assert!(scattered.faces.len() >= MIN_FACES);
+    assert!(is_scattered(&scattered));
+    let local = LocalityOrder::of(&scattered).apply(&scattered);
+    assert!(!is_scattered(&local));
+    // Small meshes stay in file order whatever it is.
+    assert!(!is_scattered(&shapes::benchmark_icosphere(5)));
+}
