@@ -276,3 +276,80 @@ pub fn describe_run(run: &mut Run<'_>) -> Result<(Descriptors, [u8; 32])> {
     let descriptors = run.output::<stage::Describe>()?;
     Ok(((*descriptors).clone(), source))
 }
+
+/// What [`merge_indexes`] joined.
+pub struct Merged {
+    /// The merged index.
+    pub builder: IndexBuilder,
+    /// The parameters its objects were processed with (the shards').
+    pub params: PipelineParams,
+    /// Objects skipped because an earlier shard already holds their path.
+    pub duplicates: Vec<String>,
+}
+
+/// Joins index shards, in order, into one index: byte for byte the index that one build over
+/// their meshes in the same order writes. Shards built with other parameters or descriptor
+/// layouts than the first are refused with the difference named; an object whose path an
+/// earlier shard already holds is skipped (an index holds a path once, as `index add` keeps
+/// it) and listed.
+pub fn merge_indexes(shards: &[PathBuf]) -> Result<Merged> {
+    let Some((first, rest)) = shards.split_first() else {
+        return Err(Error::input("no index to merge: name the shards"));
+    };
+    let reader = IndexReader::open(first)?;
+    let params = reader.params()?;
+    let mut builder = reader.into_builder()?;
+    let mut known: std::collections::BTreeSet<String> = builder
+        .catalog()
+        .entries
+        .iter()
+        .map(|e| e.path.clone())
+        .collect();
+    let mut duplicates = Vec::new();
+    for shard in rest {
+        let reader = IndexReader::open(shard)?;
+        let theirs = reader.params()?;
+        if let Some(difference) = parameter_difference(&params, &theirs) {
+            return Err(Error::input(format!(
+                "{}: built with other parameters than {} ({difference}); shards must share them",
+                shard.display(),
+                first.display()
+            )));
+        }
+        let (other, skipped) = reader
+            .into_builder()?
+            .retain(|path| !known.contains(path))
+            .map_err(|e| Error::input(format!("{}: {e}", shard.display())))?;
+        duplicates.extend(skipped);
+        known.extend(other.catalog().entries.iter().map(|e| e.path.clone()));
+        builder
+            .append(other)
+            .map_err(|e| Error::input(format!("{}: {e}", shard.display())))?;
+    }
+    Ok(Merged {
+        builder,
+        params,
+        duplicates,
+    })
+}
+
+/// The first parameter (by name) whose effective value differs between `a` and `b`, in words;
+/// `None` when every effective value is the same (what the descriptors depend on).
+fn parameter_difference(a: &PipelineParams, b: &PipelineParams) -> Option<String> {
+    let (serde_json::Value::Object(a), serde_json::Value::Object(b)) = (a.to_json(), b.to_json())
+    else {
+        return None;
+    };
+    let shown =
+        |v: Option<&serde_json::Value>| v.map_or_else(|| "off".to_owned(), ToString::to_string);
+    let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
+    keys.sort();
+    keys.dedup();
+    keys.into_iter().find(|k| a.get(*k) != b.get(*k)).map(|k| {
+        format!(
+            "{k} = {} there, {} in the first",
+            shown(b.get(k)),
+            shown(a.get(k))
+        )
+    })
+}

@@ -149,6 +149,77 @@ impl IndexBuilder {
         Ok(())
     }
 
+    /// Appends every object of `other` after this index's, as if each had been added here in
+    /// its order: the merged sections are those of one build over both lists of meshes. Both
+    /// must have the same layouts (and, checked by the caller, parameters).
+    pub fn append(&mut self, other: Self) -> Result<(), SearchError> {
+        for (expected, found) in [
+            (self.catalog.object_layout, other.catalog.object_layout),
+            (self.catalog.region_layout, other.catalog.region_layout),
+        ] {
+            if expected != found {
+                return Err(SearchError::Layout { expected, found });
+            }
+        }
+        let shift = self.blocks.len() as u64;
+        self.catalog
+            .entries
+            .extend(other.catalog.entries.into_iter().map(|entry| IndexEntry {
+                block_offset: entry.block_offset + shift,
+                ..entry
+            }));
+        self.rows.extend(other.rows);
+        self.blocks.extend(other.blocks);
+        Ok(())
+    }
+
+    /// The objects whose path `keep` accepts, in order, and the paths of the others.
+    pub fn retain(self, keep: impl Fn(&str) -> bool) -> Result<(Self, Vec<String>), SearchError> {
+        if self.catalog.entries.iter().all(|e| keep(&e.path)) {
+            return Ok((self, Vec::new()));
+        }
+        let Self {
+            catalog,
+            rows,
+            blocks,
+        } = self;
+        let IndexCatalog {
+            version,
+            pipeline,
+            object_layout,
+            region_layout,
+            entries,
+        } = catalog;
+        let row_len = object_layout.len();
+        let mut kept = Self::new(pipeline, object_layout, region_layout);
+        kept.catalog.version = version;
+        let mut dropped = Vec::new();
+        for (i, entry) in entries.into_iter().enumerate() {
+            if !keep(&entry.path) {
+                dropped.push(entry.path);
+                continue;
+            }
+            let start = usize::try_from(entry.block_offset).unwrap_or(usize::MAX);
+            let block = start
+                .checked_add(entry.block_len as usize)
+                .and_then(|end| blocks.get(start..end));
+            let row = rows.get(i * row_len..(i + 1) * row_len);
+            let (Some(block), Some(row)) = (block, row) else {
+                return Err(SearchError::Inconsistent(format!(
+                    "entry {i} ({}) lies outside the tables",
+                    entry.path
+                )));
+            };
+            kept.rows.extend_from_slice(row);
+            kept.catalog.entries.push(IndexEntry {
+                block_offset: kept.blocks.len() as u64,
+                ..entry
+            });
+            kept.blocks.extend_from_slice(block);
+        }
+        Ok((kept, dropped))
+    }
+
     /// The three sections.
     #[must_use]
     pub fn finish(self) -> (IndexCatalog, IndexObjects, IndexRegions) {

@@ -1,4 +1,4 @@
-//! `morphoseg index build|add|info`: a retrieval index of many meshes in one file.
+//! `morphoseg index build|add|merge|info`: a retrieval index of many meshes in one file.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -31,6 +31,8 @@ enum IndexCommand {
     Build(Box<BuildArgs>),
     /// Add meshes to an index, processed with the index's own parameters.
     Add(AddArgs),
+    /// Join index shards (built with the same parameters) into one index.
+    Merge(MergeArgs),
     /// What an index holds: objects, regions, layouts, parameters, sizes.
     Info(InfoArgs),
 }
@@ -94,6 +96,27 @@ pub struct AddArgs {
     json: bool,
 }
 
+/// Arguments of `morphoseg index merge`.
+#[derive(Debug, clap::Args)]
+#[command(after_long_help = "\
+The merged index holds the shards' objects in the order given, and is byte for byte the
+index that `index build` over the same meshes in the same order writes: build shards in
+parallel (one job per shard, on one machine or many), then merge them. Shards must have been
+built with the same effective parameters (the first difference is named) and descriptor
+layouts. An object whose path an earlier shard already holds is skipped with a warning (an
+index holds a path once, as `index add` keeps it). No shard is ever overwritten.")]
+pub struct MergeArgs {
+    /// The index shards, in order.
+    #[arg(value_name = "SHARD", required = true)]
+    shards: Vec<PathBuf>,
+    /// The index file to write.
+    #[arg(short, long, value_name = "INDEX")]
+    output: PathBuf,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
 /// Arguments of `morphoseg index info`.
 #[derive(Debug, clap::Args)]
 pub struct InfoArgs {
@@ -109,6 +132,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     match &args.command {
         IndexCommand::Build(a) => build(a, global),
         IndexCommand::Add(a) => add(a, global),
+        IndexCommand::Merge(a) => merge(a, global),
         IndexCommand::Info(a) => info(a),
     }
 }
@@ -344,6 +368,32 @@ fn add(args: &AddArgs, global: Global) -> Result<()> {
             objects,
             added: objects - before,
             failed,
+            bytes,
+            started,
+        },
+        args.json,
+        global,
+    )
+}
+
+fn merge(args: &MergeArgs, global: Global) -> Result<()> {
+    let started = Instant::now();
+    let mut staged = index_output(&args.output, &args.shards, None)?;
+    let merged = morphoseg_pipeline::index::merge_indexes(&args.shards)?;
+    for path in &merged.duplicates {
+        global.warn(&format!("{path}: already in an earlier shard; skipped"));
+    }
+    let objects = merged.builder.len();
+    let bytes = write_index(&mut staged, &args.output, merged.builder)?;
+    staged.finish()?;
+    report(
+        &Summary {
+            command: "index merge",
+            index: args.output.display().to_string(),
+            parameters: merged.params.to_json(),
+            objects,
+            added: objects,
+            failed: Vec::new(),
             bytes,
             started,
         },

@@ -339,3 +339,69 @@ fn concurrent_adds_lose_nothing() {
     let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
     assert_eq!(info["objects"], 8, "{info}");
 }
+
+/// Shards built apart and merged give the index of one build, byte for byte; a shard built
+/// with other parameters is refused with the difference named; a path already merged is
+/// skipped; a shard is never the output.
+#[test]
+fn merged_shards_are_the_index_of_one_build() {
+    let dir = tempfile::tempdir().unwrap();
+    let paths = meshes(dir.path());
+    let build = |name: &str, meshes: &[PathBuf], extra: &[&str]| {
+        let index = dir.path().join(name);
+        let mut args = vec!["index", "build", "-q", "-o", s(&index)];
+        args.extend(extra);
+        args.extend(meshes.iter().map(|p| s(p)));
+        succeeded(&morphoseg(&args));
+        index
+    };
+    let whole = build("whole.idx", &paths, &[]);
+    let first = build("first.idx", &paths[..1], &[]);
+    let rest = build("rest.idx", &paths[1..], &[]);
+    let merged = dir.path().join("merged.idx");
+    let out = morphoseg(&[
+        "index",
+        "merge",
+        s(&first),
+        s(&rest),
+        "-o",
+        s(&merged),
+        "--json",
+    ]);
+    succeeded(&out);
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["counts"]["objects"], paths.len());
+    assert_eq!(
+        std::fs::read(&whole).unwrap(),
+        std::fs::read(&merged).unwrap()
+    );
+
+    // The first shard again: its object is skipped, the result unchanged.
+    let again = dir.path().join("again.idx");
+    let out = morphoseg(&[
+        "index",
+        "merge",
+        s(&first),
+        s(&first),
+        s(&rest),
+        "-o",
+        s(&again),
+    ]);
+    succeeded(&out);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("already in an earlier shard"));
+    assert_eq!(
+        std::fs::read(&whole).unwrap(),
+        std::fs::read(&again).unwrap()
+    );
+
+    let other = build("other.idx", &paths[1..2], &["--sharp", "0.5"]);
+    let refused = dir.path().join("refused.idx");
+    let out = morphoseg(&["index", "merge", s(&first), s(&other), "-o", s(&refused)]);
+    one_line_error(&out, "sharp = 0.5 there, 0.0 in the first");
+    assert!(!refused.exists());
+
+    let before = std::fs::read(&first).unwrap();
+    let out = morphoseg(&["index", "merge", s(&first), s(&rest), "-o", s(&first)]);
+    one_line_error(&out, "is also an input");
+    assert_eq!(std::fs::read(&first).unwrap(), before);
+}
