@@ -74,6 +74,9 @@ enum Command {
     /// Run a declared pipeline (TOML) over many meshes in parallel, with one progress bar and a
     /// summary.
     Run(commands::run::Args),
+    /// Segment meshes named by JSON lines on standard input, one JSON line out for each: the
+    /// map step of Spark, Ray or Dask.
+    Batch(commands::batch::Args),
     /// Build, extend or inspect a retrieval index: many meshes segmented and described, in
     /// one file.
     Index(commands::index::Args),
@@ -166,6 +169,7 @@ fn main() -> ExitCode {
         Command::Eval(args) => commands::eval::run(&args, global),
         Command::Render(args) => commands::render::run(&args, global),
         Command::Run(args) => commands::run::run(&args, global),
+        Command::Batch(args) => commands::batch::run(&args, global),
         Command::Index(args) => commands::index::run(&args, global),
         Command::Query(args) => commands::query::run(&args, global),
         Command::RetrievalEval(args) => commands::retrieval_eval::run(&args, global),

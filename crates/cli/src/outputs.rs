@@ -3,8 +3,8 @@
 
 use std::path::Path;
 
-use anyhow::Result;
-use morphoseg_io::{FaceLabels, WriteOptions};
+use anyhow::{Result, bail};
+use morphoseg_io::{FaceLabels, MeshFormat, WriteOptions};
 
 use crate::staged::Staged;
 
@@ -23,5 +23,16 @@ pub fn write_coloured(
         ascii: false,
     };
     morphoseg_io::write_mesh_to(staged.outputs(), path, mesh, &options)?;
+    Ok(())
+}
+
+/// Refuses a coloured-mesh output whose extension is not .ply, .obj or .off (STL has no colours).
+pub fn check_coloured_extension(path: &Path) -> Result<()> {
+    if MeshFormat::from_extension(path).is_none_or(|f| f == MeshFormat::Stl) {
+        bail!(
+            "{}: unknown output extension (use .ply, .obj or .off)",
+            path.display()
+        );
+    }
     Ok(())
 }

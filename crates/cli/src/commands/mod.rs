@@ -1,5 +1,6 @@
 //! One module per subcommand: its arguments and its `run`.
 
+pub mod batch;
 pub mod convert;
 pub mod curvature;
 pub mod eval;

@@ -123,8 +123,9 @@ fn parse_pipeline(path: &Path, text: &str) -> Result<(Pipeline, PipelineParams)>
     Ok((pipeline, params))
 }
 
+/// What segmenting one mesh gave.
 #[derive(Serialize)]
-struct MeshOutcome {
+pub struct MeshOutcome {
     mesh: String,
     faces: usize,
     regions: u32,
@@ -190,7 +191,6 @@ fn run_one(
     work: Option<&Path>,
     global: Global,
 ) -> Result<MeshOutcome> {
-    let started = Instant::now();
     let stem = stem_of(mesh);
     let path_of = |format: &str| {
         pipeline
@@ -199,18 +199,52 @@ fn run_one(
             .any(|f| f == format)
             .then(|| output.join(format!("{stem}.{format}")))
     };
-    let (seg, ply, png, json) = (
-        path_of("seg"),
-        path_of("ply"),
-        path_of("png"),
-        path_of("json"),
-    );
-    let mut staged = Staged::of_inputs(Arc::clone(inputs));
+    let outputs = MeshOutputs {
+        seg: path_of("seg"),
+        coloured: path_of("ply"),
+        png: path_of("png"),
+        report: path_of("json"),
+    };
+    let staged = Staged::of_inputs(Arc::clone(inputs));
+    segment_one(mesh, staged, params, work, &outputs, "run", global)
+}
+
+/// What [`segment_one`] writes for one mesh.
+#[derive(Debug, Default)]
+pub struct MeshOutputs {
+    /// The benchmark's `.seg`.
+    pub seg: Option<PathBuf>,
+    /// The mesh coloured by region (.ply, .obj or .off).
+    pub coloured: Option<PathBuf>,
+    /// A picture of the regions.
+    pub png: Option<PathBuf>,
+    /// The JSON report.
+    pub report: Option<PathBuf>,
+}
+
+/// Segments `mesh` with `params` and writes `outputs` through `staged` (put in place together
+/// when all are written): one mesh of `run` or of `batch` (`command`, in its report).
+pub fn segment_one(
+    mesh: &Path,
+    mut staged: Staged,
+    params: &PipelineParams,
+    work: Option<&Path>,
+    outputs: &MeshOutputs,
+    command: &'static str,
+    global: Global,
+) -> Result<MeshOutcome> {
+    let started = Instant::now();
+    let MeshOutputs {
+        seg,
+        coloured,
+        png,
+        report,
+    } = outputs;
     staged.work_folder(work);
     staged.text(seg.as_deref())?;
-    staged.mesh(ply.as_deref(), true)?;
+    staged.mesh(coloured.as_deref(), true)?;
     staged.file(png.as_deref())?;
-    staged.text(json.as_deref())?;
+    staged.text(report.as_deref())?;
     let warn = |w: &str| global.warn(w);
     let mut run = Run::open(mesh, params, work, &warn)?;
     let result = Segmented::of(&mut run)?;
@@ -218,15 +252,15 @@ fn run_one(
         global.warn(note);
     }
     let per_input_face = result.per_input_face();
-    if let Some(path) = &seg {
+    if let Some(path) = seg {
         morphoseg_io::write_seg_to(staged.outputs(), path, &per_input_face)?;
     }
-    if ply.is_some() || png.is_some() {
+    if coloured.is_some() || png.is_some() {
         let labels = result.per_input_triangle();
-        if let Some(path) = &ply {
+        if let Some(path) = coloured {
             write_coloured(&mut staged, path, &result.input.mesh, &labels)?;
         }
-        if let Some(path) = &png {
+        if let Some(path) = png {
             crate::commands::render::write_picture(
                 &mut staged,
                 path,
@@ -246,8 +280,8 @@ fn run_one(
         cached_stages: run.reused_stages(),
         milliseconds: started.elapsed().as_secs_f64() * 1e3,
     };
-    if let Some(path) = &json {
-        let mut report = result.report("run", &run, None);
+    if let Some(path) = report {
+        let mut report = result.report(command, &run, None);
         report.finish(started);
         staged.line(path, &report.to_json())?;
     }

@@ -5,11 +5,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Result, bail};
-use morphoseg_io::MeshFormat;
 use morphoseg_pipeline::{PipelineParams, Run, Segmented, ms, stage};
 
 use crate::Global;
-use crate::outputs::write_coloured;
+use crate::outputs::{check_coloured_extension, write_coloured};
 use crate::staged::Staged;
 
 /// Arguments of `morphoseg segment`.
@@ -65,13 +64,8 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
             "nothing to write: give -o OUT.ply|.obj|.off, --seg OUT.seg, --png OUT.png and/or --report R.json"
         );
     }
-    if let Some(o) = &args.output
-        && MeshFormat::from_extension(o).is_none_or(|f| f == MeshFormat::Stl)
-    {
-        bail!(
-            "{}: unknown output extension (use .ply, .obj or .off)",
-            o.display()
-        );
+    if let Some(o) = &args.output {
+        check_coloured_extension(o)?;
     }
     args.params.check()?;
     super::warn_ignored(&args.params, global);

@@ -7,6 +7,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 mod bad_input;
+mod batch;
 mod psb_outputs;
 mod retrieval;
 
