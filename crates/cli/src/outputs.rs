@@ -8,7 +8,7 @@ use morphoseg_io::{FaceLabels, MeshFormat, WriteOptions};
 
 use crate::staged::Staged;
 
-/// Writes `mesh` with one label per triangle (`.ply`, `.obj` or `.off`).
+/// Writes `mesh` with one label per triangle (`.ply`, `.obj`, `.off` or `.glb`).
 pub fn write_coloured(
     staged: &mut Staged,
     path: &Path,
@@ -26,11 +26,12 @@ pub fn write_coloured(
     Ok(())
 }
 
-/// Refuses a coloured-mesh output whose extension is not .ply, .obj or .off (STL has no colours).
+/// Refuses a coloured-mesh output whose extension is not .ply, .obj, .off or .glb (STL has no
+/// colours).
 pub fn check_coloured_extension(path: &Path) -> Result<()> {
     if MeshFormat::from_extension(path).is_none_or(|f| f == MeshFormat::Stl) {
         bail!(
-            "{}: unknown output extension (use .ply, .obj or .off)",
+            "{}: unknown output extension (use .ply, .obj, .off or .glb)",
             path.display()
         );
     }

@@ -16,6 +16,7 @@
 mod builder;
 pub mod edge_list;
 mod error;
+mod gltf;
 mod obj;
 mod off;
 pub mod outputs;
@@ -51,6 +52,8 @@ pub enum MeshFormat {
     Off,
     /// Stereolithography.
     Stl,
+    /// Binary glTF 2.0 (written, not read).
+    Glb,
 }
 
 impl MeshFormat {
@@ -63,6 +66,7 @@ impl MeshFormat {
             "ply" => Some(Self::Ply),
             "off" => Some(Self::Off),
             "stl" => Some(Self::Stl),
+            "glb" => Some(Self::Glb),
             _ => None,
         }
     }
@@ -76,6 +80,8 @@ impl MeshFormat {
         let trimmed = head.trim_ascii_start();
         if head.starts_with(b"ply\n") || head.starts_with(b"ply\r") {
             Some(Self::Ply)
+        } else if gltf::looks_like_glb(bytes) {
+            Some(Self::Glb)
         } else if stl::looks_like_binary(bytes)
             || (trimmed.starts_with(b"solid")
                 && head.windows(5).any(|w| w == b"facet")
@@ -96,6 +102,8 @@ impl MeshFormat {
         let trimmed = head.trim_ascii_start();
         if head.starts_with(b"ply") {
             Some(Self::Ply)
+        } else if gltf::looks_like_glb(bytes) {
+            Some(Self::Glb)
         } else if stl::looks_like_binary(bytes) || trimmed.starts_with(b"solid") {
             Some(Self::Stl)
         } else if off::looks_like_off(trimmed) {
@@ -115,6 +123,7 @@ impl MeshFormat {
             Self::Ply => "ply",
             Self::Off => "off",
             Self::Stl => "stl",
+            Self::Glb => "glb",
         }
     }
 }
@@ -315,6 +324,10 @@ pub fn parse_mesh(bytes: &[u8], format: MeshFormat) -> FormatResult<LoadedMesh> 
         MeshFormat::Ply => ply::parse(bytes),
         MeshFormat::Off => off::parse(bytes),
         MeshFormat::Stl => stl::parse(bytes),
+        MeshFormat::Glb => Err(FormatError::Unsupported(
+            "glTF is written here, not read: convert it to PLY, OBJ, OFF or STL (Blender, trimesh)"
+                .into(),
+        )),
     }?;
     if loaded.mesh.positions.is_empty() && loaded.mesh.faces.is_empty() {
         return Err(FormatError::NoMesh {
@@ -466,6 +479,14 @@ pub fn write_mesh_to(
             stl::check_range(mesh).map_err(|e| e.at_path(path))?;
             outputs.write(path, |mut w| stl::write(&mut w, mesh))
         }
+        MeshFormat::Glb => outputs.write(path, |mut w| {
+            gltf::write(
+                &mut w,
+                mesh,
+                options.face_labels,
+                concat!("morphoseg ", env!("CARGO_PKG_VERSION")),
+            )
+        }),
         MeshFormat::Obj => {
             let mtl = options
                 .face_labels

@@ -27,7 +27,7 @@ object per line on standard output, in input order, as soon as each window of li
         \"cached_stages\": [], \"milliseconds\": 41.2, \"outputs\": {\"seg\": \"out/a.seg\", ...}}
        {\"line\": 2, \"mesh\": \"scans/b.ply\", \"ok\": false, \"error\": \"...\"}
 
-`mesh` and at least one of `seg`, `output` (.ply, .obj or .off), `report`, `png` are needed;
+`mesh` and at least one of `seg`, `output` (.ply, .obj, .off or .glb), `report`, `png` are needed;
 `params` takes the pipeline's keys (as a run file's [segment] table) over the options given
 here. A line that fails (unreadable JSON, a bad parameter, a broken mesh) gives its error line
 and the others go on; the exit code is then 1. Lines run in parallel (--threads) a window at a
@@ -173,18 +173,18 @@ fn segment_line(
 ) -> Result<crate::commands::run::MeshOutcome> {
     let outputs = MeshOutputs {
         seg: line.seg.clone(),
-        coloured: line.output.clone(),
+        coloured: line.output.iter().cloned().collect(),
         png: line.png.clone(),
         report: line.report.clone(),
     };
     if outputs.seg.is_none()
-        && outputs.coloured.is_none()
+        && outputs.coloured.is_empty()
         && outputs.png.is_none()
         && outputs.report.is_none()
     {
         bail!("nothing to write: give seg, output, report and/or png");
     }
-    if let Some(path) = &outputs.coloured {
+    for path in &outputs.coloured {
         check_coloured_extension(path)?;
     }
     let params = if line.params.is_empty() {

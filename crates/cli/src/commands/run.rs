@@ -25,7 +25,8 @@ paths are relative to the file. Every key but `meshes` is optional:
   meshes = [\"scans/*.ply\", \"extra/vase.obj\"]   # files or glob patterns
   output = \"out\"                # <stem>.seg, and what `formats` asks for (default \"out\")
   work = \"work\"                 # stage cache shared by all meshes (default: none)
-  formats = [\"seg\", \"ply\", \"json\", \"png\"]   # default [\"seg\", \"json\"]
+  formats = [\"seg\", \"ply\", \"json\", \"png\"]   # default [\"seg\", \"json\"]; also
+                                # \"obj\", \"off\", \"glb\": the coloured mesh as segment -o
 
   [segment]                     # the options of `morphoseg segment`: same keys, same
   map = \"negk2c\"                #   rules, same defaults (`parameters` in a report)
@@ -55,6 +56,10 @@ struct Pipeline {
     #[serde(default = "default_formats")]
     formats: Vec<String>,
 }
+
+/// What a run file's `formats` may name: the labels, the coloured mesh in each format
+/// `segment -o` writes, the report, the picture.
+const FORMATS: &[&str] = &["seg", "ply", "obj", "off", "glb", "json", "png"];
 
 fn default_output() -> PathBuf {
     PathBuf::from("out")
@@ -108,15 +113,17 @@ fn parse_pipeline(path: &Path, text: &str) -> Result<(Pipeline, PipelineParams)>
     }
     if pipeline.formats.is_empty() {
         bail!(
-            "{}: `formats` is empty: nothing would be written (seg, ply, json, png)",
-            path.display()
+            "{}: `formats` is empty: nothing would be written ({})",
+            path.display(),
+            FORMATS.join(", ")
         );
     }
     for format in &pipeline.formats {
-        if !["seg", "ply", "json", "png"].contains(&format.as_str()) {
+        if !FORMATS.contains(&format.as_str()) {
             bail!(
-                "{}: formats: unknown `{format}` (seg, ply, json, png)",
-                path.display()
+                "{}: formats: unknown `{format}` ({})",
+                path.display(),
+                FORMATS.join(", ")
             );
         }
     }
@@ -201,7 +208,10 @@ fn run_one(
     };
     let outputs = MeshOutputs {
         seg: path_of("seg"),
-        coloured: path_of("ply"),
+        coloured: ["ply", "obj", "off", "glb"]
+            .into_iter()
+            .filter_map(path_of)
+            .collect(),
         png: path_of("png"),
         report: path_of("json"),
     };
@@ -214,8 +224,8 @@ fn run_one(
 pub struct MeshOutputs {
     /// The benchmark's `.seg`.
     pub seg: Option<PathBuf>,
-    /// The mesh coloured by region (.ply, .obj or .off).
-    pub coloured: Option<PathBuf>,
+    /// The mesh coloured by region, in each format named (.ply, .obj, .off, .glb).
+    pub coloured: Vec<PathBuf>,
     /// A picture of the regions.
     pub png: Option<PathBuf>,
     /// The JSON report.
@@ -242,7 +252,9 @@ pub fn segment_one(
     } = outputs;
     staged.work_folder(work);
     staged.text(seg.as_deref())?;
-    staged.mesh(coloured.as_deref(), true)?;
+    for path in coloured {
+        staged.mesh(Some(path), true)?;
+    }
     staged.file(png.as_deref())?;
     staged.text(report.as_deref())?;
     let warn = |w: &str| global.warn(w);
@@ -255,9 +267,9 @@ pub fn segment_one(
     if let Some(path) = seg {
         morphoseg_io::write_seg_to(staged.outputs(), path, &per_input_face)?;
     }
-    if coloured.is_some() || png.is_some() {
+    if !coloured.is_empty() || png.is_some() {
         let labels = result.per_input_triangle();
-        if let Some(path) = coloured {
+        for path in coloured {
             write_coloured(&mut staged, path, &result.input.mesh, &labels)?;
         }
         if let Some(path) = png {

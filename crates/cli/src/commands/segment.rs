@@ -30,7 +30,9 @@ mesh, else the voxel repair when the local one leaves a non-manifold, fragmented
 mesh; see `morphoseg repair --help`). Open boundaries are fine; every connected component
 gets at least one region. Outputs, one label per face of the input
 file (a polygon takes the label of its first triangle): -o OUT.ply (face colours, `quality`
-and `label`), .obj (a group and material per region) or .off (face colours); --seg OUT.seg
+and `label`), .obj (a group and material per region), .off (face colours) or .glb (glTF 2.0:
+one primitive and material per region, region ids in `extras`, per-vertex normals; what
+Blender, three.js and web viewers read); --seg OUT.seg
 (the benchmark's format); --report R.json. With --work DIR every stage's artifact is cached
 there; re-running recomputes only the stages whose inputs or parameters changed.")]
 pub struct Args {
@@ -38,7 +40,7 @@ pub struct Args {
     mesh: PathBuf,
     #[command(flatten)]
     params: PipelineParams,
-    /// Write the mesh with its regions (.ply, .obj or .off).
+    /// Write the mesh with its regions (.ply, .obj, .off, or .glb for Blender and web viewers).
     #[arg(short, long, value_name = "OUT")]
     output: Option<PathBuf>,
     /// Write the labels as a benchmark .seg file.

@@ -5,6 +5,7 @@
 
 mod formats;
 mod fuzz;
+mod gltf;
 mod malformed;
 mod ply_reference;
 mod shared_data;
