@@ -29,7 +29,11 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("io", &["mesh"]),
     ("artifact", &["mesh", "io"]),
     ("pipeline", &["mesh", "io", "artifact", "*"]),
-    ("cli", &["mesh", "io", "artifact", "pipeline", "*"]),
+    ("pgindex", &["mesh", "*"]),
+    (
+        "cli",
+        &["mesh", "io", "artifact", "pipeline", "pgindex", "*"],
+    ),
     ("python", &["mesh", "io", "artifact", "pipeline", "*"]),
 ];
 

@@ -162,12 +162,22 @@ impl IndexReader {
             k,
             ..SearchParams::default()
         };
+        self.query_with(query, &params, what)
+    }
+
+    /// [`IndexReader::query`] with every search setting given.
+    pub fn query_with(
+        &mut self,
+        query: &Query<'_>,
+        params: &SearchParams,
+        what: &Path,
+    ) -> Result<(Mode, Vec<(String, f32)>)> {
         let Self {
             blocks,
             catalog,
             objects,
         } = self;
-        let hits = search(catalog, objects, query, &params, |entry| {
+        let hits = search(catalog, objects, query, params, |entry| {
             blocks.read(catalog, entry)
         })
         .map_err(|e| Error::input(format!("{}: {e}", what.display())))?;
@@ -175,7 +185,7 @@ impl IndexReader {
             .iter()
             .map(|hit| (catalog.entries[hit.entry].path.clone(), hit.distance))
             .collect();
-        Ok((resolve_mode(query, &params), found))
+        Ok((resolve_mode(query, params), found))
     }
 
     /// Reads the region table too, for an index that is going to be extended.

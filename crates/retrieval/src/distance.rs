@@ -126,6 +126,40 @@ impl Geometry {
     }
 }
 
+impl Geometry {
+    /// A stored descriptor as a vector for a Euclidean (L2) index: each part's bytes over 255
+    /// scaled by the square root of its weight, so the squared L2 distance is the weighted
+    /// sum of squared part differences — a stand-in for the weighted sum of absolute
+    /// differences [`Geometry::parts`] measures, good enough to find candidates that the exact
+    /// distance then ranks.
+    #[must_use]
+    pub fn ranking_vector(&self, bytes: &[u8], weights: &[f32; 6]) -> Vec<f32> {
+        let mut vector = vec![0.0f32; self.len];
+        for (range, w) in self.ranges.iter().zip(weights) {
+            let scale = w.max(0.0).sqrt() / 255.0;
+            for i in range.clone() {
+                vector[i] = f32::from(bytes[i]) * scale;
+            }
+        }
+        vector
+    }
+
+    /// A prepared query as ranking vectors, one per EGI flip (the exact distance takes the
+    /// nearest flip; the union of each flip's neighbours holds it).
+    #[must_use]
+    pub fn query_ranking_vectors(&self, query: &Prepared, weights: &[f32; 6]) -> Vec<Vec<f32>> {
+        query
+            .flipped_egi
+            .iter()
+            .map(|egi| {
+                let mut bytes = query.bytes.clone();
+                bytes[self.ranges[3].clone()].copy_from_slice(egi);
+                self.ranking_vector(&bytes, weights)
+            })
+            .collect()
+    }
+}
+
 /// A descriptor ready to be compared: its bytes and its EGI under each proper flip.
 #[derive(Clone, Debug)]
 pub struct Prepared {
@@ -377,6 +411,42 @@ mod tests {
             scale: 1.0,
             centroid: [f32::from(fill), 0.0, 0.0],
             shape: vec![fill; LAYOUT.len()],
+        }
+    }
+
+    #[test]
+    fn ranking_vectors_square_the_weighted_part_differences() {
+        let geometry = Geometry::new(&LAYOUT);
+        let weights = [2.0, 1.0, 0.0, 4.0, 8.0, 0.5];
+        let a: Vec<u8> = (0..LAYOUT.len()).map(|i| (i * 37 % 256) as u8).collect();
+        let b: Vec<u8> = (0..LAYOUT.len()).map(|i| (i * 91 % 256) as u8).collect();
+        let (va, vb) = (
+            geometry.ranking_vector(&a, &weights),
+            geometry.ranking_vector(&b, &weights),
+        );
+        let l2: f32 = va.iter().zip(&vb).map(|(x, y)| (x - y) * (x - y)).sum();
+        let expected: f32 = Part::ALL
+            .iter()
+            .zip(&weights)
+            .map(|(&p, w)| {
+                let squares: f32 = LAYOUT
+                    .range(p)
+                    .map(|i| ((f32::from(a[i]) - f32::from(b[i])) / 255.0).powi(2))
+                    .sum();
+                w * squares
+            })
+            .sum();
+        assert!(
+            (l2 - expected).abs() < 1e-4 * expected.max(1.0),
+            "{l2} {expected}"
+        );
+        // One vector per EGI flip, each the query with its EGI moved.
+        let flips = geometry.query_ranking_vectors(&geometry.prepare(&a), &weights);
+        assert_eq!(flips.len(), 4);
+        let egi = LAYOUT.range(Part::ALL[3]);
+        for flip in &flips {
+            assert_eq!(flip[..egi.start], va[..egi.start]);
+            assert_eq!(flip[egi.end..], va[egi.end..]);
         }
     }
 

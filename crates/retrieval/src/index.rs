@@ -407,6 +407,18 @@ pub fn part_weights(mode: Mode, weights: &Weights) -> &[f32; 6] {
     }
 }
 
+/// The part weights [`search`]'s first pass ranks every object by in `mode` (resolved): the
+/// mode's own, or the object weights when the mode gives the parts none.
+#[must_use]
+pub fn ranking_weights(mode: Mode, weights: &Weights) -> &[f32; 6] {
+    let own = part_weights(mode, weights);
+    if own.iter().all(|w| *w == 0.0) {
+        &weights.object
+    } else {
+        own
+    }
+}
+
 /// A query's distance to one object in `mode` (resolved), from the distances of their object
 /// descriptors' parts and their region-set distances: object mode weighs the parts and adds
 /// the symmetric region-set distance; regions mode matches the query's regions into the
@@ -467,10 +479,7 @@ pub fn search(
         .par_chunks_exact(row_len)
         .map(|row| object_geometry.parts(&query_row, row))
         .collect();
-    let mut ranking_weights = part_weights(mode, weights);
-    if ranking_weights.iter().all(|w| *w == 0.0) {
-        ranking_weights = &weights.object;
-    }
+    let ranking_weights = ranking_weights(mode, weights);
     let first: Vec<f32> = parts
         .iter()
         .map(|p| p.iter().zip(ranking_weights).map(|(d, w)| d * w).sum())

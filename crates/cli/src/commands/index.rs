@@ -1,4 +1,4 @@
-//! `morphoseg index build|add|merge|info`: a retrieval index of many meshes in one file.
+//! `morphoseg index build|add|merge|push|info`: a retrieval index of many meshes in one file.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -33,6 +33,8 @@ enum IndexCommand {
     Add(AddArgs),
     /// Join index shards (built with the same parameters) into one index.
     Merge(MergeArgs),
+    /// Write an index's objects into PostgreSQL with pgvector (HNSW), for `query --db`.
+    Push(PushArgs),
     /// What an index holds: objects, regions, layouts, parameters, sizes.
     Info(InfoArgs),
 }
@@ -117,6 +119,33 @@ pub struct MergeArgs {
     json: bool,
 }
 
+/// Arguments of `morphoseg index push`.
+#[derive(Debug, clap::Args)]
+#[command(after_long_help = "\
+Writes every object of INDEX into TABLE_objects (created with its HNSW indexes on first use,
+with TABLE_meta holding the index's parameters): the catalogue entry, the quantised row and
+region block, and two ranking vectors (the row's parts scaled by the square roots of the
+object and the regions mode's weights, compared by L2). Objects whose path is in the table
+already are skipped, so shards can be pushed one after another; an index of other parameters,
+layouts or weights is refused. One transaction: all or nothing. `query --db URL` then takes
+its candidates from the database and ranks them exactly as the file index does.
+
+URL is a libpq URL or key=value string, e.g. postgresql://user@host/db or host=/tmp/pg
+dbname=postgres; the database needs the pgvector extension (CREATE EXTENSION vector is run).")]
+pub struct PushArgs {
+    /// The index file.
+    index: PathBuf,
+    /// The database.
+    #[arg(long, value_name = "URL")]
+    db: String,
+    /// Prefix of the tables.
+    #[arg(long, value_name = "NAME", default_value = "morphoseg")]
+    table: String,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
 /// Arguments of `morphoseg index info`.
 #[derive(Debug, clap::Args)]
 pub struct InfoArgs {
@@ -133,6 +162,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         IndexCommand::Build(a) => build(a, global),
         IndexCommand::Add(a) => add(a, global),
         IndexCommand::Merge(a) => merge(a, global),
+        IndexCommand::Push(a) => push(a, global),
         IndexCommand::Info(a) => info(a),
     }
 }
@@ -400,6 +430,39 @@ fn merge(args: &MergeArgs, global: Global) -> Result<()> {
         args.json,
         global,
     )
+}
+
+fn push(args: &PushArgs, global: Global) -> Result<()> {
+    let started = Instant::now();
+    let (catalog, objects, regions) = IndexReader::open(&args.index)?.into_builder()?.finish();
+    let mut db = morphoseg_pgindex::Database::connect(&args.db, &args.table)?;
+    let pushed = db.push(
+        &catalog,
+        &objects,
+        &regions,
+        &morphoseg_retrieval::index::SearchParams::default(),
+    )?;
+    if args.json {
+        let summary = serde_json::json!({
+            "command": "index push",
+            "index": args.index.display().to_string(),
+            "table": args.table,
+            "counts": {"added": pushed.added, "skipped": pushed.skipped, "objects": pushed.objects},
+            "milliseconds": started.elapsed().as_secs_f64() * 1e3,
+        });
+        crate::outln!("{}", serde_json::to_string_pretty(&summary)?)?;
+    } else if !global.quiet {
+        crate::outln!(
+            "{} → table {}: {} added, {} already there, {} in all, {:.1} s",
+            args.index.display(),
+            args.table,
+            pushed.added,
+            pushed.skipped,
+            plural(pushed.objects, "object", "objects"),
+            started.elapsed().as_secs_f64()
+        )?;
+    }
+    Ok(())
 }
 
 #[derive(Serialize)]

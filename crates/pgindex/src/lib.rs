@@ -1,0 +1,520 @@
+//! A retrieval index in PostgreSQL with pgvector, for collections that outgrow one file.
+//!
+//! `push` writes an index's objects into `<table>_objects` — per object its catalogue entry,
+//! its quantised row and region block (as bytes), and two ranking vectors
+//! ([`Geometry::ranking_vector`] under the object mode's and the regions mode's part weights)
+//! each under an HNSW index — and the index's parameters into `<table>_meta`. `search` asks
+//! the database for the nearest rows of the query's ranking vectors (one per EGI flip, the
+//! union kept), then runs the file index's own [`search`] on exactly those objects: the same
+//! distances, the same order, and the same results as the file whenever the candidates hold the
+//! file search's own first-pass candidates (always, up to the HNSW recall, when the table has
+//! fewer objects than `SearchParams::candidates`).
+//!
+//! Owns the SQL and nothing else: it depends on the model and the retrieval crate, never on the
+//! pipeline or a front end; it touches no file.
+
+use std::fmt::Write as _;
+
+use morphoseg_mesh::descriptors::DescriptorLayout;
+use morphoseg_retrieval::distance::Geometry;
+use morphoseg_retrieval::encode::quantise;
+use morphoseg_retrieval::index::{SearchParams, ranking_weights, resolve_mode};
+use morphoseg_retrieval::sections::{IndexCatalog, IndexEntry, IndexObjects, IndexRegions};
+use morphoseg_retrieval::{Mode, Query, SearchError, search};
+use postgres::{Client, NoTls};
+
+/// Why the database could not be written or searched.
+#[derive(Debug, thiserror::Error)]
+pub enum DbError {
+    /// The connection or a statement failed.
+    #[error("database: {0}")]
+    Postgres(#[from] postgres::Error),
+    /// A table name that is not a plain identifier.
+    #[error(
+        "table name {0:?}: use lower-case letters, digits and underscores, starting with a letter (at most 40)"
+    )]
+    TableName(String),
+    /// The tables hold an index of other parameters, layouts or weights.
+    #[error(
+        "table {table}: {what} differ from the index pushed before ({found} there, {expected} here)"
+    )]
+    Mismatch {
+        /// The table prefix.
+        table: String,
+        /// What differs.
+        what: &'static str,
+        /// This index's.
+        expected: String,
+        /// The database's.
+        found: String,
+    },
+    /// No index was pushed under that name.
+    #[error("table {0}: no index here (push one with `morphoseg index push INDEX --db URL`)")]
+    Missing(String),
+    /// A row that does not read back.
+    #[error("table {table}: entry {entry}: {message}")]
+    Damaged {
+        /// The table prefix.
+        table: String,
+        /// The entry.
+        entry: i32,
+        /// What is wrong.
+        message: String,
+    },
+    /// The search itself refused.
+    #[error(transparent)]
+    Search(#[from] SearchError),
+}
+
+/// Rows asked of the database per query vector, over the candidates the search re-ranks.
+const OVERSAMPLE: usize = 4;
+
+/// pgvector's largest `hnsw.ef_search`.
+const MAX_EF_SEARCH: usize = 1000;
+
+/// What [`Database::push`] did.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Pushed {
+    /// Objects written.
+    pub added: usize,
+    /// Objects skipped: their path was in the table already.
+    pub skipped: usize,
+    /// Objects in the table now.
+    pub objects: usize,
+}
+
+/// The parameters a table's objects were processed and vectorised with.
+#[derive(Clone, Debug, PartialEq)]
+struct Meta {
+    version: i32,
+    pipeline: String,
+    object_layout: String,
+    region_layout: String,
+    weights: String,
+}
+
+/// A connection and the prefix of the index's tables.
+pub struct Database {
+    client: Client,
+    table: String,
+}
+
+fn layout_text(layout: &DescriptorLayout) -> String {
+    format!(
+        "alpha {} beta {} rho {} egi_level {} shape_index {} d2 {}",
+        layout.alpha, layout.beta, layout.rho, layout.egi_level, layout.shape_index, layout.d2
+    )
+}
+
+/// The weights the ranking vectors were made with, as text.
+fn weights_text(params: &SearchParams) -> String {
+    format!(
+        "object {:?} partial {:?}",
+        ranking_weights(Mode::Object, &params.weights),
+        ranking_weights(Mode::Regions, &params.weights)
+    )
+}
+
+/// pgvector's text form of a vector.
+fn vector_text(vector: &[f32]) -> String {
+    let mut text = String::with_capacity(vector.len() * 10 + 2);
+    text.push('[');
+    for (i, x) in vector.iter().enumerate() {
+        if i > 0 {
+            text.push(',');
+        }
+        let _ = write!(text, "{x}");
+    }
+    text.push(']');
+    text
+}
+
+/// The ranking vector column of a (resolved) mode.
+fn column(mode: Mode) -> &'static str {
+    match mode {
+        Mode::Regions => "partial",
+        Mode::Object | Mode::Auto => "object",
+    }
+}
+
+/// Refuses to extend tables made from an index of other parameters, layouts or weights.
+fn same_meta(table: &str, ours: &Meta, theirs: &Meta) -> Result<(), DbError> {
+    for (what, expected, found) in [
+        (
+            "versions",
+            ours.version.to_string(),
+            theirs.version.to_string(),
+        ),
+        (
+            "pipeline parameters",
+            ours.pipeline.clone(),
+            theirs.pipeline.clone(),
+        ),
+        (
+            "object layouts",
+            ours.object_layout.clone(),
+            theirs.object_layout.clone(),
+        ),
+        (
+            "region layouts",
+            ours.region_layout.clone(),
+            theirs.region_layout.clone(),
+        ),
+        (
+            "ranking weights",
+            ours.weights.clone(),
+            theirs.weights.clone(),
+        ),
+    ] {
+        if expected != found {
+            // Multi-line values (the pipeline text): the first line that differs.
+            let (expected, found) = expected
+                .lines()
+                .zip(found.lines())
+                .find(|(a, b)| a != b)
+                .map_or((expected.clone(), found.clone()), |(a, b)| {
+                    (a.to_owned(), b.to_owned())
+                });
+            return Err(DbError::Mismatch {
+                table: table.to_owned(),
+                what,
+                expected,
+                found,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The index's two tables (and the extension), and its parameters in the first.
+fn create_tables(
+    tx: &mut postgres::Transaction<'_>,
+    t: &str,
+    dims: usize,
+    meta: &Meta,
+) -> Result<(), DbError> {
+    tx.batch_execute(&format!(
+        "CREATE EXTENSION IF NOT EXISTS vector;
+         CREATE TABLE {t}_meta (version integer NOT NULL, pipeline text NOT NULL,
+             object_layout text NOT NULL, region_layout text NOT NULL,
+             weights text NOT NULL);
+         CREATE TABLE {t}_objects (entry integer PRIMARY KEY, path text NOT NULL UNIQUE,
+             source bytea NOT NULL, regions integer NOT NULL,
+             boundary_fraction real NOT NULL, block_digest bytea NOT NULL,
+             row_bytes bytea NOT NULL, block bytea NOT NULL,
+             object vector({dims}) NOT NULL, partial vector({dims}) NOT NULL);"
+    ))?;
+    tx.execute(
+        &format!("INSERT INTO {t}_meta VALUES ($1, $2, $3, $4, $5)"),
+        &[
+            &meta.version,
+            &meta.pipeline,
+            &meta.object_layout,
+            &meta.region_layout,
+            &meta.weights,
+        ],
+    )?;
+    Ok(())
+}
+
+/// Candidate rows read back as a small index in entry order (ties then break as in the
+/// file), with each one's region block.
+fn small_index(
+    table: &str,
+    rows: &[postgres::Row],
+    meta: Meta,
+    object_layout: DescriptorLayout,
+    region_layout: DescriptorLayout,
+) -> Result<(IndexCatalog, IndexObjects, Vec<Vec<u8>>), DbError> {
+    let mut catalog = IndexCatalog {
+        version: u32::try_from(meta.version).unwrap_or(0),
+        pipeline: meta.pipeline,
+        object_layout,
+        region_layout,
+        entries: Vec::with_capacity(rows.len()),
+    };
+    let mut objects = IndexObjects {
+        row_len: object_layout.len() as u32,
+        rows: Vec::with_capacity(rows.len() * object_layout.len()),
+    };
+    let mut blocks: Vec<Vec<u8>> = Vec::with_capacity(rows.len());
+    for row in rows {
+        let entry: i32 = row.get(0);
+        let damaged = |message: &str| DbError::Damaged {
+            table: table.to_owned(),
+            entry,
+            message: message.to_owned(),
+        };
+        let source: Vec<u8> = row.get(2);
+        let digest: Vec<u8> = row.get(5);
+        let row_bytes: Vec<u8> = row.get(6);
+        let block: Vec<u8> = row.get(7);
+        if row_bytes.len() != object_layout.len() {
+            return Err(damaged("its row is not of the table's layout"));
+        }
+        catalog.entries.push(IndexEntry {
+            path: row.get(1),
+            source: source
+                .try_into()
+                .map_err(|_| damaged("its source digest is not 32 bytes"))?,
+            regions: u32::try_from(row.get::<_, i32>(3)).unwrap_or(0),
+            block_offset: 0,
+            block_len: u32::try_from(block.len()).unwrap_or(u32::MAX),
+            block_digest: digest
+                .try_into()
+                .map_err(|_| damaged("its block digest is not 16 bytes"))?,
+            boundary_fraction: row.get(4),
+        });
+        objects.rows.extend_from_slice(&row_bytes);
+        blocks.push(block);
+    }
+    Ok((catalog, objects, blocks))
+}
+
+impl Database {
+    /// Connects to `url` (a `postgresql://` URL or a `key=value` string) for the index whose
+    /// tables start with `table`.
+    pub fn connect(url: &str, table: &str) -> Result<Self, DbError> {
+        let plain = table.len() <= 40
+            && table.starts_with(|c: char| c.is_ascii_lowercase())
+            && table
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_');
+        if !plain {
+            return Err(DbError::TableName(table.to_owned()));
+        }
+        let client = Client::connect(url, NoTls)?;
+        Ok(Self {
+            client,
+            table: table.to_owned(),
+        })
+    }
+
+    fn meta(&mut self) -> Result<Option<Meta>, DbError> {
+        let exists: bool = self
+            .client
+            .query_one(
+                "SELECT to_regclass($1) IS NOT NULL",
+                &[&format!("{}_meta", self.table)],
+            )?
+            .get(0);
+        if !exists {
+            return Ok(None);
+        }
+        let row = self.client.query_opt(
+            &format!(
+                "SELECT version, pipeline, object_layout, region_layout, weights FROM {}_meta",
+                self.table
+            ),
+            &[],
+        )?;
+        Ok(row.map(|row| Meta {
+            version: row.get(0),
+            pipeline: row.get(1),
+            object_layout: row.get(2),
+            region_layout: row.get(3),
+            weights: row.get(4),
+        }))
+    }
+
+    /// Writes the objects of an index (its three sections) into the tables, creating them
+    /// (with their HNSW indexes) on first use; objects whose path is there already are
+    /// skipped. Refused when the tables hold an index of other parameters, layouts or
+    /// ranking weights. One transaction: all or nothing.
+    pub fn push(
+        &mut self,
+        catalog: &IndexCatalog,
+        objects: &IndexObjects,
+        regions: &IndexRegions,
+        params: &SearchParams,
+    ) -> Result<Pushed, DbError> {
+        let t = self.table.clone();
+        let ours = Meta {
+            version: i32::try_from(catalog.version).unwrap_or(i32::MAX),
+            pipeline: catalog.pipeline.clone(),
+            object_layout: layout_text(&catalog.object_layout),
+            region_layout: layout_text(&catalog.region_layout),
+            weights: weights_text(params),
+        };
+        let existing = self.meta()?;
+        if let Some(theirs) = &existing {
+            same_meta(&t, &ours, theirs)?;
+        }
+        let dims = catalog.object_layout.len();
+        let geometry = Geometry::new(&catalog.object_layout);
+        let object_weights = ranking_weights(Mode::Object, &params.weights);
+        let partial_weights = ranking_weights(Mode::Regions, &params.weights);
+        let mut tx = self.client.transaction()?;
+        if existing.is_none() {
+            create_tables(&mut tx, &t, dims, &ours)?;
+        }
+        let known: std::collections::BTreeSet<String> = tx
+            .query(&format!("SELECT path FROM {t}_objects"), &[])?
+            .iter()
+            .map(|row| row.get(0))
+            .collect();
+        let mut next: i32 = tx
+            .query_one(
+                &format!("SELECT COALESCE(MAX(entry) + 1, 0) FROM {t}_objects"),
+                &[],
+            )?
+            .get(0);
+        let insert = tx.prepare(&format!(
+            "INSERT INTO {t}_objects VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9::text::vector, $10::text::vector)"
+        ))?;
+        let row_len = objects.row_len as usize;
+        let (mut added, mut skipped) = (0, 0);
+        for (i, entry) in catalog.entries.iter().enumerate() {
+            if known.contains(&entry.path) {
+                skipped += 1;
+                continue;
+            }
+            let damaged = |message: &str| DbError::Damaged {
+                table: t.clone(),
+                entry: i32::try_from(i).unwrap_or(i32::MAX),
+                message: message.to_owned(),
+            };
+            let row = objects
+                .rows
+                .get(i * row_len..(i + 1) * row_len)
+                .ok_or_else(|| damaged("its row lies outside the object table"))?;
+            let start = usize::try_from(entry.block_offset).unwrap_or(usize::MAX);
+            let block = start
+                .checked_add(entry.block_len as usize)
+                .and_then(|end| regions.blocks.get(start..end))
+                .ok_or_else(|| damaged("its block lies outside the region table"))?;
+            tx.execute(
+                &insert,
+                &[
+                    &next,
+                    &entry.path,
+                    &entry.source.as_slice(),
+                    &i32::try_from(entry.regions).unwrap_or(i32::MAX),
+                    &entry.boundary_fraction,
+                    &entry.block_digest.as_slice(),
+                    &row,
+                    &block,
+                    &vector_text(&geometry.ranking_vector(row, object_weights)),
+                    &vector_text(&geometry.ranking_vector(row, partial_weights)),
+                ],
+            )?;
+            next += 1;
+            added += 1;
+        }
+        if existing.is_none() {
+            // Built after the rows are in: faster than growing the graphs row by row.
+            tx.batch_execute(&format!(
+                "CREATE INDEX {t}_objects_object ON {t}_objects USING hnsw (object vector_l2_ops);
+                 CREATE INDEX {t}_objects_partial ON {t}_objects USING hnsw (partial vector_l2_ops);"
+            ))?;
+        }
+        let objects: i64 = tx
+            .query_one(&format!("SELECT COUNT(*) FROM {t}_objects"), &[])?
+            .get(0);
+        tx.commit()?;
+        Ok(Pushed {
+            added,
+            skipped,
+            objects: usize::try_from(objects).unwrap_or(0),
+        })
+    }
+
+    /// The pipeline parameters (as pipeline-file text) the table's objects were processed
+    /// with: queries must be described the same way.
+    pub fn pipeline(&mut self) -> Result<String, DbError> {
+        Ok(self
+            .meta()?
+            .ok_or_else(|| DbError::Missing(self.table.clone()))?
+            .pipeline)
+    }
+
+    /// The `params.k` nearest objects to `query`, best first, as `(path, distance)`, with the
+    /// mode it resolved to: the database's HNSW candidates re-ranked by the file index's
+    /// search.
+    pub fn search(
+        &mut self,
+        query: &Query<'_>,
+        params: &SearchParams,
+    ) -> Result<(Mode, Vec<(String, f32)>), DbError> {
+        let t = self.table.clone();
+        let meta = self.meta()?.ok_or_else(|| DbError::Missing(t.clone()))?;
+        let ours = Meta {
+            object_layout: layout_text(&query.descriptors.object_layout),
+            region_layout: layout_text(&query.descriptors.region_layout),
+            weights: weights_text(params),
+            ..meta.clone()
+        };
+        same_meta(&t, &ours, &meta)?;
+        let mode = resolve_mode(query, params);
+        let layout = query.descriptors.object_layout;
+        let geometry = Geometry::new(&layout);
+        let prepared = geometry.prepare(&quantise(&query.descriptors.object));
+        let vectors =
+            geometry.query_ranking_vectors(&prepared, ranking_weights(mode, &params.weights));
+        // The ranking vectors order by L2, the first pass by a weighted L1: ask for
+        // OVERSAMPLE times the candidates the first pass keeps, so that they hold its choice.
+        // HNSW returns at most ef_search rows, and pgvector allows at most 1,000.
+        let wanted = (OVERSAMPLE * params.candidates.max(params.k)).min(MAX_EF_SEARCH);
+        let limit = i64::try_from(wanted).unwrap_or(i64::MAX);
+        self.client
+            .batch_execute(&format!("SET hnsw.ef_search = {}", wanted.max(40)))?;
+        let nearest = self.client.prepare(&format!(
+            "SELECT entry FROM {t}_objects ORDER BY {} <-> $1::text::vector LIMIT $2",
+            column(mode)
+        ))?;
+        let mut entries = std::collections::BTreeSet::new();
+        for vector in &vectors {
+            for row in self
+                .client
+                .query(&nearest, &[&vector_text(vector), &limit])?
+            {
+                entries.insert(row.get::<_, i32>(0));
+            }
+        }
+        let entries: Vec<i32> = entries.into_iter().collect();
+        let rows = self.client.query(
+            &format!(
+                "SELECT entry, path, source, regions, boundary_fraction, block_digest, row_bytes, block
+                 FROM {t}_objects WHERE entry = ANY($1) ORDER BY entry"
+            ),
+            &[&entries],
+        )?;
+        let (catalog, objects, blocks) =
+            small_index(&t, &rows, meta, layout, query.descriptors.region_layout)?;
+        let hits = search(&catalog, &objects, query, params, |entry| {
+            Ok(blocks[entry].clone())
+        })?;
+        Ok((
+            mode,
+            hits.into_iter()
+                .map(|hit| (catalog.entries[hit.entry].path.clone(), hit.distance))
+                .collect(),
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Database, DbError, vector_text};
+
+    #[test]
+    fn vectors_are_written_as_pgvector_reads_them() {
+        assert_eq!(vector_text(&[0.5, 1.0, 0.0]), "[0.5,1,0]");
+        assert_eq!(vector_text(&[]), "[]");
+    }
+
+    #[test]
+    fn table_names_that_are_not_plain_identifiers_are_refused_before_connecting() {
+        for name in [
+            "",
+            "1abc",
+            "Objects",
+            "a-b",
+            "a; DROP TABLE x",
+            &"a".repeat(41),
+        ] {
+            let error = Database::connect("host=/nonexistent", name).err();
+            assert!(matches!(error, Some(DbError::TableName(_))), "{name:?}");
+        }
+    }
+}
