@@ -419,6 +419,30 @@ impl Database {
         })
     }
 
+    /// Removes the index's tables (nothing when there are none).
+    pub fn drop_tables(&mut self) -> Result<(), DbError> {
+        let t = &self.table;
+        self.client.batch_execute(&format!(
+            "DROP TABLE IF EXISTS {t}_objects; DROP TABLE IF EXISTS {t}_meta;"
+        ))?;
+        Ok(())
+    }
+
+    /// Bytes the index's tables and their indexes take in the database.
+    pub fn size_in_bytes(&mut self) -> Result<u64, DbError> {
+        let t = &self.table;
+        let bytes: i64 = self
+            .client
+            .query_one(
+                &format!(
+                    "SELECT pg_total_relation_size('{t}_objects') + pg_total_relation_size('{t}_meta')"
+                ),
+                &[],
+            )?
+            .get(0);
+        Ok(u64::try_from(bytes).unwrap_or(0))
+    }
+
     /// The pipeline parameters (as pipeline-file text) the table's objects were processed
     /// with: queries must be described the same way.
     pub fn pipeline(&mut self) -> Result<String, DbError> {
@@ -471,7 +495,30 @@ impl Database {
                 entries.insert(row.get::<_, i32>(0));
             }
         }
+        // The exact first pass on the candidates' rows alone (a few hundred bytes each), so
+        // that only the objects it keeps send their region blocks.
         let entries: Vec<i32> = entries.into_iter().collect();
+        let ranked = self.client.query(
+            &format!("SELECT entry, row_bytes FROM {t}_objects WHERE entry = ANY($1)"),
+            &[&entries],
+        )?;
+        let weights = ranking_weights(mode, &params.weights);
+        let mut first: Vec<(f32, i32)> = ranked
+            .iter()
+            .filter_map(|row| {
+                let bytes: &[u8] = row.get(1);
+                (bytes.len() == layout.len()).then(|| {
+                    let parts = geometry.parts(&prepared, bytes);
+                    (
+                        parts.iter().zip(weights).map(|(d, w)| d * w).sum(),
+                        row.get(0),
+                    )
+                })
+            })
+            .collect();
+        first.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        first.truncate(params.candidates.max(params.k));
+        let entries: Vec<i32> = first.into_iter().map(|(_, entry)| entry).collect();
         let rows = self.client.query(
             &format!(
                 "SELECT entry, path, source, regions, boundary_fraction, block_digest, row_bytes, block
