@@ -34,9 +34,10 @@ object histograms and the symmetric region-set distance; `regions` assigns the q
 one to one to each object's at the least area-weighted cost, so a part finds the whole it came
 from. Results are best first, ties in index order.
 
-With --db URL the candidates come from the database's HNSW indexes (`index push`) and are
-ranked by the same exact distances; the results equal the file index's whenever the candidates
-include the file search's own 256 (always below 256 objects, up to the HNSW recall above).")]
+With --db URL the candidates come from the database's HNSW indexes (`index push`: four times
+--candidates per EGI flip) and are ranked by the same exact distances; the results equal the
+file index's whenever those rows include the file search's own candidates (95 of 95 rankings on
+the labelled subset; on large collections the HNSW recall decides).")]
 pub struct Args {
     /// The index file (left out with --db: the first path is then a query).
     index: PathBuf,
