@@ -473,9 +473,9 @@ impl Database {
         let mode = resolve_mode(query, params);
         let layout = query.descriptors.object_layout;
         let geometry = Geometry::new(&layout);
+        let weights = ranking_weights(mode, &params.weights);
         let prepared = geometry.prepare(&quantise(&query.descriptors.object));
-        let vectors =
-            geometry.query_ranking_vectors(&prepared, ranking_weights(mode, &params.weights));
+        let vectors = geometry.query_ranking_vectors(&prepared, weights);
         // The ranking vectors order by L2, the first pass by a weighted L1: ask for
         // OVERSAMPLE times the candidates the first pass keeps, so that they hold its choice.
         // HNSW returns at most ef_search rows, and pgvector allows at most 1,000.
@@ -503,18 +503,12 @@ impl Database {
             &format!("SELECT entry, row_bytes FROM {t}_objects WHERE entry = ANY($1)"),
             &[&entries],
         )?;
-        let weights = ranking_weights(mode, &params.weights);
         let mut first: Vec<(f32, i32)> = ranked
             .iter()
             .filter_map(|row| {
                 let bytes: &[u8] = row.get(1);
-                (bytes.len() == layout.len()).then(|| {
-                    let parts = geometry.parts(&prepared, bytes);
-                    (
-                        parts.iter().zip(weights).map(|(d, w)| d * w).sum(),
-                        row.get(0),
-                    )
-                })
+                (bytes.len() == layout.len())
+                    .then(|| (geometry.weighted(weights, &prepared, bytes), row.get(0)))
             })
             .collect();
         first.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));

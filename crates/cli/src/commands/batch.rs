@@ -105,7 +105,16 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         }
         let results: Vec<Value> = lines
             .into_par_iter()
-            .map(|(number, line)| process(number, line, &base, args.work.as_deref(), global))
+            .map(|(number, line)| {
+                process(
+                    number,
+                    line,
+                    &args.params,
+                    &base,
+                    args.work.as_deref(),
+                    global,
+                )
+            })
             .collect();
         let stdout = std::io::stdout();
         let mut out = stdout.lock();
@@ -125,6 +134,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
 fn process(
     number: usize,
     line: std::result::Result<String, String>,
+    params: &PipelineParams,
     base: &Map<String, Value>,
     work: Option<&Path>,
     global: Global,
@@ -137,7 +147,7 @@ fn process(
         Err(error) => return json!({"line": number, "ok": false, "error": error}),
     };
     let mesh = line.mesh.display().to_string();
-    match segment_line(&line, base, work, global) {
+    match segment_line(&line, params, base, work, global) {
         Ok(outcome) => {
             let mut value = serde_json::to_value(outcome).unwrap_or_default();
             let outputs: Map<String, Value> = [
@@ -165,8 +175,11 @@ fn process(
     }
 }
 
+/// `params` are the command's options, `base` the same as JSON (what a line's own `params`
+/// are laid over).
 fn segment_line(
     line: &Line,
+    params: &PipelineParams,
     base: &Map<String, Value>,
     work: Option<&Path>,
     global: Global,
@@ -188,7 +201,7 @@ fn segment_line(
         check_coloured_extension(path)?;
     }
     let params = if line.params.is_empty() {
-        PipelineParams::from_json(base)?
+        params.clone()
     } else {
         let mut merged = base.clone();
         merged.extend(line.params.clone());
