@@ -37,8 +37,7 @@ checked_number! {
     |v| v.is_finite() && (0.0..=100.0).contains(&v), "a number from 0 to 100"
 }
 
-/// The fold `1 − cos θ` past which an edge is a sharp crease: θ = 30°.
-pub const SHARP_FOLD: f64 = 1.0 - 0.866_025_403_784_438_6;
+pub use morphoseg_mesh::geometry::SHARP_FOLD;
 
 checked_number! {
     /// Weight of the concave dihedral term.
@@ -172,28 +171,14 @@ pub fn dual_graph(
         });
     }
     let table = EdgeTable::new(mesh);
-    // Interior edges, in edge-table order (sorted by mesh edge): deterministic. Non-manifold
-    // edges are counted in the same pass.
-    let mut interior: Vec<usize> = Vec::with_capacity(table.len());
-    let (mut nonmanifold, mut first_nonmanifold) = (0usize, None);
-    for e in 0..table.len() {
-        let sides = table.sides(e);
-        match sides.len() {
-            2 if sides[0] / 3 != sides[1] / 3 => interior.push(e),
-            0..=2 => {}
-            _ => {
-                nonmanifold += 1;
-                first_nonmanifold.get_or_insert(e);
-            }
-        }
-    }
-    if let Some(first) = first_nonmanifold {
-        return Err(DualGraphError::NonManifoldEdges {
-            count: nonmanifold,
-            first: table.edges[first],
-            faces: table.sides(first).len(),
-        });
-    }
+    // Interior edges, in edge-table order (sorted by mesh edge): deterministic.
+    let interior = table
+        .interior_edges()
+        .map_err(|e| DualGraphError::NonManifoldEdges {
+            count: e.count,
+            first: e.first,
+            faces: e.faces,
+        })?;
     // Areas and normals at unit scale (exact), so nothing under- or overflows at any scale;
     // areas and the length go back to the input's units.
     let (unit_mesh, scale) = mesh.normalised();
@@ -219,6 +204,7 @@ pub fn dual_graph(
         .par_iter()
         .with_min_len(1 << 12)
         .map(|&e| {
+            let e = e as usize;
             let [a, b] = table.edges[e];
             let (a, b) = (a as usize, b as usize);
             let k1 = 0.5 * length * (kmax[a] + kmax[b]);
@@ -241,14 +227,14 @@ pub fn dual_graph(
         .par_iter()
         .with_min_len(1 << 12)
         .map(|&e| {
-            let sides = table.sides(e);
+            let sides = table.sides(e as usize);
             [sides[0] / 3, sides[1] / 3]
         })
         .collect();
     let mesh_edges = interior
         .par_iter()
         .with_min_len(1 << 12)
-        .map(|&e| table.edges[e])
+        .map(|&e| table.edges[e as usize])
         .collect();
     let face_count = u32::try_from(mesh.faces.len()).unwrap_or(u32::MAX);
     let graph = EdgeWeightedGraph::from_edges(face_count, edges, weights)

@@ -60,16 +60,7 @@ fn boundary_edges_give_no_dual_edge() {
 
 #[test]
 fn nonmanifold_edge_is_a_typed_error_naming_it() {
-    let mesh = Mesh {
-        positions: vec![
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.0, -1.0, 0.0],
-            [0.0, 0.0, 1.0],
-        ],
-        faces: vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]],
-    };
+    let mesh = shapes::three_faces_on_one_edge();
     let error = dual_graph(&mesh, &field(&mesh), &GraphParams::default()).unwrap_err();
     assert_eq!(
         error,

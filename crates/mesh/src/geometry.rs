@@ -1,12 +1,14 @@
 //! The geometry kernel the stages share, each rule in one place: the key that welds vertices at
-//! bit-identical positions, signed volumes (whole and per component), and the fold between two
-//! adjacent faces.
+//! bit-identical positions, signed volumes (whole and per component), the fold between two
+//! adjacent faces and the fold past which an edge is a sharp crease, and the vertex-clustered
+//! proxy that large meshes are probed through.
 //!
 //! Vector arithmetic on `[f64; 3]` is in [`crate::mesh`] (`sub`, `cross`, `dot`, …), the
 //! bounding-box diagonal is [`Mesh::diagonal`], face components are
 //! [`crate::topology::EdgeTable::face_components`], small linear solves use nalgebra.
 
 use rayon::prelude::*;
+use rustc_hash::FxHashMap;
 
 use crate::Mesh;
 use crate::mesh::{cross, dot, normalize, sub};
@@ -17,6 +19,10 @@ use crate::mesh::{cross, dot, normalize, sub};
 pub fn weld_key(p: [f64; 3]) -> [u64; 3] {
     p.map(|c| (c + 0.0).to_bits())
 }
+
+/// The fold `1 − cos θ` past which an edge is a sharp crease: θ = 30° (the graph's sharp-crease
+/// term, the part merge's crease cue).
+pub const SHARP_FOLD: f64 = 1.0 - 0.866_025_403_784_438_6;
 
 /// The fold between adjacent faces `f` and `g`: `1 − cos θ` for the angle θ between their
 /// normals (0 flat, 1 at a right angle), positive where they form a valley (the centroid of `g`
@@ -94,4 +100,74 @@ fn volume_origin(mesh: &Mesh) -> [f64; 3] {
 fn tetrahedron_volume(mesh: &Mesh, f: usize, origin: [f64; 3]) -> f64 {
     let [a, b, c] = mesh.triangle(f).map(|p| sub(p, origin));
     dot(a, cross(b, c)) / 6.0
+}
+
+/// A coarse stand-in for a large mesh: vertices clustered on a uniform grid, each cluster at
+/// its vertices' mean, faces kept when their three corners fall in three clusters (Rossignac
+/// and Borrel's vertex clustering). Windings are kept, so the proxy faces the same way as the
+/// mesh. Shared by the stages that cast rays at large meshes (thickness, lines of sight).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClusteredProxy {
+    /// The proxy (clusters that lost every face stay as unreferenced vertices: harmless for
+    /// rays).
+    pub mesh: Mesh,
+    /// The grid's cell size: how far the proxy may stray from the mesh.
+    pub cell: f64,
+    /// Per proxy face, the mesh face it was made from.
+    pub origin: Vec<u32>,
+}
+
+impl ClusteredProxy {
+    /// A proxy of about `faces` faces.
+    #[must_use]
+    pub fn new(mesh: &Mesh, faces: usize) -> Self {
+        let area: f64 = (0..mesh.faces.len())
+            .into_par_iter()
+            .with_min_len(1 << 14)
+            .map(|f| mesh.face_area(f))
+            .sum();
+        // A closed surface meets about 1.5 · area / h² cells of a grid of cell h (the mean of
+        // |nx| + |ny| + |nz| over directions), and has twice as many faces as vertices.
+        let cell = (3.0 * area / faces.max(1) as f64)
+            .sqrt()
+            .max(f64::MIN_POSITIVE);
+        // Clusters numbered in vertex order: deterministic whatever the hash order.
+        let mut clusters: FxHashMap<[i64; 3], u32> =
+            FxHashMap::with_capacity_and_hasher(faces, rustc_hash::FxBuildHasher);
+        let mut sums: Vec<[f64; 4]> = Vec::with_capacity(faces);
+        let cluster: Vec<u32> = mesh
+            .positions
+            .iter()
+            .map(|p| {
+                let key = p.map(|x| (x / cell).floor() as i64);
+                let next = sums.len() as u32;
+                let c = *clusters.entry(key).or_insert(next);
+                if c == next {
+                    sums.push([0.0; 4]);
+                }
+                let s = &mut sums[c as usize];
+                for i in 0..3 {
+                    s[i] += p[i];
+                }
+                s[3] += 1.0;
+                c
+            })
+            .collect();
+        let positions = sums
+            .iter()
+            .map(|s| [s[0] / s[3], s[1] / s[3], s[2] / s[3]])
+            .collect();
+        let (faces, origin) = mesh
+            .faces
+            .iter()
+            .enumerate()
+            .map(|(f, t)| (t.map(|v| cluster[v as usize]), f as u32))
+            .filter(|([a, b, c], _)| a != b && b != c && a != c)
+            .unzip();
+        Self {
+            mesh: Mesh { positions, faces },
+            cell,
+            origin,
+        }
+    }
 }

@@ -161,6 +161,33 @@ impl FaceIndex {
     }
 }
 
+impl FaceIndex {
+    /// Whether the segment from `from` to `to` crosses a face strictly between its ends (a
+    /// line of sight that leaves the solid, for two points inside it). At most `max_tests`
+    /// faces are tried: `None` when that was not enough to say.
+    #[must_use]
+    pub fn segment_blocked(&self, from: [f64; 3], to: [f64; 3], max_tests: usize) -> Option<bool> {
+        let direction = sub(to, from);
+        let culling = direction.map(|d| if d == 0.0 { f64::MIN_POSITIVE } else { d });
+        let ray = bvh::ray::Ray::new(Point3::from(from), Vector3::from(culling));
+        let mut tests = 0;
+        for shape in self.bvh.traverse_iterator(&ray, &self.shapes) {
+            // The ray is unbounded: boxes wholly beyond the segment's end cannot block it.
+            if ray_box_entry(from, direction, &shape.aabb()) > 1.0 {
+                continue;
+            }
+            if tests == max_tests {
+                return None;
+            }
+            tests += 1;
+            if ray_triangle(from, direction, shape.corners).is_some_and(|t| t > 0.0 && t < 1.0) {
+                return Some(true);
+            }
+        }
+        Some(false)
+    }
+}
+
 /// Where the ray enters `aabb` (−∞ when it starts inside; +∞ when it misses).
 fn ray_box_entry(origin: [f64; 3], direction: [f64; 3], aabb: &Aabb<f64, 3>) -> f64 {
     let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
@@ -332,6 +359,25 @@ mod tests {
         assert_eq!(index.crossings([0.1, 0.05, 0.0], d, |_| true) % 2, 1);
         assert_eq!(index.crossings([1.5, 0.05, 0.0], d, |_| true) % 2, 0);
         assert_eq!(index.crossings([0.1, 0.05, 0.0], d, |_| false), 0);
+    }
+
+    #[test]
+    fn segments_are_blocked_exactly_when_they_cross_the_surface() {
+        let mesh = shapes::icosphere(3);
+        let index = FaceIndex::new(&mesh);
+        // Both ends inside: a chord of the ball stays inside.
+        let inside = index.segment_blocked([-0.9, 0.0, 0.05], [0.0, 0.9, -0.1], usize::MAX);
+        assert_eq!(inside, Some(false));
+        // One end outside, or both outside across the ball: it crosses.
+        let leaving = index.segment_blocked([0.0, 0.0, 0.0], [0.0, 1.5, 0.1], usize::MAX);
+        assert_eq!(leaving, Some(true));
+        let across = index.segment_blocked([-1.5, 0.02, 0.0], [1.5, 0.03, 0.0], usize::MAX);
+        assert_eq!(across, Some(true));
+        // Both outside, the segment short of the ball (its ray would hit it): not blocked.
+        let short = index.segment_blocked([-3.0, 0.0, 0.0], [-2.0, 0.0, 0.0], usize::MAX);
+        assert_eq!(short, Some(false));
+        // Out of tests before the answer was certain.
+        assert_eq!(index.segment_blocked([0.0; 3], [0.0, 1.5, 0.1], 0), None);
     }
 
     #[test]

@@ -12,6 +12,17 @@ use crate::union_find::UnionFind;
 /// Marks a side of a face whose two corners are the same vertex (no undirected edge).
 pub const NO_EDGE: u32 = u32::MAX;
 
+/// Edges with more than two sides, where a dual graph needs two.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NonManifoldEdges {
+    /// Number of non-manifold edges.
+    pub count: usize,
+    /// The first one, as `[a, b]` with `a < b`.
+    pub first: [u32; 2],
+    /// How many face sides use it.
+    pub faces: usize,
+}
+
 /// Undirected edges of a mesh with the faces that use them.
 ///
 /// A *side* is the directed pair `(faces[f][s], faces[f][(s + 1) % 3])` for `s` in 0..3; side id
@@ -115,6 +126,33 @@ impl EdgeTable {
     #[must_use]
     pub fn sides(&self, edge: usize) -> &[u32] {
         &self.edge_sides[self.offsets[edge] as usize..self.offsets[edge + 1] as usize]
+    }
+
+    /// The interior edges — two sides on two different faces — in table order (sorted by mesh
+    /// edge): the dual graph's edges. An edge with more than two sides is an error naming how
+    /// many there are and the first.
+    pub fn interior_edges(&self) -> Result<Vec<u32>, NonManifoldEdges> {
+        let mut interior: Vec<u32> = Vec::with_capacity(self.len());
+        let (mut count, mut first) = (0usize, None);
+        for e in 0..self.len() {
+            let sides = self.sides(e);
+            match sides.len() {
+                2 if sides[0] / 3 != sides[1] / 3 => interior.push(e as u32),
+                0..=2 => {}
+                _ => {
+                    count += 1;
+                    first.get_or_insert(e);
+                }
+            }
+        }
+        match first {
+            Some(first) => Err(NonManifoldEdges {
+                count,
+                first: self.edges[first],
+                faces: self.sides(first).len(),
+            }),
+            None => Ok(interior),
+        }
     }
 
     /// Edge-connected components of the faces (through edges with any number of faces): the

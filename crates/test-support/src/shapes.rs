@@ -20,6 +20,22 @@ pub fn tetrahedron() -> Mesh {
     }
 }
 
+/// Three triangles on the one edge 0–1: the smallest non-manifold edge, for the errors that
+/// name it.
+#[must_use]
+pub fn three_faces_on_one_edge() -> Mesh {
+    Mesh {
+        positions: vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, -1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ],
+        faces: vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]],
+    }
+}
+
 /// The octahedron with corners at ±x, ±y, ±z, faces outward.
 #[must_use]
 pub fn octahedron() -> Mesh {

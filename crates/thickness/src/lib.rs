@@ -19,13 +19,12 @@
 
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::checked_number;
-use morphoseg_mesh::geometry::signed_volume;
+use morphoseg_mesh::geometry::{ClusteredProxy, signed_volume};
 use morphoseg_mesh::mesh::{cross, dot, normalize, sub};
 use morphoseg_mesh::params::StageParams;
 use morphoseg_mesh::spatial::FaceIndex;
 use morphoseg_mesh::thickness::Thickness;
 use rayon::prelude::*;
-use rustc_hash::FxHashMap;
 use serde::{Deserialize, Serialize};
 
 checked_number! {
@@ -100,7 +99,9 @@ pub fn shape_diameter(mesh: &Mesh, params: &ThicknessParams) -> Result<Thickness
     );
     let proxy_faces = params.sdf_proxy.get() as usize;
     let target = if proxy_faces > 0 && faces > proxy_faces {
-        let (proxy, cell) = proxy(unit, proxy_faces);
+        let ClusteredProxy {
+            mesh: proxy, cell, ..
+        } = ClusteredProxy::new(unit, proxy_faces);
         Target::new(&proxy, outward, 2.0 * cell, false)
     } else {
         Target::new(unit, outward, 0.0, true)
@@ -164,55 +165,6 @@ fn basis(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
         [1.0 + sign * n[0] * n[0] * a, sign * b, -sign * n[0]],
         [b, sign + n[1] * n[1] * a, -n[1]],
     )
-}
-
-/// A coarse stand-in for a large mesh and its grid cell: vertices clustered on a uniform grid,
-/// each cluster at its vertices' mean, faces kept when their three corners fall in three
-/// clusters (Rossignac and Borrel's vertex clustering). Windings are kept, so the proxy faces
-/// the same way as the mesh.
-fn proxy(mesh: &Mesh, faces: usize) -> (Mesh, f64) {
-    let area: f64 = (0..mesh.faces.len())
-        .into_par_iter()
-        .with_min_len(1 << 14)
-        .map(|f| mesh.face_area(f))
-        .sum();
-    // A closed surface meets about 1.5 · area / h² cells of a grid of cell h (the mean of
-    // |nx| + |ny| + |nz| over directions), and has twice as many faces as vertices.
-    let cell = (3.0 * area / faces as f64).sqrt().max(f64::MIN_POSITIVE);
-    // Clusters numbered in vertex order: deterministic whatever the hash order.
-    let mut clusters: FxHashMap<[i64; 3], u32> =
-        FxHashMap::with_capacity_and_hasher(faces, rustc_hash::FxBuildHasher);
-    let mut sums: Vec<[f64; 4]> = Vec::with_capacity(faces);
-    let cluster: Vec<u32> = mesh
-        .positions
-        .iter()
-        .map(|p| {
-            let key = p.map(|x| (x / cell).floor() as i64);
-            let next = sums.len() as u32;
-            let c = *clusters.entry(key).or_insert(next);
-            if c == next {
-                sums.push([0.0; 4]);
-            }
-            let s = &mut sums[c as usize];
-            for i in 0..3 {
-                s[i] += p[i];
-            }
-            s[3] += 1.0;
-            c
-        })
-        .collect();
-    let positions = sums
-        .iter()
-        .map(|s| [s[0] / s[3], s[1] / s[3], s[2] / s[3]])
-        .collect();
-    let faces = mesh
-        .faces
-        .iter()
-        .map(|t| t.map(|v| cluster[v as usize]))
-        .filter(|[a, b, c]| a != b && b != c && a != c)
-        .collect();
-    // Clusters that lost every face stay as unreferenced vertices: harmless for rays.
-    (Mesh { positions, faces }, cell)
 }
 
 /// What the rays are cast against: the mesh itself or its proxy.

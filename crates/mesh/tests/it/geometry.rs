@@ -1,7 +1,7 @@
 //! The geometry kernel on shapes with known answers.
 
 use morphoseg_mesh::Mesh;
-use morphoseg_mesh::geometry::{component_volumes, signed_volume, weld_key};
+use morphoseg_mesh::geometry::{ClusteredProxy, component_volumes, signed_volume, weld_key};
 use morphoseg_mesh::topology::EdgeTable;
 use morphoseg_test_support::shapes;
 
@@ -51,4 +51,33 @@ fn the_size_of_a_mesh_is_that_of_its_referenced_vertices() {
         faces: Vec::new(),
     };
     assert_eq!(points.bounding_box().unwrap().1[0], 1e6);
+}
+
+#[test]
+fn a_proxy_keeps_the_winding_and_knows_each_face_s_source() {
+    let sphere = morphoseg_mesh::sphere::icosphere(5);
+    let proxy = ClusteredProxy::new(&sphere, 2_000);
+    let kept = proxy.mesh.faces.len();
+    assert!((1_000..=4_000).contains(&kept), "{kept} faces");
+    assert_eq!(proxy.origin.len(), kept);
+    assert!(
+        proxy.origin.windows(2).all(|w| w[0] < w[1]),
+        "in face order"
+    );
+    // Each proxy corner is the mean of a cluster of one grid cell, so it lies within a cell's
+    // diagonal of the source face's corner; the volume keeps its sign and about its size.
+    let reach = proxy.cell * 3f64.sqrt();
+    for (face, &source) in proxy.mesh.faces.iter().zip(&proxy.origin) {
+        let corners = sphere.faces[source as usize];
+        for (&p, &q) in face.iter().zip(&corners) {
+            let (p, q) = (
+                proxy.mesh.positions[p as usize],
+                sphere.positions[q as usize],
+            );
+            let d = (0..3).map(|i| (p[i] - q[i]).powi(2)).sum::<f64>().sqrt();
+            assert!(d <= reach, "{d} > {reach}");
+        }
+    }
+    let ratio = signed_volume(&proxy.mesh) / signed_volume(&sphere);
+    assert!((0.9..=1.01).contains(&ratio), "{ratio}");
 }
