@@ -142,7 +142,7 @@ impl IndexReader {
 
     /// The parameters its objects were processed with.
     pub fn params(&self) -> Result<PipelineParams> {
-        PipelineParams::from_toml(&self.catalog.pipeline).map_err(|e| {
+        stored_params(&self.catalog.pipeline).map_err(|e| {
             Error::input(format!(
                 "{}: the index's pipeline parameters do not read back ({e}): rebuild it",
                 self.blocks.file.path().display()
@@ -246,10 +246,25 @@ pub fn write_index_file(path: &Path, inputs: &[&Path], builder: IndexBuilder) ->
     Ok(bytes.len() as u64)
 }
 
-/// The default of the sharp-crease weight where segmentations feed retrieval (`index build`,
-/// `retrieval-eval`, Python's `Index.build`): 0, the segmentation the retrieval weights were
+/// Parameters stored with an index (its file or its database tables), read back. A table
+/// written before the part merge was on by default leaves it out, off as it then was: without
+/// a `part_merge` key it reads as off, so an old index's queries are processed as its objects
+/// were.
+pub fn stored_params(text: &str) -> Result<PipelineParams> {
+    let mut params = PipelineParams::from_toml(text)?;
+    let names_it = toml::from_str::<toml::Table>(text)
+        .is_ok_and(|table| table.contains_key(morphoseg_regions::PartParams::SWITCH));
+    if !names_it {
+        params.parts = morphoseg_regions::PartParams::off();
+    }
+    Ok(params)
+}
+
+/// The defaults that differ from `segment`'s where segmentations feed retrieval (`index
+/// build`, `retrieval-eval`, Python's `Index.build`), as (parameter key, value in JSON): the
+/// sharp-crease term and the part-level merge off, the segmentation the retrieval weights were
 /// fitted on.
-pub const RETRIEVAL_SHARP: &str = "0";
+pub const RETRIEVAL_DEFAULTS: &[(&str, &str)] = &[("sharp", "0"), ("part_merge", "0")];
 
 /// Describes every mesh in parallel (results in input order), calling `done` after each.
 pub fn describe_all(
@@ -362,4 +377,27 @@ fn parameter_difference(a: &PipelineParams, b: &PipelineParams) -> Option<String
             shown(a.get(k))
         )
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stored_table_without_the_part_merge_means_it_off() {
+        // As written before the part merge was on by default: nothing of it.
+        let old = stored_params("regions = 4\nsharp = 0.0\n").unwrap();
+        assert!(!old.parts.is_on());
+        assert_eq!(old.cut, morphoseg_comptree::CutParams::exact(4));
+        // As written now, on or off.
+        let on = PipelineParams::default();
+        let back = stored_params(&on.to_toml()).unwrap();
+        assert!(back.parts.is_on());
+        assert_eq!(back.to_toml(), on.to_toml());
+        let mut off = PipelineParams::default();
+        off.parts = morphoseg_regions::PartParams::off();
+        let back = stored_params(&off.to_toml()).unwrap();
+        assert!(!back.parts.is_on());
+        assert_eq!(back.to_toml(), off.to_toml());
+    }
 }

@@ -81,13 +81,17 @@ impl PipelineParams {
     }
 
     /// The effective parameters of `stages` as one flat JSON object (options that do not
-    /// apply reset, an optional stage that is off left out). It reads back with
-    /// [`PipelineParams::from_json`] and as a `[segment]` table.
+    /// apply reset, an optional stage that is off left out but for its switch where off is not
+    /// its default: `part_merge = 0`). It reads back with [`PipelineParams::from_json`] and as
+    /// a `[segment]` table.
     #[must_use]
     pub fn to_json_of(&self, stages: &[StageId]) -> serde_json::Value {
         let mut all = serde_json::Map::new();
         for &id in stages {
             if !id.is_on(self) {
+                if let Some((key, value)) = self.off_switch(id) {
+                    all.insert(key, value);
+                }
                 continue;
             }
             if let serde_json::Value::Object(map) = self.effective_json(id) {
@@ -95,6 +99,17 @@ impl PipelineParams {
             }
         }
         serde_json::Value::Object(all)
+    }
+
+    /// The switch of an off optional stage and its off value, when the default has it on (left
+    /// out, it would read back as on).
+    fn off_switch(&self, id: StageId) -> Option<(String, serde_json::Value)> {
+        let row = crate::table::OPTIONAL_ROWS
+            .iter()
+            .find(|row| row.id == id)?;
+        let (ours, default) = (self.effective_json(id), Self::default().effective_json(id));
+        let value = ours.get(row.switch)?;
+        (Some(value) != default.get(row.switch)).then(|| (row.switch.to_owned(), value.clone()))
     }
 
     /// [`PipelineParams::to_json_of`] every stage.
@@ -407,9 +422,23 @@ mod tests {
             describe_value(&params.to_json()),
             "repair=auto resolution=256 directions=3 closing=0 taubin=10 weld=0.0 fill_holes=0.0 \
              method=quadric rings=5 map=hinv smooth=1 dihedral=0.0 sharp=0.5 attribute=area \
-             merge_thickness=0.0 regions=7 auto_fraction=0.05"
+             merge_thickness=0.0 regions=7 auto_fraction=0.05 part_merge=2.0 part_size=0.25 \
+             part_sight=1.0 part_crease=0.05 part_samples=8"
         );
         assert_eq!(table("").unwrap(), PipelineParams::default());
+        // An off part merge says so (left out, it would read back as the default, on); the
+        // other off rows are off by default and stay left out.
+        let mut off = PipelineParams::default();
+        off.parts = morphoseg_regions::PartParams::off();
+        let text = off.to_toml();
+        assert!(text.contains("part_merge = 0.0"), "{text}");
+        assert!(
+            !text.contains("part_size") && !text.contains("min_region"),
+            "{text}"
+        );
+        let back = PipelineParams::from_toml(&text).unwrap();
+        assert!(!back.parts.is_on());
+        assert_eq!(back.to_toml(), text);
     }
 
     #[test]

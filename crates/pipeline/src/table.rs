@@ -32,7 +32,7 @@ use morphoseg_mesh::params::StageParams;
 use morphoseg_mesh::thickness::Thickness;
 use morphoseg_mesh::tree::Hierarchy;
 use morphoseg_mesh_repair::RepairParams;
-use morphoseg_regions::{EdgeCues, MergeParams, PartParams};
+use morphoseg_regions::{EdgeCues, FaceAdjacency, MergeParams, PartParams, Sight};
 use morphoseg_thickness::ThicknessParams;
 
 use crate::error::{Error, Result};
@@ -269,7 +269,7 @@ stage_table! {
         [morphoseg_comptree::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
     Cut:       "watershed", "seg",    code 7, [Hierarchy],             cut: CutParams => SegmentationArtifact, cut,
         [morphoseg_comptree::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
-    Parts:     "parts",     "parts",  code 10, [Load, Repair, Graph, Hierarchy, Cut], parts: PartParams => SegmentationArtifact, parts,
+    Parts:     "parts",     "parts",  code 10, [Load, Repair, Hierarchy, Cut], parts: PartParams => SegmentationArtifact, parts,
         [morphoseg_regions::IMPLEMENTATION, morphoseg_comptree::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
     Merge:     "merge",     "merged", code 9, [Graph, Parts],          merge: MergeParams => SegmentationArtifact, merge,
         [morphoseg_regions::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
@@ -315,7 +315,7 @@ pub const OPTIONAL_ROWS: &[OptionalRow] = &[
         switch: PartParams::SWITCH,
         passes_on: Some(StageId::Cut),
         on: |params| params.parts.is_on(),
-        off: |params| params.parts = PartParams::default(),
+        off: |params| params.parts = PartParams::off(),
     },
     OptionalRow {
         id: StageId::Merge,
@@ -573,31 +573,25 @@ fn cut(
     })
 }
 
-/// What the parts row reads: the mesh (for the edge cues), the graph, the hierarchy (cut again)
-/// and the cut (its region count).
+/// What the parts row reads: the mesh (its faces' adjacency and the cues), the hierarchy (cut
+/// again) and the cut (its region count). Not the dual graph: a new region count then reads
+/// only what the work directory keeps.
 type PartsParents = (
     Arc<MeshArtifact>,
     Arc<RepairArtifact>,
-    Arc<DualGraph>,
     Arc<Hierarchy>,
     Arc<SegmentationArtifact>,
 );
 
-/// The watershed cut again to more regions than asked, merged back to the asked count by the
-/// concavity of the boundaries.
+/// The watershed cut again to more regions than asked, merged back to the asked count by how
+/// much the union of two regions stops being one part.
 fn parts(
     source: &Source<'_>,
-    (load, repair, graph, hierarchy, cut): &PartsParents,
+    (load, repair, hierarchy, cut): &PartsParents,
     params: &PartParams,
 ) -> Result<SegmentationArtifact> {
     let mesh = repair.working(load);
     let faces = mesh.mesh.faces.len();
-    of_one_mesh(
-        source,
-        "dual graph",
-        faces,
-        graph.graph.vertex_count as usize,
-    )?;
     of_one_mesh(
         source,
         "hierarchy",
@@ -608,9 +602,23 @@ fn parts(
     let asked = cut.segmentation.region_count;
     let over = Selection::Regions(params.over_segmentation(asked));
     let (over, _) = morphoseg_comptree::cut(hierarchy, over);
-    let cues = EdgeCues::new(&computed_on(&mesh.mesh), graph);
-    let segmentation = morphoseg_regions::merge_parts(graph, &cues, &over, asked, params)
-        .map_err(|e| Error::stage(source.path, "parts", e))?;
+    let computed = computed_on(&mesh.mesh);
+    let failed = |e| Error::stage(source.path, "parts", e);
+    let adjacency = FaceAdjacency::new(&computed).map_err(failed)?;
+    let cues = EdgeCues::new(&computed, &adjacency);
+    let mut sight = (params.part_sight.get() > 0.0)
+        .then(|| {
+            Sight::new(
+                &computed,
+                &over.labels,
+                over.region_count as usize,
+                params.part_samples.get() as usize,
+            )
+        })
+        .flatten();
+    let segmentation =
+        morphoseg_regions::merge_parts(&adjacency, &cues, sight.as_mut(), &over, asked, params)
+            .map_err(failed)?;
     Ok(SegmentationArtifact {
         segmentation,
         minima_before_filtering: cut.minima_before_filtering,

@@ -6,7 +6,7 @@ use std::sync::Mutex;
 
 use morphoseg_descriptors::{OBJECT_LAYOUT, REGION_LAYOUT};
 use morphoseg_pipeline::index::{
-    IndexReader, RETRIEVAL_SHARP, describe_all, describe_run, write_index_file,
+    IndexReader, RETRIEVAL_DEFAULTS, describe_all, describe_run, write_index_file,
 };
 use morphoseg_pipeline::{Error, PipelineParams, StageId};
 use morphoseg_retrieval::{IndexBuilder, Mode, Query};
@@ -65,7 +65,7 @@ impl Index {
 
     /// Segments and describes every mesh of `paths` (in parallel; cached in `cache_dir` when
     /// given) and writes the index to `path`, as `morphoseg index build` does (the keywords
-    /// are the pipeline's parameters; `sharp` defaults to 0 here too). A mesh that fails
+    /// are the pipeline's parameters; `sharp` and `part_merge` default to 0 here too). A mesh that fails
     /// raises, naming it, and nothing is written.
     #[staticmethod]
     #[pyo3(signature = (paths, path, *, cache_dir=None, **params))]
@@ -76,9 +76,12 @@ impl Index {
         cache_dir: Option<&Bound<'_, PyAny>>,
         params: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let sharp: serde_json::Value = serde_json::from_str(RETRIEVAL_SHARP)
+        let pinned = RETRIEVAL_DEFAULTS
+            .iter()
+            .map(|&(key, value)| Ok((key, serde_json::from_str(value)?)))
+            .collect::<Result<Vec<_>, serde_json::Error>>()
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        let params = params_of("Index.build", StageId::ALL, params, &[("sharp", sharp)])?;
+        let params = params_of("Index.build", StageId::ALL, params, &pinned)?;
         let meshes = paths_of(paths)?;
         let path = required_path(path, "path")?;
         let work = optional_path(cache_dir, "cache_dir")?;

@@ -197,7 +197,7 @@ def test_an_index_answers_as_the_cli_does(tmp_path: Path) -> None:
     meshes = sorted(off.glob("*.off.gz"))[:6]
     index = ms.Index.build(meshes, tmp_path / "py.idx")
     assert len(index) == 6 and index.paths == [str(m) for m in meshes]
-    assert index.parameters["sharp"] == 0
+    assert index.parameters["sharp"] == 0 and index.parameters["part_merge"] == 0
     assert cli("index", "build", *meshes, "-o", tmp_path / "cli.idx").returncode == 0
     assert (tmp_path / "py.idx").read_bytes() == (tmp_path / "cli.idx").read_bytes()
     done = cli("query", tmp_path / "cli.idx", meshes[2], "-k", "3", "--json")

@@ -1,6 +1,7 @@
 //! Region-level operations on a segmentation of a mesh's dual graph: region adjacency,
 //! merging regions too small to be parts, and part-level merging of an over-segmentation by
-//! the concavity of the boundaries ([`parts`]).
+//! the lines of sight between regions ([`sight`]) and the concavity and creases of their
+//! boundaries ([`parts`]).
 //!
 //! [`merge_small_regions`] folds every region whose area is below a fraction of the surface's
 //! into the neighbour it shares the most dual edges with, smallest first, until none is left
@@ -9,7 +10,8 @@
 //! cleanup, and the region adjacency graph it builds is where part-level merging starts.
 //!
 //! Pure functions of the dual graph (its edges and face areas), labels and, for the part-level
-//! cues, the mesh the graph was built on: no IO, no other stage crate.
+//! cues, the mesh (its adjacency, dihedral angles and ray casts through `mesh::spatial`): no
+//! IO, no other stage crate.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -22,7 +24,9 @@ use rustc_hash::FxHashMap;
 use serde::{Deserialize, Serialize};
 
 pub mod parts;
-pub use parts::{EdgeCues, PartParams, merge_parts};
+pub mod sight;
+pub use parts::{EdgeCues, FaceAdjacency, PartParams, merge_parts};
+pub use sight::Sight;
 
 checked_number! {
     /// An area as a fraction of the surface's.
@@ -76,6 +80,14 @@ pub enum MergeError {
     /// The graph or the labels break an invariant.
     #[error("invalid input: {0}")]
     Invalid(#[from] morphoseg_mesh::InvariantError),
+    /// The mesh has edges with more than two faces, where regions need a dual graph.
+    #[error("{count} non-manifold edges (the first: vertices {} and {})", first[0], first[1])]
+    NonManifold {
+        /// Number of non-manifold edges.
+        count: usize,
+        /// The first one, `[a, b]` with `a < b`.
+        first: [u32; 2],
+    },
 }
 
 /// `segmentation` with every region below `params.min_region` of the total area merged into

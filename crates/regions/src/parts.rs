@@ -1,5 +1,6 @@
-//! Part-level merging: regions of an over-segmentation merged bottom-up by how concave their
-//! shared boundary is, until the asked number of regions stands.
+//! Part-level merging: regions of an over-segmentation merged bottom-up by how much two of them
+//! together stop being one part — the blocked lines of sight between them ([`crate::sight`]),
+//! the concavity and sharp creases of their shared boundary — until the asked number stands.
 //!
 //! People cut a shape where one part stops being convex; the watershed ranks a boundary by its
 //! weakest point (the pass between two basins), so one gap in a concave crease joins two parts
@@ -18,25 +19,50 @@ mod tests;
 
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::checked_number;
-use morphoseg_mesh::geometry::{dihedral_fold, signed_volume};
-use morphoseg_mesh::graph::DualGraph;
+use morphoseg_mesh::geometry::{SHARP_FOLD, dihedral_fold, signed_volume};
 use morphoseg_mesh::mesh::{norm, sub};
 use morphoseg_mesh::params::StageParams;
+use morphoseg_mesh::topology::EdgeTable;
 use morphoseg_mesh::tree::Segmentation;
+use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 use serde::{Deserialize, Serialize};
 
+use crate::sight::Sight;
 use crate::{MergeError, Ordered, relabel};
 
 checked_number! {
     /// How many more regions than asked the over-segmentation has (0: off).
-    OverSegmentation(f64, wide f64) = 0.0;
+    OverSegmentation(f64, wide f64) = 2.0;
     |v| v == 0.0 || (1.0..=64.0).contains(&v), "0 (off) or a factor from 1 to 64"
+}
+
+impl OverSegmentation {
+    /// No over-segmentation: the merge is off.
+    pub const OFF: Self = Self(0.0);
+}
+
+checked_number! {
+    /// The weight of the blocked lines of sight in a merge's cost (0: off).
+    SightWeight(f64, wide f64) = 1.0;
+    |v| v.is_finite() && (0.0..=1000.0).contains(&v), "a weight from 0 to 1000"
+}
+
+checked_number! {
+    /// The weight of the sharp creases along a boundary in a merge's cost (0: off).
+    CreaseWeight(f64, wide f64) = 0.05;
+    |v| v.is_finite() && (0.0..=1000.0).contains(&v), "a weight from 0 to 1000"
+}
+
+checked_number! {
+    /// Sample points per region for the lines of sight.
+    SightSamples(u32, wide u64) = 8;
+    |v| (1..=64).contains(&v), "from 1 to 64"
 }
 
 checked_number! {
     /// The power of the smaller region's area share in a merge's cost.
-    SizeExponent(f64, wide f64) = 0.5;
+    SizeExponent(f64, wide f64) = 0.25;
     |v| v.is_finite() && (0.0..=4.0).contains(&v), "a power from 0 to 4"
 }
 
@@ -46,18 +72,41 @@ checked_number! {
 #[serde(default, deny_unknown_fields)]
 pub struct PartParams {
     /// Over-segment the watershed to this many times the asked regions, then merge regions
-    /// back by the concavity of their shared boundary (0: off).
+    /// back by how much two together stop being one part: blocked lines of sight between
+    /// them, the concavity and sharp creases of their shared boundary (0: off).
     #[cfg_attr(feature = "clap", arg(long, value_name = "F", default_value_t))]
     pub part_merge: OverSegmentation,
     /// With --part-merge: the power of the smaller region's area share in a merge's cost
     /// (0: concavity alone).
     #[cfg_attr(feature = "clap", arg(long, value_name = "P", default_value_t))]
     pub part_size: SizeExponent,
+    /// With --part-merge: the weight of the blocked lines of sight between two regions (the
+    /// share of sample pairs whose segment leaves the solid) in a merge's cost (0: off).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "W", default_value_t))]
+    pub part_sight: SightWeight,
+    /// With --part-merge: the weight of the sharp creases (faces meeting at more than 30°,
+    /// convex or concave: the edges of machined parts) along the shared boundary, as the
+    /// length-weighted mean of their `1 − cos θ`, in a merge's cost (0: off).
+    #[cfg_attr(feature = "clap", arg(long, value_name = "W", default_value_t))]
+    pub part_crease: CreaseWeight,
+    /// With --part-sight: sample points per region.
+    #[cfg_attr(feature = "clap", arg(long, value_name = "N", default_value_t))]
+    pub part_samples: SightSamples,
 }
 
 impl PartParams {
     /// The key of the option that turns the merge on.
     pub const SWITCH: &'static str = "part_merge";
+
+    /// The merge turned off, its other options at their defaults: what an off merge's key and
+    /// report say.
+    #[must_use]
+    pub fn off() -> Self {
+        Self {
+            part_merge: OverSegmentation::OFF,
+            ..Self::default()
+        }
+    }
 
     /// Whether the merge does anything: the one place that says 0 means off.
     #[must_use]
@@ -76,19 +125,77 @@ impl PartParams {
 
 impl StageParams for PartParams {
     fn effective(&self) -> Self {
-        if self.is_on() {
-            self.clone()
-        } else {
-            Self::default()
+        if !self.is_on() {
+            return Self::off();
         }
+        let mut effective = self.clone();
+        if effective.part_sight.get() == 0.0 {
+            effective.part_samples = SightSamples::default();
+        }
+        effective
     }
 
     fn ignored(&self) -> Vec<&'static str> {
-        if self.part_size == self.effective().part_size {
-            Vec::new()
-        } else {
-            vec!["part_size"]
+        let effective = self.effective();
+        let mut ignored = Vec::new();
+        if self.part_size != effective.part_size {
+            ignored.push("part_size");
         }
+        if self.part_sight != effective.part_sight {
+            ignored.push("part_sight");
+        }
+        if self.part_crease != effective.part_crease {
+            ignored.push("part_crease");
+        }
+        if self.part_samples != effective.part_samples {
+            ignored.push("part_samples");
+        }
+        ignored
+    }
+}
+
+/// The faces of a mesh and how they touch: what the merge needs of the dual graph, without its
+/// weights, so that the row reads the mesh and not the graph stage (a new region count then
+/// re-reads no full-size intermediate).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FaceAdjacency {
+    /// #F: each face's area.
+    pub face_areas: Vec<f64>,
+    /// #E: the two faces of each interior mesh edge (the dual graph's edges, in its order).
+    pub faces: Vec<[u32; 2]>,
+    /// #E: the mesh edge `[a, b]`, `a < b`.
+    pub mesh_edges: Vec<[u32; 2]>,
+}
+
+impl FaceAdjacency {
+    /// The adjacency of `mesh`'s faces through its interior edges, in the dual graph's order.
+    pub fn new(mesh: &Mesh) -> Result<Self, MergeError> {
+        mesh.validate()?;
+        let table = EdgeTable::new(mesh);
+        let interior = table
+            .interior_edges()
+            .map_err(|e| MergeError::NonManifold {
+                count: e.count,
+                first: e.first,
+            })?;
+        let (faces, mesh_edges) = interior
+            .par_iter()
+            .with_min_len(1 << 12)
+            .map(|&e| {
+                let sides = table.sides(e as usize);
+                ([sides[0] / 3, sides[1] / 3], table.edges[e as usize])
+            })
+            .unzip();
+        let face_areas = (0..mesh.faces.len())
+            .into_par_iter()
+            .with_min_len(1 << 12)
+            .map(|f| mesh.face_area(f))
+            .collect();
+        Ok(Self {
+            face_areas,
+            faces,
+            mesh_edges,
+        })
     }
 }
 
@@ -102,25 +209,39 @@ pub struct EdgeCues {
     pub length: Vec<f64>,
     /// #E: its concavity, in [0, 2].
     pub concavity: Vec<f64>,
+    /// #E: its fold `1 − cos θ` where it is a sharp crease (past [`SHARP_FOLD`], convex or
+    /// concave), else 0.
+    pub crease: Vec<f64>,
 }
 
 impl EdgeCues {
-    /// The cues of `graph`'s edges on `mesh` (the mesh the graph was built on).
+    /// The cues of `adjacency`'s edges on `mesh` (the mesh it was built on).
     #[must_use]
-    pub fn new(mesh: &Mesh, graph: &DualGraph) -> Self {
+    pub fn new(mesh: &Mesh, adjacency: &FaceAdjacency) -> Self {
         let outward = if signed_volume(mesh) < 0.0 { -1.0 } else { 1.0 };
         let position = |v: u32| mesh.positions[v as usize];
-        let (length, concavity) = graph
-            .graph
-            .edges
-            .iter()
-            .zip(&graph.mesh_edges)
+        let (length, folds): (Vec<f64>, Vec<(f64, f64)>) = adjacency
+            .faces
+            .par_iter()
+            .zip(&adjacency.mesh_edges)
+            .with_min_len(1 << 12)
             .map(|(&[f, g], &[a, b])| {
                 let length = norm(sub(position(a), position(b)));
-                (length, (outward * dihedral_fold(mesh, f, g)).max(0.0))
+                let fold = outward * dihedral_fold(mesh, f, g);
+                let crease = if fold.abs() > SHARP_FOLD {
+                    fold.abs()
+                } else {
+                    0.0
+                };
+                (length, (fold.max(0.0), crease))
             })
             .unzip();
-        Self { length, concavity }
+        let (concavity, crease) = folds.into_iter().unzip();
+        Self {
+            length,
+            concavity,
+            crease,
+        }
     }
 }
 
@@ -130,78 +251,112 @@ type Entry = Reverse<((Ordered, Ordered), u32, u32, u32, u32)>;
 
 /// The boundary each region shares with each neighbour, stored both ways round.
 fn boundaries(
-    graph: &DualGraph,
+    adjacency: &FaceAdjacency,
     cues: &EdgeCues,
     labels: &[u32],
     regions: usize,
 ) -> Vec<FxHashMap<u32, Boundary>> {
     let mut shared: Vec<FxHashMap<u32, Boundary>> = vec![FxHashMap::default(); regions];
-    for ((&[f, g], &length), &concavity) in graph
-        .graph
-        .edges
-        .iter()
-        .zip(&cues.length)
-        .zip(&cues.concavity)
-    {
+    for (e, &[f, g]) in adjacency.faces.iter().enumerate() {
         let (r, s) = (labels[f as usize], labels[g as usize]);
         if r != s {
+            let length = cues.length[e];
             for (x, y) in [(r, s), (s, r)] {
                 let boundary = shared[x as usize].entry(y).or_default();
                 boundary.length += length;
-                boundary.concavity += length * concavity;
+                boundary.concavity += length * cues.concavity[e];
+                boundary.crease += length * cues.crease[e];
             }
         }
     }
     shared
 }
 
-/// A shared boundary: its length and its length-weighted concavity.
+/// A shared boundary: its length, its length-weighted concavity and sharp creases.
 #[derive(Clone, Copy, Debug, Default)]
 struct Boundary {
     length: f64,
     concavity: f64,
+    crease: f64,
 }
 
-/// `over` (an over-segmentation of `graph`'s faces) with adjacent regions merged, least
-/// concave shared boundary first, until `regions` stand or no two adjacent regions are left.
-/// `cues` are [`EdgeCues::new`]'s, one per graph edge. Labels are renumbered by first face.
-pub fn merge_parts(
-    graph: &DualGraph,
+/// That `adjacency`, `cues` and `labels` are of one mesh: as many labels as faces, edges within
+/// the faces, one cue of each kind per edge.
+fn check_inputs(
+    adjacency: &FaceAdjacency,
     cues: &EdgeCues,
-    over: &Segmentation,
-    regions: u32,
-    params: &PartParams,
-) -> Result<Segmentation, MergeError> {
-    let labels = &over.labels;
-    let faces = graph.graph.vertex_count as usize;
-    if labels.len() != faces || graph.face_areas.len() != faces {
+    labels: &[u32],
+) -> Result<(), MergeError> {
+    let faces = adjacency.face_areas.len();
+    if labels.len() != faces {
         return Err(MergeError::LengthMismatch {
             labels: labels.len(),
             vertices: faces,
         });
     }
-    let edges = graph.graph.edges.len();
-    if cues.length.len() != edges || cues.concavity.len() != edges {
+    if let Some(&[f, g]) = adjacency
+        .faces
+        .iter()
+        .find(|e| e[0].max(e[1]) as usize >= faces)
+    {
+        return Err(MergeError::Invalid(morphoseg_mesh::InvariantError::Other(
+            format!("dual edge [{f}, {g}] names a face beyond the {faces} faces"),
+        )));
+    }
+    if adjacency.mesh_edges.len() != adjacency.faces.len() {
         return Err(MergeError::CueMismatch {
-            cues: cues.length.len().min(cues.concavity.len()),
+            cues: adjacency.mesh_edges.len(),
+            edges: adjacency.faces.len(),
+        });
+    }
+    let edges = adjacency.faces.len();
+    let cue_lengths = [cues.length.len(), cues.concavity.len(), cues.crease.len()];
+    if cue_lengths.iter().any(|&n| n != edges) {
+        return Err(MergeError::CueMismatch {
+            cues: cue_lengths.into_iter().min().unwrap_or(0),
             edges,
         });
     }
+    Ok(())
+}
+
+/// `over` (an over-segmentation of `adjacency`'s faces) with adjacent regions merged, cheapest
+/// first, until `regions` stand or no two adjacent regions are left. `cues` are
+/// [`EdgeCues::new`]'s, one per edge of `adjacency`; `sight`, when given, the lines of sight
+/// between `over`'s regions (folded as they merge). Labels are renumbered by first face.
+pub fn merge_parts(
+    adjacency: &FaceAdjacency,
+    cues: &EdgeCues,
+    mut sight: Option<&mut Sight>,
+    over: &Segmentation,
+    regions: u32,
+    params: &PartParams,
+) -> Result<Segmentation, MergeError> {
+    let labels = &over.labels;
+    check_inputs(adjacency, cues, labels)?;
     over.validate()?;
     let k = over.region_count as usize;
     let mut area = vec![0.0; k];
-    for (&label, &a) in labels.iter().zip(&graph.face_areas) {
+    for (&label, &a) in labels.iter().zip(&adjacency.face_areas) {
         area[label as usize] += a;
     }
     let total: f64 = area.iter().sum();
-    let mut shared = boundaries(graph, cues, labels, k);
+    let mut shared = boundaries(adjacency, cues, labels, k);
     let exponent = params.part_size.get();
-    let cost = |area: &[f64], r: u32, s: u32, boundary: Boundary| {
-        let mean = if boundary.length > 0.0 {
-            boundary.concavity / boundary.length
+    let sight_weight = params.part_sight.get();
+    let crease_weight = params.part_crease.get();
+    if sight.as_ref().is_some_and(|sight| sight.regions() != k) {
+        sight = None;
+    }
+    let cost = |sight: Option<&Sight>, area: &[f64], r: u32, s: u32, boundary: Boundary| {
+        let mut mean = if boundary.length > 0.0 {
+            (boundary.concavity + crease_weight * boundary.crease) / boundary.length
         } else {
             0.0
         };
+        if let Some(sight) = sight {
+            mean += sight_weight * sight.blocked_share(r, s);
+        }
         let smaller = area[r as usize].min(area[s as usize]);
         let share = if total > 0.0 { smaller / total } else { 0.0 };
         (Ordered(mean * share.powf(exponent)), Ordered(smaller))
@@ -213,7 +368,13 @@ pub fn merge_parts(
     for r in 0..k as u32 {
         for (&s, &boundary) in &shared[r as usize] {
             if r < s {
-                queue.push(Reverse((cost(&area, r, s, boundary), r, s, 0, 0)));
+                queue.push(Reverse((
+                    cost(sight.as_deref(), &area, r, s, boundary),
+                    r,
+                    s,
+                    0,
+                    0,
+                )));
             }
         }
     }
@@ -232,8 +393,12 @@ pub fn merge_parts(
                     let b = shared[x as usize].entry(y).or_default();
                     b.length += boundary.length;
                     b.concavity += boundary.concavity;
+                    b.crease += boundary.crease;
                 }
             }
+        }
+        if let Some(sight) = sight.as_deref_mut() {
+            sight.fold(r, s);
         }
         merged_into[s as usize] = r;
         area[r as usize] += area[s as usize];
@@ -243,7 +408,7 @@ pub fn merge_parts(
         for (&n, &boundary) in &shared[r as usize] {
             let (lo, hi) = (r.min(n), r.max(n));
             queue.push(Reverse((
-                cost(&area, lo, hi, boundary),
+                cost(sight.as_deref(), &area, lo, hi, boundary),
                 lo,
                 hi,
                 version[lo as usize],

@@ -39,23 +39,30 @@ enum IndexCommand {
     Info(InfoArgs),
 }
 
-/// The default of `--sharp` where segmentations feed retrieval (`index build`,
-/// `retrieval-eval`): 0, the segmentation the retrieval weights were fitted on.
+/// The default of a segment option where segmentations feed retrieval (`index build`,
+/// `retrieval-eval`): `RETRIEVAL_DEFAULTS`' value for it, the segmentation the retrieval
+/// weights were fitted on.
 pub fn retrieval_default(arg: clap::Arg) -> clap::Arg {
-    arg.default_value(morphoseg_pipeline::index::RETRIEVAL_SHARP)
+    let pinned = morphoseg_pipeline::index::RETRIEVAL_DEFAULTS
+        .iter()
+        .find(|(key, _)| arg.get_id() == *key);
+    match pinned {
+        Some((_, value)) => arg.default_value(*value),
+        None => arg,
+    }
 }
 
 /// Arguments of `morphoseg index build`.
 #[derive(Debug, clap::Args)]
-#[command(mut_arg("sharp", retrieval_default))]
+#[command(mut_args(retrieval_default))]
 #[command(after_long_help = "\
 Every mesh goes through the segment pipeline (with the segment options given here, cached in
 --work when given) and the descriptor stage; the index stores the options, and `index add` and
-`query` process their meshes with them. One default differs from `segment`'s: --sharp is 0,
-the segmentation the retrieval weights were fitted on (with the sharp-crease term, fragments
-find their source first 83 % of the time on the shared labelled subset instead of 87 %; with
-the thickness contrast, --merge-thickness 2, the cross-validated DCG drops from 0.876 to
-0.853). A mesh that fails is reported and skipped; the index
+`query` process their meshes with them. Two defaults differ from `segment`'s: --sharp and
+--part-merge are 0, the segmentation the retrieval weights were fitted on (with the
+sharp-crease term, fragments find their source first 83 % of the time on the shared labelled
+subset instead of 87 %; with the thickness contrast, --merge-thickness 2, the cross-validated
+DCG drops from 0.876 to 0.853). A mesh that fails is reported and skipped; the index
 holds the others and the exit code is 1. The index is written only when the command has
 finished, so an interrupted or failed build never leaves a partial file under its name.")]
 pub struct BuildArgs {

@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use morphoseg_pipeline::PipelineParams;
 use morphoseg_retrieval::index::SearchParams;
 use morphoseg_retrieval::{Mode, Query};
 use serde::Serialize;
@@ -118,7 +117,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     };
     let params = match &mut source {
         Source::File(reader) => reader.params()?,
-        Source::Database(db) => PipelineParams::from_toml(&db.pipeline()?)?,
+        Source::Database(db) => morphoseg_pipeline::index::stored_params(&db.pipeline()?)?,
     };
     let warn = |message: &str| global.warn(message);
     let mut all = Vec::with_capacity(queries.len());

@@ -26,13 +26,13 @@ use crate::progress;
 
 /// Arguments of `morphoseg retrieval-eval`.
 #[derive(Debug, clap::Args)]
-#[command(mut_arg("sharp", retrieval_default))]
+#[command(mut_args(retrieval_default))]
 #[command(after_long_help = "\
 LABELS is a tab-separated file with a header naming at least the columns `category` and
 `off_file` (a mesh path relative to DIR), and optionally `model_id` and `seg_file` (a per-face
 segmentation, as in the Princeton Segmentation Benchmark; needed for fragments). Every model is
 segmented and described with the segment options given here (cached in --work), with `index
-build`'s defaults (`segment`'s but --sharp 0).
+build`'s defaults (`segment`'s but --sharp 0 and --part-merge 0).
 
 Whole objects: every model queries all the others (leave-one-out); NN, first and second tier,
 E-measure and DCG as the Princeton Shape Benchmark defines them (micro averages; classes of

@@ -828,10 +828,14 @@ fn segment_writes_every_output_and_caches_its_stages() {
             "graph",
             "thickness",
             "tree",
-            "watershed"
+            "watershed",
+            "parts"
         ])
     );
-    assert_eq!(report["stages"]["watershed"]["status"], "cached");
+    // The outputs need the parts row's segmentation alone: read from the cache, the cut it
+    // was merged from is not read at all.
+    assert_eq!(report["stages"]["parts"]["status"], "cached");
+    assert_eq!(report["stages"]["watershed"]["status"], "unused");
     assert_eq!(std::fs::read_to_string(path("again.seg")).unwrap(), seg);
 }
 

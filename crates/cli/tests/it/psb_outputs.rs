@@ -1,7 +1,8 @@
 //! Issue 9 acceptance: `segment M --regions k --seg S -o M.ply` on the 38 shared PSB meshes (k from
 //! the benchmark's `nSeg-ByModel.txt`) writes the same bytes as before the stage table was
 //! introduced. The digests were recorded with the pipeline of commit e08a6f2, whose defaults
-//! had no thickness contrast and no sharp-crease term (`--merge-thickness 0`, `--sharp 0`):
+//! had no thickness contrast, no sharp-crease term and no part merge (`--merge-thickness 0`,
+//! `--sharp 0`, `--part-merge 0`):
 //! every stage and term added since must leave those outputs as they were when it is off.
 
 use morphoseg_artifact::Digest;
@@ -234,6 +235,8 @@ fn segment_outputs_are_byte_identical_on_the_psb_subset() {
                             "--merge-thickness",
                             "0",
                             "--sharp",
+                            "0",
+                            "--part-merge",
                             "0",
                             "--seg",
                             seg.to_str().unwrap(),

@@ -146,7 +146,7 @@ fn a_parameter_changes_the_keys_of_its_stage_and_descendants_only() {
             StageId::Parts,
             PipelineParams {
                 parts: PartParams {
-                    part_merge: 2.0.try_into().unwrap(),
+                    part_merge: 3.0.try_into().unwrap(),
                     ..PartParams::default()
                 },
                 ..base.clone()

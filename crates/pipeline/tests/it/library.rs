@@ -50,7 +50,7 @@ fn a_mesh_in_memory_segments_as_its_file_does() {
         .unwrap();
         Segmented::of(&mut run).unwrap();
         assert_eq!(
-            run.records[StageId::Cut.index()].status == Status::Cached,
+            run.records[StageId::Parts.index()].status == Status::Cached,
             expected_cached
         );
     }
@@ -127,7 +127,7 @@ fn a_cache_file_of_another_container_version_is_out_of_date_not_damaged() {
     let cut = std::fs::read_dir(work.path())
         .unwrap()
         .map(|e| e.unwrap().path())
-        .find(|p| p.to_string_lossy().ends_with(".seg.art"))
+        .find(|p| p.to_string_lossy().ends_with(".parts.art"))
         .unwrap();
     let mut bytes = std::fs::read(&cut).unwrap();
     bytes[8..12].copy_from_slice(&2u32.to_le_bytes());
@@ -135,7 +135,7 @@ fn a_cache_file_of_another_container_version_is_out_of_date_not_damaged() {
     let mut again = Run::open(&path, &params, Some(work.path()), &warn).unwrap();
     Segmented::of(&mut again).unwrap();
     assert_eq!(
-        again.records[StageId::Cut.index()].status,
+        again.records[StageId::Parts.index()].status,
         Status::Computed(morphoseg_pipeline::Reason::Changed)
     );
     assert!(again.notes.is_empty(), "{:?}", again.notes);
@@ -195,7 +195,7 @@ fn sections_of_two_meshes_are_refused_not_trusted() {
     let mut bundle = morphoseg_artifact::Bundle::new();
     of_figure.add_to::<stage::Load>(&mut bundle).unwrap();
     of_figure.add_to::<stage::Repair>(&mut bundle).unwrap();
-    of_torus.add_to::<stage::Cut>(&mut bundle).unwrap();
+    of_torus.add_to::<stage::Parts>(&mut bundle).unwrap();
     let path = splice(bundle, "segmentation.art");
     let mut run = Run::open(&path, &params, None, &warn).unwrap();
     let error = Segmented::of(&mut run).err().unwrap();
@@ -206,8 +206,8 @@ fn sections_of_two_meshes_are_refused_not_trusted() {
     );
 }
 
-/// The part-level merge: off by default (the segmentation is the cut's), on with `part_merge`,
-/// when it over-cuts the same hierarchy and merges back to the cut's region count, each
+/// The part-level merge: off with `part_merge` 0 (the segmentation is the cut's), and on (the
+/// default) it over-cuts the same hierarchy and merges back to the cut's region count, each
 /// over-cut region inside one final region.
 #[test]
 fn the_parts_row_merges_an_over_cut_back_to_the_asked_count() {
@@ -215,6 +215,7 @@ fn the_parts_row_merges_an_over_cut_back_to_the_asked_count() {
     let figure = figure();
     let mut params = PipelineParams {
         cut: morphoseg_comptree::CutParams::exact(4),
+        parts: morphoseg_regions::PartParams::off(),
         ..PipelineParams::default()
     };
     let mut plain = Run::open(&figure, &params, None, &warn).unwrap();
@@ -223,7 +224,11 @@ fn the_parts_row_merges_an_over_cut_back_to_the_asked_count() {
     assert_eq!(segmentation.segmentation, cut.segmentation);
     assert_eq!(plain.records[StageId::Parts.index()].status, Status::Unused);
 
-    params.parts.part_merge = 3.0.try_into().unwrap();
+    params.parts = morphoseg_regions::PartParams {
+        part_merge: 3.0.try_into().unwrap(),
+        ..morphoseg_regions::PartParams::default()
+    };
+    params.parts.part_sight = 0.0.try_into().unwrap();
     let mut merged = Run::open(&figure, &params, None, &warn).unwrap();
     let parts = Segmented::of(&mut merged).unwrap().segmentation;
     assert!(matches!(
@@ -234,9 +239,23 @@ fn the_parts_row_merges_an_over_cut_back_to_the_asked_count() {
     let hierarchy = merged.output::<stage::Hierarchy>().unwrap();
     let (over, _) = morphoseg_comptree::cut(&hierarchy, morphoseg_comptree::Selection::Regions(12));
     assert!(over.region_count > 4);
-    let mut image = vec![u32::MAX; over.region_count as usize];
-    for (&o, &p) in over.labels.iter().zip(&parts.segmentation.labels) {
-        assert!(image[o as usize] == u32::MAX || image[o as usize] == p);
-        image[o as usize] = p;
-    }
+    let nested = |labels: &[u32]| {
+        let mut image = vec![u32::MAX; over.region_count as usize];
+        for (&o, &p) in over.labels.iter().zip(labels) {
+            assert!(image[o as usize] == u32::MAX || image[o as usize] == p);
+            image[o as usize] = p;
+        }
+    };
+    nested(&parts.segmentation.labels);
+
+    // With the lines of sight: the same over-cut, merged to the same count, the row computed
+    // again (its key holds the weight).
+    let merged_key = merged.key::<stage::Parts>().unwrap();
+    let mut params = params.clone();
+    params.parts.part_sight = 1.0.try_into().unwrap();
+    let mut sighted = Run::open(&figure, &params, None, &warn).unwrap();
+    let seen = Segmented::of(&mut sighted).unwrap().segmentation;
+    assert_eq!(seen.segmentation.region_count, 4);
+    nested(&seen.segmentation.labels);
+    assert_ne!(sighted.key::<stage::Parts>().unwrap(), merged_key);
 }

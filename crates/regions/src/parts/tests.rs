@@ -2,31 +2,15 @@
 //! over-segmentations.
 
 use morphoseg_mesh::Mesh;
-use morphoseg_mesh::graph::{DualGraph, EdgeWeightedGraph};
-use morphoseg_mesh::topology::EdgeTable;
 use morphoseg_mesh::tree::Segmentation;
-use morphoseg_test_support::shapes::{axis_cube, octahedron};
+use morphoseg_test_support::shapes::{axis_cube, octahedron, three_faces_on_one_edge};
 use proptest::prelude::*;
 
 use super::*;
 
-/// The dual graph of `mesh` (zero weights: the merge does not read them).
-fn dual_graph(mesh: &Mesh) -> DualGraph {
-    let table = EdgeTable::new(mesh);
-    let (mut edges, mut mesh_edges) = (Vec::new(), Vec::new());
-    for e in 0..table.len() {
-        if let &[a, b] = table.sides(e) {
-            let (f, g) = (a / 3, b / 3);
-            edges.push([f.min(g), f.max(g)]);
-            mesh_edges.push(table.edges[e]);
-        }
-    }
-    let m = edges.len();
-    DualGraph {
-        graph: EdgeWeightedGraph::from_edges(mesh.faces.len() as u32, edges, vec![0.0; m]).unwrap(),
-        mesh_edges,
-        face_areas: (0..mesh.faces.len()).map(|f| mesh.face_area(f)).collect(),
-    }
+/// The adjacency of `mesh`'s faces (closed and manifold).
+fn adjacency(mesh: &Mesh) -> FaceAdjacency {
+    FaceAdjacency::new(mesh).unwrap()
 }
 
 fn flipped(mesh: &Mesh) -> Mesh {
@@ -69,9 +53,9 @@ fn l_prism() -> Mesh {
 fn a_convex_solid_has_no_concave_edge_either_way_round() {
     for mesh in [axis_cube([0.0; 3], 2.0), octahedron()] {
         for mesh in [mesh.clone(), flipped(&mesh)] {
-            let graph = dual_graph(&mesh);
+            let graph = adjacency(&mesh);
             let cues = EdgeCues::new(&mesh, &graph);
-            assert_eq!(cues.concavity.len(), graph.graph.edges.len());
+            assert_eq!(cues.concavity.len(), graph.faces.len());
             assert!(
                 cues.concavity.iter().all(|&c| c == 0.0),
                 "{:?}",
@@ -79,9 +63,19 @@ fn a_convex_solid_has_no_concave_edge_either_way_round() {
             );
         }
     }
-    // The cube's 12 sides are 2 long, its 6 face diagonals 2√2.
+    // The cube's 12 sides are 2 long and sharp creases (1 − cos 90° = 1), its 6 face
+    // diagonals 2√2 and flat.
     let cube = axis_cube([0.0; 3], 2.0);
-    let mut lengths = EdgeCues::new(&cube, &dual_graph(&cube)).length;
+    let cues = EdgeCues::new(&cube, &adjacency(&cube));
+    for (&length, &crease) in cues.length.iter().zip(&cues.crease) {
+        let expected = if (length - 2.0).abs() < 1e-12 {
+            1.0
+        } else {
+            0.0
+        };
+        assert!((crease - expected).abs() < 1e-12, "{length}: {crease}");
+    }
+    let mut lengths = EdgeCues::new(&cube, &adjacency(&cube)).length;
     lengths.sort_by(f64::total_cmp);
     assert_eq!(lengths.len(), 18);
     assert!(lengths[..12].iter().all(|&l| (l - 2.0).abs() < 1e-12));
@@ -95,8 +89,8 @@ fn a_convex_solid_has_no_concave_edge_either_way_round() {
 #[test]
 fn the_reflex_corner_of_an_l_prism_is_its_only_concave_edge() {
     for mesh in [l_prism(), flipped(&l_prism())] {
-        let graph = dual_graph(&mesh);
-        assert_eq!(graph.graph.edges.len(), 3 * mesh.faces.len() / 2, "closed");
+        let graph = adjacency(&mesh);
+        assert_eq!(graph.faces.len(), 3 * mesh.faces.len() / 2, "closed");
         let cues = EdgeCues::new(&mesh, &graph);
         for (e, &c) in cues.concavity.iter().enumerate() {
             // A right angle: 1 − cos 90°.
@@ -116,18 +110,18 @@ fn the_reflex_corner_of_an_l_prism_is_its_only_concave_edge() {
 
 /// A strip of `n` unit faces, face `i` joined to `i + 1` by an edge of length 1 and the given
 /// concavity.
-fn strip(concavity: &[f64]) -> (DualGraph, EdgeCues) {
+fn strip(concavity: &[f64]) -> (FaceAdjacency, EdgeCues) {
     let n = concavity.len() as u32 + 1;
-    let edges: Vec<[u32; 2]> = (0..n - 1).map(|i| [i, i + 1]).collect();
-    let m = edges.len();
-    let graph = DualGraph {
-        graph: EdgeWeightedGraph::from_edges(n, edges, vec![0.0; m]).unwrap(),
-        mesh_edges: (0..m as u32).map(|e| [e, e + 1]).collect(),
+    let m = concavity.len();
+    let graph = FaceAdjacency {
         face_areas: vec![1.0; n as usize],
+        faces: (0..n - 1).map(|i| [i, i + 1]).collect(),
+        mesh_edges: (0..m as u32).map(|e| [e, e + 1]).collect(),
     };
     let cues = EdgeCues {
         length: vec![1.0; m],
         concavity: concavity.to_vec(),
+        crease: vec![0.0; m],
     };
     (graph, cues)
 }
@@ -136,6 +130,7 @@ fn params(size: f64) -> PartParams {
     PartParams {
         part_merge: 4.0.try_into().unwrap(),
         part_size: size.try_into().unwrap(),
+        ..PartParams::default()
     }
 }
 
@@ -144,6 +139,7 @@ fn merged(concavity: &[f64], over: &[u32], regions: u32, size: f64) -> Vec<u32> 
     merge_parts(
         &graph,
         &cues,
+        None,
         &Segmentation::from_labels(over),
         regions,
         &params(size),
@@ -182,19 +178,37 @@ fn the_size_term_merges_a_speck_across_a_deeper_crease_first() {
 #[test]
 fn separate_components_stay_apart_and_lengths_are_checked() {
     let (mut graph, cues) = strip(&[0.0]);
-    graph.graph = EdgeWeightedGraph::from_edges(3, vec![[0, 1]], vec![0.0]).unwrap();
     graph.face_areas = vec![1.0; 3];
     let over = Segmentation::from_labels(&[0, 1, 2]);
-    let out = merge_parts(&graph, &cues, &over, 1, &params(0.5)).unwrap();
+    let out = merge_parts(&graph, &cues, None, &over, 1, &params(0.5)).unwrap();
     assert_eq!(out.labels, [0, 0, 1]);
     let short = EdgeCues {
         length: Vec::new(),
         concavity: Vec::new(),
+        crease: Vec::new(),
     };
     assert!(matches!(
-        merge_parts(&graph, &short, &over, 1, &params(0.5)),
+        merge_parts(&graph, &short, None, &over, 1, &params(0.5)),
         Err(MergeError::CueMismatch { cues: 0, edges: 1 })
     ));
+    // An edge naming a face that is not there.
+    graph.faces[0] = [0, 3];
+    assert!(matches!(
+        merge_parts(&graph, &cues, None, &over, 1, &params(0.5)),
+        Err(MergeError::Invalid(_))
+    ));
+}
+
+#[test]
+fn a_non_manifold_edge_is_an_error_naming_it() {
+    let mesh = three_faces_on_one_edge();
+    assert_eq!(
+        FaceAdjacency::new(&mesh),
+        Err(MergeError::NonManifold {
+            count: 1,
+            first: [0, 1]
+        })
+    );
 }
 
 proptest! {
@@ -210,7 +224,7 @@ proptest! {
         let over = Segmentation::from_labels(&over);
         let concavity = &seed[..over.labels.len() - 1];
         let (graph, cues) = strip(concavity);
-        let out = merge_parts(&graph, &cues, &over, regions, &params(size)).unwrap();
+        let out = merge_parts(&graph, &cues, None, &over, regions, &params(size)).unwrap();
         prop_assert_eq!(out.region_count, regions.min(over.region_count));
         let mut image = vec![u32::MAX; over.region_count as usize];
         for (&o, &m) in over.labels.iter().zip(&out.labels) {
@@ -219,4 +233,112 @@ proptest! {
             *slot = m;
         }
     }
+}
+
+/// The L-prism's faces labelled by arm: 0 where the centroid has x > 1 (the arm along x), 1
+/// where y > 1, 2 for the corner block's faces.
+fn l_prism_arms(mesh: &Mesh) -> Vec<u32> {
+    (0..mesh.faces.len())
+        .map(|f| {
+            let t = mesh.triangle(f);
+            let c = [0, 1].map(|k| (t[0][k] + t[1][k] + t[2][k]) / 3.0);
+            if c[0] > 1.0 {
+                0
+            } else if c[1] > 1.0 {
+                1
+            } else {
+                2
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn lines_of_sight_see_across_a_convex_solid_and_not_round_a_corner() {
+    // A cube cut into two halves sees itself whole, either orientation.
+    let cube = axis_cube([0.0; 3], 2.0);
+    for mesh in [cube.clone(), flipped(&cube)] {
+        let halves: Vec<u32> = (0..mesh.faces.len())
+            .map(|f| u32::from(mesh.triangle(f).iter().map(|p| p[0]).sum::<f64>() > 0.0))
+            .collect();
+        let sight = Sight::new(&mesh, &halves, 2, 8).unwrap();
+        assert_eq!(sight.blocked_share(0, 1), 0.0);
+        assert_eq!(sight.blocked_share(1, 0), 0.0);
+    }
+    // The L-prism's two arms hide part of each other behind the reflex corner; each arm sees
+    // all of the corner block between them.
+    for mesh in [l_prism(), flipped(&l_prism())] {
+        let arms = l_prism_arms(&mesh);
+        let sight = Sight::new(&mesh, &arms, 3, 16).unwrap();
+        let across = sight.blocked_share(0, 1);
+        assert!(across > 0.1 && across < 0.9, "{across}");
+        assert_eq!(across, sight.blocked_share(1, 0));
+        assert_eq!(sight.blocked_share(0, 2), 0.0);
+        assert_eq!(sight.blocked_share(1, 2), 0.0);
+    }
+    // More regions than the tables are kept for, or no samples: no cue.
+    let arms = l_prism_arms(&l_prism());
+    assert!(Sight::new(&l_prism(), &arms, 3, 0).is_none());
+    assert!(Sight::new(&l_prism(), &arms, crate::sight::MAX_REGIONS + 1, 8).is_none());
+}
+
+#[test]
+fn folding_a_region_adds_its_pairs_to_the_survivor() {
+    let mesh = l_prism();
+    let arms = l_prism_arms(&mesh);
+    let sight = Sight::new(&mesh, &arms, 3, 16).unwrap();
+    let mut folded = sight.clone();
+    folded.fold(2, 1);
+    // The union of the corner block and the y arm against the x arm: the pairs of both,
+    // weighted by their areas (a share of the blocked weight, not a mean of shares).
+    let share = folded.blocked_share(2, 0);
+    let (a, b) = (sight.blocked_share(1, 0), sight.blocked_share(2, 0));
+    assert!(
+        share > b.min(a) && share < b.max(a),
+        "{share} not between {a} and {b}"
+    );
+    assert_eq!(folded.blocked_share(1, 0), 0.0);
+    assert_eq!(folded.blocked_share(0, 2), share);
+}
+
+#[test]
+fn blocked_lines_of_sight_keep_the_arms_apart() {
+    // Three regions of the L-prism, the corner block's boundaries with the arms given a
+    // concavity of 0.5 and the arms' own (the reflex edge) none: by concavity alone the two
+    // arms merge; with the lines of sight (a weight of 10 on a blocked share above 0.1) the
+    // corner block joins an arm instead.
+    let mesh = l_prism();
+    let graph = adjacency(&mesh);
+    let arms = l_prism_arms(&mesh);
+    let concavity = graph
+        .faces
+        .iter()
+        .map(|&[f, g]| {
+            let pair = [arms[f as usize], arms[g as usize]];
+            if pair.contains(&2) && pair != [2, 2] {
+                0.5
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let cues = EdgeCues {
+        length: vec![1.0; graph.faces.len()],
+        concavity,
+        crease: vec![0.0; graph.faces.len()],
+    };
+    let over = Segmentation::from_labels(&arms);
+    let label_of = |labels: &[u32], arm: u32| labels[arms.iter().position(|&a| a == arm).unwrap()];
+    let plain = merge_parts(&graph, &cues, None, &over, 2, &params(0.0)).unwrap();
+    assert_eq!(label_of(&plain.labels, 0), label_of(&plain.labels, 1));
+    let mut with_sight = params(0.0);
+    with_sight.part_sight = 10.0.try_into().unwrap();
+    let mut sight = Sight::new(&mesh, &over.labels, over.region_count as usize, 16);
+    let out = merge_parts(&graph, &cues, sight.as_mut(), &over, 2, &with_sight).unwrap();
+    assert_ne!(
+        label_of(&out.labels, 0),
+        label_of(&out.labels, 1),
+        "{:?}",
+        out.labels
+    );
 }
