@@ -24,6 +24,8 @@ pub struct RenderOptions {
     pub height: u32,
     /// Views around the vertical axis, side by side (each `width / views` wide).
     pub views: u32,
+    /// The axis drawn upright (0 x, 1 y, 2 z); `None`: [`upright_axis`].
+    pub up: Option<usize>,
 }
 
 impl RenderOptions {
@@ -33,6 +35,7 @@ impl RenderOptions {
             width,
             height,
             views,
+            up: _,
         } = *self;
         let tile = width.checked_div(views).unwrap_or(0);
         if tile < 8 || height < 8 || u64::from(width) * u64::from(height) > 1 << 26 {
@@ -52,6 +55,7 @@ impl Default for RenderOptions {
             width: 1600,
             height: 600,
             views: 4,
+            up: None,
         }
     }
 }
@@ -156,6 +160,15 @@ pub fn region_colours(mesh: &Mesh, labels: &[u32]) -> Vec<[u8; 3]> {
         .collect()
 }
 
+/// The axis drawn upright (0 x, 1 y, 2 z): the bounding box's longest side, y on ties, so Z-up
+/// scans and tall CAD parts stand as they were modelled.
+#[must_use]
+pub fn upright_axis(mesh: &Mesh) -> usize {
+    let (low, high) = mesh.bounding_box().unwrap_or(([0.0; 3], [0.0; 3]));
+    let extent: [f64; 3] = std::array::from_fn(|i| high[i] - low[i]);
+    (0..3).fold(1, |best, i| if extent[i] > extent[best] { i } else { best })
+}
+
 /// Where the mesh sits in every view: the bounding sphere fitted into a tile, the longest side
 /// of the bounding box upright.
 struct Frame {
@@ -169,7 +182,7 @@ struct Frame {
 }
 
 impl Frame {
-    fn new(mesh: &Mesh, tile: u32, height: u32) -> Self {
+    fn new(mesh: &Mesh, tile: u32, height: u32, up: usize) -> Self {
         let (low, high) = mesh.bounding_box().unwrap_or(([0.0; 3], [0.0; 3]));
         let centre: [f64; 3] = std::array::from_fn(|i| 0.5 * (low[i] + high[i]));
         let radius = mesh
@@ -178,8 +191,6 @@ impl Frame {
             .map(|p| dot(sub(*p, centre), sub(*p, centre)).sqrt())
             .fold(0.0f64, f64::max)
             .max(1e-300);
-        let extent: [f64; 3] = std::array::from_fn(|i| high[i] - low[i]);
-        let up = (0..3).fold(1, |best, i| if extent[i] > extent[best] { i } else { best });
         Self {
             centre,
             scale: 0.46 * f64::from(tile.min(height)) / radius,
@@ -299,6 +310,7 @@ pub fn render(
         width,
         height,
         views,
+        up,
     } = *options;
     options.check()?;
     let tile = width / views;
@@ -314,7 +326,12 @@ pub fn render(
     let compact = labels.map(compact_labels);
     let labels = compact.as_deref();
     let colours = labels.map(|l| region_colours(mesh, l));
-    let frame = Frame::new(mesh, tile, height);
+    let frame = Frame::new(
+        mesh,
+        tile,
+        height,
+        up.map_or_else(|| upright_axis(mesh), |a| a % 3),
+    );
     let tiles: Vec<Vec<[u8; 3]>> = (0..views)
         .into_par_iter()
         .map(|view| {

@@ -6,7 +6,7 @@
 
 use std::collections::BTreeSet;
 
-use morphoseg_render::{RenderOptions, region_colours, render};
+use morphoseg_render::{RenderOptions, region_colours, render, upright_axis};
 use morphoseg_test_support::shapes;
 
 fn colours(rgb: &[u8]) -> BTreeSet<[u8; 3]> {
@@ -28,6 +28,7 @@ fn a_sphere_in_four_regions_shows_four_hues_and_borders() {
         width: 800,
         height: 200,
         views: 4,
+        up: None,
     };
     let image = render(&mesh, Some(&labels), &options).unwrap();
     assert_eq!(
@@ -77,9 +78,53 @@ fn adjacent_regions_differ_even_past_the_palette() {
             &RenderOptions {
                 width: 10,
                 height: 10,
-                views: 4
+                views: 4,
+                up: None,
             }
         )
         .is_err()
     );
+}
+
+#[test]
+fn the_upright_axis_is_the_longest_side_unless_asked() {
+    // A box long in x, short in z.
+    let mut mesh = shapes::axis_cube([0.0; 3], 1.0);
+    for p in &mut mesh.positions {
+        *p = [3.0 * p[0], p[1], 0.5 * p[2]];
+    }
+    assert_eq!(upright_axis(&mesh), 0);
+    let draw = |up| {
+        let options = RenderOptions {
+            width: 800,
+            height: 200,
+            views: 4,
+            up,
+        };
+        render(&mesh, None, &options).unwrap()
+    };
+    let auto = draw(None);
+    assert_eq!(auto, draw(Some(0)));
+    let standing = draw(Some(1));
+    assert_ne!(auto, standing);
+    // The second view (a quarter turn) looks along the axis after the upright one. Standing
+    // on y it shows x across: wider than tall; upright on x it shows z across: taller.
+    let (columns, rows) = extent(&standing, 200..400);
+    assert!(columns > 2 * rows, "{columns} × {rows}");
+    let (columns, rows) = extent(&auto, 200..400);
+    assert!(rows > 2 * columns, "{columns} × {rows}");
+}
+
+/// Columns and rows holding a non-white pixel within the columns `tile`.
+fn extent(image: &morphoseg_render::Image, tile: std::ops::Range<usize>) -> (usize, usize) {
+    let width = image.width as usize;
+    let drawn = |x: usize, y: usize| image.rgb[3 * (y * width + x)..][..3] != [255, 255, 255];
+    let columns = tile
+        .clone()
+        .filter(|&x| (0..image.height as usize).any(|y| drawn(x, y)))
+        .count();
+    let rows = (0..image.height as usize)
+        .filter(|&y| tile.clone().any(|x| drawn(x, y)))
+        .count();
+    (columns, rows)
 }

@@ -39,6 +39,36 @@ pub struct PictureOptions {
     /// Image size in pixels, WIDTHxHEIGHT.
     #[arg(long, value_name = "WxH", default_value = "1600x600", value_parser = parse_size)]
     pub size: (u32, u32),
+    /// The axis drawn upright (auto: the bounding box's longest side).
+    #[arg(long, value_enum, default_value_t)]
+    pub up: UpAxis,
+}
+
+/// The axis a picture or a page keeps upright.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum UpAxis {
+    /// The bounding box's longest side (y on ties).
+    #[default]
+    Auto,
+    /// x up.
+    X,
+    /// y up (most modelling tools).
+    Y,
+    /// z up (CAD, scanners, Blender).
+    Z,
+}
+
+impl UpAxis {
+    /// The axis index, or `None` for the mesh's own choice.
+    #[must_use]
+    pub fn index(self) -> Option<usize> {
+        match self {
+            Self::Auto => None,
+            Self::X => Some(0),
+            Self::Y => Some(1),
+            Self::Z => Some(2),
+        }
+    }
 }
 
 fn parse_size(text: &str) -> Result<(u32, u32), String> {
@@ -58,6 +88,7 @@ impl PictureOptions {
             width: self.size.0,
             height: self.size.1,
             views: self.views,
+            up: self.up.index(),
         }
     }
 

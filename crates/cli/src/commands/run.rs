@@ -281,6 +281,7 @@ pub fn segment_one(
                 PictureOptions {
                     views: 4,
                     size: (1600, 600),
+                    up: crate::commands::render::UpAxis::Auto,
                 },
             )?;
         }
