@@ -30,9 +30,11 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("artifact", &["mesh", "io"]),
     ("pipeline", &["mesh", "io", "artifact", "*"]),
     ("pgindex", &["mesh", "*"]),
+    // A page format (HTML, JSON, base64) over the model and the pictures' colours.
+    ("view", &["mesh", "render"]),
     (
         "cli",
-        &["mesh", "io", "artifact", "pipeline", "pgindex", "*"],
+        &["mesh", "io", "artifact", "pipeline", "pgindex", "view", "*"],
     ),
     ("python", &["mesh", "io", "artifact", "pipeline", "*"]),
 ];

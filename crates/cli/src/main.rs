@@ -71,6 +71,9 @@ enum Command {
     Eval(commands::eval::Args),
     /// A PNG of a mesh and its regions from several sides, drawn in software.
     Render(commands::render::Args),
+    /// One self-contained HTML page showing segmented meshes in a browser: orbit, zoom, a
+    /// region's id, area and faces on hover or click.
+    View(commands::view::Args),
     /// Run a declared pipeline (TOML) over many meshes in parallel, with one progress bar and a
     /// summary.
     Run(commands::run::Args),
@@ -168,6 +171,7 @@ fn main() -> ExitCode {
         Command::Psb(args) => commands::psb::run(&args, global),
         Command::Eval(args) => commands::eval::run(&args, global),
         Command::Render(args) => commands::render::run(&args, global),
+        Command::View(args) => commands::view::run(&args, global),
         Command::Run(args) => commands::run::run(&args, global),
         Command::Batch(args) => commands::batch::run(&args, global),
         Command::Index(args) => commands::index::run(&args, global),

@@ -16,6 +16,7 @@ pub mod retrieval_eval;
 pub mod run;
 pub mod segment;
 pub mod tree;
+pub mod view;
 pub mod watershed;
 
 use std::path::Path;

@@ -1,15 +1,18 @@
 //! `morphoseg query INDEX QUERY...`: the indexed objects nearest to each query mesh.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use anyhow::Result;
+use anyhow::{Context as _, Result};
 use morphoseg_retrieval::index::SearchParams;
 use morphoseg_retrieval::{Mode, Query};
 use serde::Serialize;
 
 use crate::Global;
 use crate::commands::printable;
-use morphoseg_pipeline::index::{IndexReader, describe_mesh};
+use crate::commands::view::{self, Shown};
+use crate::staged::Staged;
+use morphoseg_pipeline::index::{IndexReader, describe_run};
+use morphoseg_pipeline::{PipelineParams, Run, Segmented};
 
 /// How to compare.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -73,7 +76,18 @@ pub struct Args {
     /// Print a JSON array, one object per query.
     #[arg(long)]
     json: bool,
+    /// Write a page showing the query beside its first results (at most 8), segmented as the
+    /// index was (see `morphoseg view`); one query only.
+    #[arg(long, value_name = "PAGE.html")]
+    html: Option<PathBuf>,
+    /// With --html: the axis the page's cameras keep up (auto: each mesh's longest side).
+    #[arg(long, value_enum, default_value_t, requires = "html")]
+    up: crate::commands::render::UpAxis,
 }
+
+/// Results a query page shows beside the query: one browser WebGL context each, and browsers
+/// allow about 16.
+const PAGE_RESULTS: usize = 8;
 
 /// Where the indexed objects are.
 enum Source {
@@ -115,14 +129,37 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
             args.queries.clone(),
         ),
     };
+    if let Some(page) = &args.html {
+        view::check_page_name(page)?;
+        if queries.len() != 1 {
+            anyhow::bail!(
+                "--html shows one query and its results, and {} queries were given",
+                queries.len()
+            );
+        }
+    }
+    let inputs: Vec<&Path> = queries.iter().map(PathBuf::as_path).collect();
+    let mut staged = Staged::new(&inputs);
+    staged.work_folder(args.work.as_deref());
+    staged.file(args.html.as_deref())?;
     let params = match &mut source {
         Source::File(reader) => reader.params()?,
         Source::Database(db) => morphoseg_pipeline::index::stored_params(&db.pipeline()?)?,
     };
     let warn = |message: &str| global.warn(message);
     let mut all = Vec::with_capacity(queries.len());
+    let mut query_shown = None;
     for path in &queries {
-        let (descriptors, _) = describe_mesh(path, &params, args.work.as_deref(), &warn)?;
+        let mut run = Run::open(path, &params, args.work.as_deref(), &warn)?;
+        let (descriptors, _) = describe_run(&mut run)?;
+        if args.html.is_some() {
+            let result = Segmented::of(&mut run)?;
+            query_shown = Some(Shown {
+                title: format!("query: {}", view::file_name(path)),
+                labels: result.per_input_triangle(),
+                mesh: result.input,
+            });
+        }
         let query = Query {
             descriptors: &descriptors,
             regions: args.regions.as_deref(),
@@ -153,10 +190,30 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
                 .collect(),
         });
     }
-    if args.json {
-        crate::outln!("{}", serde_json::to_string_pretty(&all)?)?;
+    if let (Some(page), Some(query)) = (&args.html, query_shown) {
+        let summaries = write_query_page(
+            &mut staged,
+            page,
+            query,
+            &all[0].results,
+            &params,
+            args,
+            global,
+        )?;
+        staged.finish()?;
+        // Standard output holds the results.
+        if !global.quiet {
+            crate::staged::eprint_line(&view::summary_line(page, &summaries));
+        }
+    }
+    print_results(&all, args.json)
+}
+
+fn print_results(all: &[QueryResults], json: bool) -> Result<()> {
+    if json {
+        crate::outln!("{}", serde_json::to_string_pretty(all)?)?;
     } else {
-        for q in &all {
+        for q in all {
             crate::outln!("{} ({} mode)", printable(&q.query), q.mode)?;
             for r in &q.results {
                 crate::outln!("{:>4}  {:>9.4}  {}", r.rank, r.distance, printable(&r.path))?;
@@ -164,4 +221,34 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Stages the page of `query` beside its first [`PAGE_RESULTS`] results, each segmented as the
+/// index was.
+fn write_query_page(
+    staged: &mut Staged,
+    page: &Path,
+    query: Shown,
+    results: &[Result1],
+    params: &PipelineParams,
+    args: &Args,
+    global: Global,
+) -> Result<Vec<morphoseg_view::PanelSummary>> {
+    let mut shown = vec![query];
+    for r in results.iter().take(PAGE_RESULTS) {
+        let path = Path::new(&r.path);
+        let (mesh, labels) = view::segmented(path, params, args.work.as_deref(), global)
+            .with_context(|| format!("cannot show result {} on {}", r.rank, page.display()))?;
+        shown.push(Shown {
+            title: format!("{}. {} · {:.4}", r.rank, view::file_name(path), r.distance),
+            mesh,
+            labels,
+        });
+    }
+    let options = morphoseg_view::PageOptions {
+        title: String::new(),
+        max_faces: view::PAGE_MAX_FACES,
+        up: args.up.index(),
+    };
+    view::write_view(staged, page, &shown, options)
 }

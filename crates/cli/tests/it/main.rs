@@ -10,6 +10,7 @@ mod bad_input;
 mod batch;
 mod psb_outputs;
 mod retrieval;
+mod view;
 
 fn morphoseg(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_morphoseg"))

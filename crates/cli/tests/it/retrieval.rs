@@ -405,3 +405,67 @@ fn merged_shards_are_the_index_of_one_build() {
     one_line_error(&out, "is also an input");
     assert_eq!(std::fs::read(&first).unwrap(), before);
 }
+
+#[test]
+fn a_query_page_shows_the_query_beside_its_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let paths = meshes(dir.path());
+    let index = dir.path().join("shapes.idx");
+    let mut args = vec!["-q", "index", "build", "-o", s(&index)];
+    args.extend(paths.iter().map(|p| s(p)));
+    succeeded(&morphoseg(&args));
+    let page = dir.path().join("query.html");
+    let out = morphoseg(&[
+        "query",
+        s(&index),
+        s(&paths[1]),
+        "-k",
+        "3",
+        "--json",
+        "--html",
+        s(&page),
+    ]);
+    succeeded(&out);
+    // Standard output stays the JSON; the page's summary goes to standard error.
+    let results: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        stderr.starts_with(&format!("{}: 4 meshes with ", page.display())),
+        "{stderr}"
+    );
+    let html = std::fs::read_to_string(&page).unwrap();
+    let open = "id=\"morphoseg-data\">";
+    let start = html.find(open).unwrap() + open.len();
+    let end = start + html[start..].find("</script>").unwrap();
+    let data: serde_json::Value = serde_json::from_str(&html[start..end]).unwrap();
+    let titles: Vec<String> = data["panels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["title"].as_str().unwrap().to_owned())
+        .collect();
+    let hits = results[0]["results"].as_array().unwrap();
+    let mut expected = vec!["query: thin_torus.off".to_owned()];
+    for h in hits {
+        let name = Path::new(h["path"].as_str().unwrap()).file_name().unwrap();
+        expected.push(format!(
+            "{}. {} · {:.4}",
+            h["rank"],
+            name.to_str().unwrap(),
+            h["distance"].as_f64().unwrap()
+        ));
+    }
+    assert_eq!(titles, expected);
+    assert_eq!(titles[1], "1. thin_torus.off · 0.0000");
+
+    let two = morphoseg(&[
+        "query",
+        s(&index),
+        s(&paths[0]),
+        s(&paths[1]),
+        "--html",
+        s(&page),
+    ]);
+    assert_eq!(two.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&two.stderr).contains("2 queries were given"));
+}
