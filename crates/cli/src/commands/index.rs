@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use anyhow::{Result, bail};
 use morphoseg_descriptors::{OBJECT_LAYOUT, REGION_LAYOUT};
-use morphoseg_mesh::descriptors::Descriptors;
+use morphoseg_mesh::descriptors::{DescriptorLayout, Descriptors, Part};
 use morphoseg_retrieval::IndexBuilder;
 use serde::Serialize;
 
@@ -482,9 +482,32 @@ struct Info {
     object_bytes: usize,
     region_bytes: u64,
     file_bytes: u64,
-    object_layout: String,
-    region_layout: String,
+    /// Bins per histogram part, and the EGI sphere's level.
+    object_layout: serde_json::Map<String, serde_json::Value>,
+    region_layout: serde_json::Map<String, serde_json::Value>,
     pipeline: serde_json::Value,
+}
+
+/// Bins per part by the parts' report names, and the EGI sphere's subdivision level.
+fn layout_json(layout: DescriptorLayout) -> serde_json::Map<String, serde_json::Value> {
+    let mut map: serde_json::Map<String, serde_json::Value> = Part::ALL
+        .iter()
+        .map(|&p| (p.name().to_owned(), layout.bins(p).into()))
+        .collect();
+    map.insert("egi_level".to_owned(), layout.egi_level.into());
+    map
+}
+
+/// `cords-alpha 16, …, egi 162 (level 2), …`.
+fn layout_text(layout: DescriptorLayout) -> String {
+    Part::ALL
+        .iter()
+        .map(|&p| match p {
+            Part::Egi => format!("egi {} (level {})", layout.bins(p), layout.egi_level),
+            _ => format!("{} {}", p.name(), layout.bins(p)),
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn info(args: &InfoArgs) -> Result<()> {
@@ -506,8 +529,8 @@ fn info(args: &InfoArgs) -> Result<()> {
         object_bytes: reader.objects.rows.len(),
         region_bytes: catalog.entries.iter().map(|e| u64::from(e.block_len)).sum(),
         file_bytes: std::fs::metadata(&args.index).map_or(0, |m| m.len()),
-        object_layout: format!("{:?}", catalog.object_layout),
-        region_layout: format!("{:?}", catalog.region_layout),
+        object_layout: layout_json(catalog.object_layout),
+        region_layout: layout_json(catalog.region_layout),
         pipeline: params.to_json(),
     };
     if args.json {
@@ -525,13 +548,13 @@ fn info(args: &InfoArgs) -> Result<()> {
             info.mean_regions
         )?;
         crate::outln!(
-            "bytes         {} in all: {} object rows, {} region blocks",
-            info.file_bytes,
-            info.object_bytes,
-            info.region_bytes
+            "size          {} in all: {} object rows, {} region blocks",
+            human_bytes(info.file_bytes),
+            human_bytes(info.object_bytes as u64),
+            human_bytes(info.region_bytes)
         )?;
-        crate::outln!("object bins   {}", info.object_layout)?;
-        crate::outln!("region bins   {}", info.region_layout)?;
+        crate::outln!("object bins   {}", layout_text(catalog.object_layout))?;
+        crate::outln!("region bins   {}", layout_text(catalog.region_layout))?;
         crate::outln!(
             "pipeline      {}",
             morphoseg_pipeline::describe_value(&info.pipeline)

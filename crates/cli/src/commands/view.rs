@@ -9,8 +9,8 @@ use morphoseg_pipeline::{PipelineParams, Run, Segmented};
 use morphoseg_view::{PageOptions, Panel, PanelSummary, write_page};
 
 use crate::Global;
-use crate::commands::input_mesh;
 use crate::commands::render::UpAxis;
+use crate::commands::{input_mesh, plural};
 use crate::staged::Staged;
 
 /// Faces drawn per mesh before a page shows a clustered proxy instead: a 1.3M-face mesh then
@@ -166,12 +166,12 @@ pub fn summary_line(path: &Path, summaries: &[PanelSummary]) -> String {
     format!(
         "{}: {} with {} ({:.1} MB){}",
         path.display(),
-        count(summaries.len(), "mesh", "meshes"),
-        count(regions, "region", "regions"),
+        plural(summaries.len(), "mesh", "meshes"),
+        plural(regions, "region", "regions"),
         size as f64 / 1e6,
         match proxies {
             0 => String::new(),
-            n => format!(", {} drawn through a proxy", count(n, "mesh", "meshes")),
+            n => format!(", {} drawn through a proxy", plural(n, "mesh", "meshes")),
         }
     )
 }
@@ -189,10 +189,6 @@ pub fn check_page_name(path: &Path) -> Result<()> {
             path.display()
         )
     }
-}
-
-fn count(n: usize, one: &str, many: &str) -> String {
-    format!("{n} {}", if n == 1 { one } else { many })
 }
 
 pub fn file_name(path: &Path) -> String {

@@ -72,6 +72,15 @@ fn an_index_finds_each_of_its_meshes_first_and_grows_with_add() {
     let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
     assert_eq!(info["objects"], 4);
     assert!(info["regions"].as_u64().unwrap() >= 4);
+    assert_eq!(info["object_layout"]["egi"], 162);
+    assert_eq!(info["object_layout"]["egi_level"], 2);
+    // The text form reads as English: sizes in kB, bins by part name, no Rust debug text.
+    let text = morphoseg(&["index", "info", s(&index)]);
+    succeeded(&text);
+    let text = String::from_utf8(text.stdout).unwrap();
+    assert!(text.contains("\nobject bins   cords-alpha 16, "), "{text}");
+    assert!(text.contains(" kB in all: "), "{text}");
+    assert!(!text.contains('{'), "{text}");
     // Indexes segment without the thickness contrast and the sharp-crease term unless asked
     // (index build --help).
     assert_eq!(info["pipeline"]["merge_thickness"], 0.0);
