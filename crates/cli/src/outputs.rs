@@ -14,6 +14,7 @@ pub fn write_coloured(
     path: &Path,
     mesh: &morphoseg_mesh::Mesh,
     labels: &[u32],
+    vertex_colours: bool,
 ) -> Result<()> {
     let options = WriteOptions {
         face_labels: Some(FaceLabels {
@@ -21,8 +22,21 @@ pub fn write_coloured(
             colour: &morphoseg_render::palette::label_colour,
         }),
         ascii: false,
+        vertex_colours,
     };
     morphoseg_io::write_mesh_to(staged.outputs(), path, mesh, &options)?;
+    Ok(())
+}
+
+/// Refuses `--vertex-colours` for an output that is not PLY (the others carry regions their
+/// own way: face colours, materials), before any work.
+pub fn check_vertex_colours(path: &Path) -> Result<()> {
+    if MeshFormat::from_extension(path) != Some(MeshFormat::Ply) {
+        bail!(
+            "{}: --vertex-colours is for PLY output (OBJ, OFF and glTF carry regions as materials or face colours)",
+            path.display()
+        );
+    }
     Ok(())
 }
 

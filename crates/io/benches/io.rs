@@ -41,6 +41,7 @@ fn files() -> &'static Files {
             let options = WriteOptions {
                 face_labels: None,
                 ascii,
+                vertex_colours: false,
             };
             morphoseg_io::write_mesh(&path(name), &mesh, &options).unwrap();
             path(name)

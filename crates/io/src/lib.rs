@@ -384,6 +384,9 @@ pub struct WriteOptions<'a> {
     pub face_labels: Option<FaceLabels<'a>>,
     /// PLY only: write ASCII instead of binary little endian.
     pub ascii: bool,
+    /// PLY with labels only: split vertices along region boundaries and give each its
+    /// region's colour, for viewers that read vertex colours only (Blender).
+    pub vertex_colours: bool,
 }
 
 /// Region labels to write with a mesh, and how to colour them (the palette is the caller's:

@@ -12,7 +12,7 @@ use ply_rs_bw::parser::Parser;
 use ply_rs_bw::ply::{DefaultElement, Property};
 
 use super::builder::MeshBuilder;
-use super::text::write_xyz_line;
+use super::text::{write_f64, write_xyz_line};
 use super::{Encoding, FormatError, FormatResult, LoadedMesh, Location, MeshFormat, WriteOptions};
 use morphoseg_mesh::Mesh;
 
@@ -782,16 +782,59 @@ fn parse_with_ply_rs_bw(bytes: &[u8], header: &Header) -> FormatResult<LoadedMes
 /// exactly an `f32` and as `double` otherwise (so a round trip is bit-exact), faces as
 /// `list uchar int vertex_indices`, and with labels `uchar red green blue`, `float quality` and
 /// `int label` (MeshLab reads colour and quality; trimesh keeps `label`).
+///
+/// With `vertex_colours` (and labels) every vertex is split into one per region among its
+/// faces and carries that region's `uchar red green blue` too: what viewers that read only
+/// vertex colours (Blender's PLY importer) show.
 pub(super) fn write(
     w: &mut impl Write,
     mesh: &Mesh,
     options: &WriteOptions<'_>,
 ) -> std::io::Result<()> {
-    let single = mesh
-        .positions
+    match options.face_labels {
+        Some(labels) if options.vertex_colours => {
+            let (split, vertex_labels) = split_by_label(mesh, labels.labels);
+            write_with(w, &split, options, Some(&vertex_labels))
+        }
+        _ => write_with(w, mesh, options, None),
+    }
+}
+
+/// The mesh with one vertex per distinct (vertex, label) pair of its faces' corners, numbered
+/// in that order, and each new vertex's label. Faces keep their order.
+fn split_by_label(mesh: &Mesh, labels: &[u32]) -> (Mesh, Vec<u32>) {
+    let mut corners: Vec<(u32, u32)> = mesh
+        .faces
         .iter()
-        .flatten()
-        .all(|&c| f64::from(c as f32) == c);
+        .zip(labels)
+        .flat_map(|(face, &label)| face.map(|v| (v, label)))
+        .collect();
+    corners.sort_unstable();
+    corners.dedup();
+    let index = |v: u32, label: u32| corners.partition_point(|&c| c < (v, label)) as u32;
+    let faces = mesh
+        .faces
+        .iter()
+        .zip(labels)
+        .map(|(face, &label)| face.map(|v| index(v, label)))
+        .collect();
+    let positions = corners
+        .iter()
+        .map(|&(v, _)| mesh.positions[v as usize])
+        .collect();
+    let vertex_labels = corners.iter().map(|&(_, label)| label).collect();
+    (Mesh { positions, faces }, vertex_labels)
+}
+
+/// The header of [`write_with`]'s file: `single`-precision coordinates or double, and colour
+/// properties on the vertices when they carry them.
+fn write_header(
+    w: &mut impl Write,
+    mesh: &Mesh,
+    options: &WriteOptions<'_>,
+    single: bool,
+    vertex_colours: bool,
+) -> std::io::Result<()> {
     let coordinate = if single { "float" } else { "double" };
     let format = if options.ascii {
         "ascii"
@@ -807,6 +850,9 @@ pub(super) fn write(
     for axis in ["x", "y", "z"] {
         writeln!(w, "property {coordinate} {axis}")?;
     }
+    if vertex_colours {
+        w.write_all(b"property uchar red\nproperty uchar green\nproperty uchar blue\n")?;
+    }
     writeln!(
         w,
         "element face {}\nproperty list uchar int vertex_indices",
@@ -817,7 +863,21 @@ pub(super) fn write(
             b"property uchar red\nproperty uchar green\nproperty uchar blue\nproperty float quality\nproperty int label\n",
         )?;
     }
-    w.write_all(b"end_header\n")?;
+    w.write_all(b"end_header\n")
+}
+
+fn write_with(
+    w: &mut impl Write,
+    mesh: &Mesh,
+    options: &WriteOptions<'_>,
+    vertex_labels: Option<&[u32]>,
+) -> std::io::Result<()> {
+    let single = mesh
+        .positions
+        .iter()
+        .flatten()
+        .all(|&c| f64::from(c as f32) == c);
+    write_header(w, mesh, options, single, vertex_labels.is_some())?;
     let label_of = |f: usize| options.face_labels.map(|l| l.labels[f]);
     // A label's colour, asked once per label (a face takes a table lookup) when the labels
     // are region numbers, as they are from a segmentation.
@@ -834,9 +894,19 @@ pub(super) fn write(
     };
     // `u32::MAX` (unassigned) is written as label -1.
     let signed = |label: u32| if label == u32::MAX { -1 } else { label as i32 };
+    let vertex_colour = |v: usize| vertex_labels.map(|l| colour(l[v]));
     if options.ascii {
-        for p in &mesh.positions {
-            write_xyz_line(w, *p)?;
+        for (v, p) in mesh.positions.iter().enumerate() {
+            match vertex_colour(v) {
+                Some([r, g, b]) => {
+                    for c in p {
+                        write_f64(w, *c)?;
+                        w.write_all(b" ")?;
+                    }
+                    writeln!(w, "{r} {g} {b}")?;
+                }
+                None => write_xyz_line(w, *p)?,
+            }
         }
         for (f, [a, b, c]) in mesh.faces.iter().enumerate() {
             write!(w, "3 {a} {b} {c}")?;
@@ -851,13 +921,18 @@ pub(super) fn write(
     }
     // Records go out in blocks, not one small write each.
     let mut block = Vec::with_capacity(24 * 4096);
-    for positions in mesh.positions.chunks(4096) {
+    for (chunk, positions) in mesh.positions.chunks(4096).enumerate() {
         block.clear();
-        for c in positions.iter().flatten() {
-            if single {
-                block.extend_from_slice(&(*c as f32).to_le_bytes());
-            } else {
-                block.extend_from_slice(&c.to_le_bytes());
+        for (k, p) in positions.iter().enumerate() {
+            for c in p {
+                if single {
+                    block.extend_from_slice(&(*c as f32).to_le_bytes());
+                } else {
+                    block.extend_from_slice(&c.to_le_bytes());
+                }
+            }
+            if let Some(rgb) = vertex_colour(chunk * 4096 + k) {
+                block.extend_from_slice(&rgb);
             }
         }
         w.write_all(&block)?;

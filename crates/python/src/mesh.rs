@@ -237,6 +237,7 @@ pub fn save(
         let options = WriteOptions {
             face_labels,
             ascii: false,
+            vertex_colours: false,
         };
         morphoseg_io::write_mesh(&path, &mesh.mesh, &options)?;
         Ok(())

@@ -7,6 +7,7 @@ use morphoseg_artifact::Bundle;
 use morphoseg_io::{MeshFormat, WriteOptions};
 
 use crate::Global;
+use crate::outputs::check_vertex_colours;
 use crate::staged::Staged;
 use morphoseg_pipeline::{PipelineParams, Run, stage};
 
@@ -33,6 +34,10 @@ pub struct Args {
     /// Write ASCII PLY instead of binary.
     #[arg(long)]
     ascii: bool,
+    /// With --seg and a .ply output: split vertices along region boundaries and colour them
+    /// too (Blender's PLY importer reads vertex colours only).
+    #[arg(long, requires = "seg")]
+    vertex_colours: bool,
 }
 
 pub fn run(args: &Args, global: Global) -> Result<()> {
@@ -49,6 +54,9 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
             "{}: unknown output extension (use .obj, .ply, .off, .stl or .art)",
             args.output.display()
         );
+    }
+    if args.vertex_colours {
+        check_vertex_colours(&args.output)?;
     }
     let mut inputs = vec![args.input.as_path()];
     inputs.extend(args.seg.as_deref());
@@ -98,6 +106,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
                 colour: &morphoseg_render::palette::label_colour,
             }),
         ascii: args.ascii,
+        vertex_colours: args.vertex_colours,
     };
     morphoseg_io::write_mesh_to(staged.outputs(), &args.output, &input.mesh, &options)?;
     staged.finish()

@@ -8,7 +8,7 @@ use anyhow::{Result, bail};
 use morphoseg_pipeline::{PipelineParams, Run, Segmented, ms, stage};
 
 use crate::Global;
-use crate::outputs::{check_coloured_extension, write_coloured};
+use crate::outputs::{check_coloured_extension, check_vertex_colours, write_coloured};
 use crate::staged::Staged;
 
 /// Arguments of `morphoseg segment`.
@@ -43,6 +43,10 @@ pub struct Args {
     /// Write the mesh with its regions (.ply, .obj, .off, or .glb for Blender and web viewers).
     #[arg(short, long, value_name = "OUT")]
     output: Option<PathBuf>,
+    /// With -o OUT.ply: split vertices along region boundaries and colour them too (Blender's
+    /// PLY importer reads vertex colours only).
+    #[arg(long, requires = "output")]
+    vertex_colours: bool,
     /// Write the labels as a benchmark .seg file.
     #[arg(long, value_name = "FILE")]
     seg: Option<PathBuf>,
@@ -68,6 +72,9 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     }
     if let Some(o) = &args.output {
         check_coloured_extension(o)?;
+        if args.vertex_colours {
+            check_vertex_colours(o)?;
+        }
     }
     args.params.check()?;
     super::warn_ignored(&args.params, global);
@@ -98,7 +105,13 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     if args.output.is_some() || args.png.is_some() {
         let labels = result.per_input_triangle();
         if let Some(path) = &args.output {
-            write_coloured(&mut staged, path, &result.input.mesh, &labels)?;
+            write_coloured(
+                &mut staged,
+                path,
+                &result.input.mesh,
+                &labels,
+                args.vertex_colours,
+            )?;
         }
         if let Some(path) = &args.png {
             crate::commands::render::write_picture(

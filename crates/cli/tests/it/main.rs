@@ -1653,3 +1653,40 @@ fn a_cube_is_cut_along_its_edges() {
     let without = labels(&["--regions", "6", "--sharp", "0"]);
     assert!(without.iter().all(|&l| l == without[0]), "{without:?}");
 }
+
+#[test]
+fn vertex_colours_are_for_ply_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let figure = testdata("meshes/figure.obj");
+    let ply = dir.path().join("figure.ply");
+    succeeded(&morphoseg(&[
+        "-q",
+        "segment",
+        figure.to_str().unwrap(),
+        "--regions",
+        "4",
+        "-o",
+        ply.to_str().unwrap(),
+        "--vertex-colours",
+    ]));
+    let bytes = std::fs::read(&ply).unwrap();
+    let header = String::from_utf8_lossy(&bytes[..bytes.len().min(600)]);
+    let vertex_part =
+        &header[header.find("element vertex").unwrap()..header.find("element face").unwrap()];
+    assert!(vertex_part.contains("property uchar red"), "{header}");
+    let obj = dir.path().join("figure.obj");
+    let out = morphoseg(&[
+        "segment",
+        figure.to_str().unwrap(),
+        "-o",
+        obj.to_str().unwrap(),
+        "--vertex-colours",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("--vertex-colours is for PLY output"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!obj.exists());
+}

@@ -103,6 +103,7 @@ fn round_trip(mesh: &Mesh, dir: &Path, format: MeshFormat, ascii: bool) -> Mesh 
         &WriteOptions {
             face_labels: None,
             ascii,
+            vertex_colours: false,
         },
     )
     .unwrap();
@@ -172,6 +173,7 @@ fn binary_ply_records_carry_each_faces_colour_and_label() {
                 colour: &test_colour,
             }),
             ascii: false,
+            vertex_colours: false,
         };
         morphoseg_io::write_mesh(&path, &mesh, &options).unwrap();
         let bytes = std::fs::read(&path).unwrap();
@@ -217,6 +219,7 @@ fn labelled_outputs_keep_the_mesh_and_carry_labels() {
             colour: &test_colour,
         }),
         ascii: false,
+        vertex_colours: false,
     };
     for ext in ["ply", "obj", "off"] {
         let path = dir.path().join(format!("labelled.{ext}"));
@@ -243,6 +246,7 @@ fn labelled_outputs_keep_the_mesh_and_carry_labels() {
                 colour: &test_colour,
             }),
             ascii: true,
+            vertex_colours: false,
         },
     )
     .unwrap();
@@ -410,5 +414,67 @@ fn binary_ply_is_told_from_text_and_compressed_input() {
         b"",
     ] {
         assert!(!morphoseg_io::is_binary_ply(text));
+    }
+}
+
+#[test]
+fn vertex_colours_split_vertices_along_region_boundaries() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = tetrahedron();
+    let labels = [0, 0, 1, 1];
+    let write = |name: &str, ascii: bool| {
+        let path = dir.path().join(name);
+        let options = WriteOptions {
+            face_labels: Some(morphoseg_io::FaceLabels {
+                labels: &labels,
+                colour: &test_colour,
+            }),
+            ascii,
+            vertex_colours: true,
+        };
+        morphoseg_io::write_mesh(&path, &mesh, &options).unwrap();
+        path
+    };
+    // One vertex per (vertex, label) pair among the faces' corners, by a plain set.
+    let pairs: std::collections::BTreeSet<(u32, u32)> = mesh
+        .faces
+        .iter()
+        .zip(labels)
+        .flat_map(|(f, l)| f.map(|v| (v, l)))
+        .collect();
+    assert_eq!(
+        pairs.len(),
+        8,
+        "every tetrahedron vertex touches both regions"
+    );
+    let text = std::fs::read_to_string(write("split.ply", true)).unwrap();
+    let (header, body) = text.split_once("end_header\n").unwrap();
+    assert!(header.contains(&format!(
+        "element vertex {}\nproperty double x\nproperty double y\nproperty double z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nelement face 4",
+        pairs.len()
+    )) || header.contains(&format!(
+        "element vertex {}\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nelement face 4",
+        pairs.len()
+    )), "{header}");
+    let lines: Vec<Vec<&str>> = body.lines().map(|l| l.split(' ').collect()).collect();
+    let (vertices, faces) = lines.split_at(pairs.len());
+    for (f, face) in faces.iter().enumerate() {
+        // `3 a b c r g b quality label`: each corner has its face's colour.
+        let colour = &face[4..7];
+        for corner in &face[1..4] {
+            let v: usize = corner.parse().unwrap();
+            assert_eq!(&vertices[v][3..6], colour, "face {f}");
+        }
+    }
+    // Binary: the same faces, corner for corner, at the same places.
+    let read = morphoseg_io::read_mesh(&write("split_binary.ply", false))
+        .unwrap()
+        .mesh;
+    assert_eq!(read.positions.len(), pairs.len());
+    assert_eq!(read.faces.len(), mesh.faces.len());
+    for (a, b) in read.faces.iter().zip(&mesh.faces) {
+        for k in 0..3 {
+            assert_eq!(read.positions[a[k] as usize], mesh.positions[b[k] as usize]);
+        }
     }
 }

@@ -40,6 +40,7 @@ fn seeds() -> &'static Vec<Vec<u8>> {
                         colour: &test_colour,
                     }),
                     ascii,
+                    vertex_colours: false,
                 },
             )
             .unwrap();

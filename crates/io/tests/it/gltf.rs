@@ -44,6 +44,7 @@ fn a_labelled_glb_has_one_primitive_per_region_with_its_faces() {
             colour: &colour,
         }),
         ascii: false,
+        vertex_colours: false,
     };
     write_mesh(&path, &mesh, &options).unwrap();
 
