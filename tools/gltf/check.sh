@@ -14,6 +14,7 @@ out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 root="$here/../.."
 "$morphoseg" -q segment "$root/testdata/meshes/figure.obj" --regions 4 -o "$out/figure.glb" --seg "$out/figure.seg"
+"$morphoseg" -q convert "$root/testdata/meshes/figure.obj" "$out/figure.ply" --seg "$out/figure.seg" --vertex-colours
 "$morphoseg" -q segment "$root/testdata/meshes/cube_quads.obj" --regions 2 -o "$out/cube.glb"
 "$morphoseg" -q convert "$root/testdata/meshes/wavy_torus.obj" "$out/torus.glb"
 node "$here/validate.js" "$out/figure.glb" "$out/cube.glb" "$out/torus.glb"
@@ -27,4 +28,13 @@ assert counted["objects"] == 1, counted
 assert len(counted["materials"]) == regions == 4, (counted, regions)
 assert counted["faces"] == 3360, counted
 PY
-echo "gltf: valid (Khronos validator), Blender imports one material per region"
+# The --vertex-colours PLY: Blender shows one colour per region.
+ply="$(blender -b --python-exit-code 1 -P "$here/blender_count.py" -- "$out/figure.ply" 2>&1 | grep '^BLENDER ' | cut -c9-)"
+echo "blender (vertex-coloured PLY): $ply"
+python3 - "$ply" <<'PY'
+import json, sys
+counted = json.loads(sys.argv[1])
+assert counted["objects"] == 1 and counted["faces"] == 3360, counted
+assert counted["colours"] == 4, counted
+PY
+echo "gltf: valid (Khronos validator), Blender imports one material per region; the vertex-coloured PLY shows one colour per region"

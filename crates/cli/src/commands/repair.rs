@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Result, bail};
-use morphoseg_artifact::Bundle;
+use morphoseg_artifact::{Bundle, RepairArtifact};
 use morphoseg_io::{MeshFormat, WriteOptions};
 use morphoseg_mesh::provenance::NO_FACE;
 use morphoseg_mesh::topology;
@@ -15,6 +15,7 @@ use morphoseg_pipeline::cli::StageOptions;
 use morphoseg_pipeline::{Reason, Record, Report, Run, StageId, Status, ms, repair_mesh, stage};
 
 use crate::Global;
+use crate::commands::plural;
 use crate::staged::Staged;
 
 /// Arguments of `morphoseg repair`.
@@ -113,6 +114,19 @@ fn distances(input: &morphoseg_mesh::Mesh, output: &morphoseg_mesh::Mesh) -> Dis
     }
 }
 
+/// `IN → OUT: local (why), 1,234 faces, a closed 2-manifold`.
+fn summary_line(args: &Args, repair: &RepairArtifact, faces: usize, closed: bool) -> String {
+    format!(
+        "{} → {}: {} ({}), {}{}",
+        args.input.display(),
+        args.output.display(),
+        repair.method,
+        repair.reason,
+        plural(faces, "face", "faces"),
+        if closed { ", a closed 2-manifold" } else { "" }
+    )
+}
+
 pub fn run(args: &Args, global: Global) -> Result<()> {
     let started = Instant::now();
     let is_artifact = args
@@ -157,22 +171,16 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     }
     let write_ms = ms(written.elapsed());
     let check = check_manifold(&working.mesh);
+    let summary = summary_line(
+        args,
+        &repair,
+        working.mesh.faces.len(),
+        check.is_closed_manifold(),
+    );
     if args.report.is_none() && !args.json {
         staged.finish()?;
         if !global.quiet {
-            crate::outln!(
-                "{} → {}: {} ({}), {} faces{}",
-                args.input.display(),
-                args.output.display(),
-                repair.method,
-                repair.reason,
-                working.mesh.faces.len(),
-                if check.is_closed_manifold() {
-                    ", a closed 2-manifold"
-                } else {
-                    ""
-                }
-            )?;
+            crate::outln!("{summary}")?;
         }
         return Ok(());
     }
@@ -213,6 +221,8 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     staged.finish()?;
     if args.json {
         crate::outln!("{text}")?;
+    } else if !global.quiet {
+        crate::outln!("{summary}")?;
     }
     Ok(())
 }

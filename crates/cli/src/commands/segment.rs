@@ -8,6 +8,7 @@ use anyhow::{Result, bail};
 use morphoseg_pipeline::{PipelineParams, Run, Segmented, ms, stage};
 
 use crate::Global;
+use crate::commands::plural;
 use crate::outputs::{check_coloured_extension, check_vertex_colours, write_coloured};
 use crate::staged::Staged;
 
@@ -130,5 +131,27 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         report.finish(started);
         staged.line(path, &report.to_json())?;
     }
-    staged.finish()
+    staged.finish()?;
+    if !global.quiet {
+        let written: Vec<String> = [&args.output, &args.seg, &args.png, &args.report]
+            .into_iter()
+            .flatten()
+            .map(|p| p.display().to_string())
+            .collect();
+        let line = format!(
+            "{}: {} ({}) → {} in {:.2} s",
+            args.mesh.display(),
+            plural(result.regions() as usize, "region", "regions"),
+            plural(per_input_face.len(), "face", "faces"),
+            written.join(", "),
+            started.elapsed().as_secs_f64()
+        );
+        // Standard output may be carrying an output itself (`--seg -`).
+        if written.iter().any(|p| p == "-" || p.starts_with("/dev/")) {
+            crate::staged::eprint_line(&line);
+        } else {
+            crate::outln!("{line}")?;
+        }
+    }
+    Ok(())
 }

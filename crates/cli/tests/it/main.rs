@@ -1690,3 +1690,75 @@ fn vertex_colours_are_for_ply_outputs() {
     );
     assert!(!obj.exists());
 }
+
+#[test]
+fn repair_says_what_it_wrote_with_or_without_a_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let figure = testdata("meshes/figure.obj");
+    let out_path = dir.path().join("r.ply");
+    let report = dir.path().join("r.json");
+    let args = [
+        "repair",
+        figure.to_str().unwrap(),
+        "-o",
+        out_path.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+    ];
+    let out = morphoseg(&args);
+    succeeded(&out);
+    assert_eq!(
+        String::from_utf8(out.stdout).unwrap(),
+        format!(
+            "{} → {}: none (none needed: already a clean 2-manifold), 3360 faces, a closed 2-manifold\n",
+            figure.display(),
+            out_path.display()
+        )
+    );
+    assert_eq!(read_json(&report)["command"], "repair");
+    let quiet = morphoseg(&[&["-q"], &args[..]].concat());
+    succeeded(&quiet);
+    assert!(quiet.stdout.is_empty());
+}
+
+#[test]
+fn segment_says_what_it_wrote_and_keeps_stdout_clean_for_labels() {
+    let dir = tempfile::tempdir().unwrap();
+    let figure = testdata("meshes/figure.obj");
+    let seg = dir.path().join("f.seg");
+    let out = morphoseg(&[
+        "segment",
+        figure.to_str().unwrap(),
+        "--regions",
+        "4",
+        "--seg",
+        seg.to_str().unwrap(),
+    ]);
+    succeeded(&out);
+    let line = String::from_utf8(out.stdout).unwrap();
+    let expected = format!(
+        "{}: 4 regions (3360 faces) → {} in ",
+        figure.display(),
+        seg.display()
+    );
+    assert!(
+        line.starts_with(&expected) && line.ends_with(" s\n"),
+        "{line}"
+    );
+    // Labels on standard output: the summary moves to standard error.
+    let out = morphoseg(&[
+        "segment",
+        figure.to_str().unwrap(),
+        "--regions",
+        "4",
+        "--seg",
+        "-",
+    ]);
+    succeeded(&out);
+    assert_eq!(out.stdout, std::fs::read(&seg).unwrap());
+    assert!(
+        String::from_utf8(out.stderr)
+            .unwrap()
+            .contains("4 regions (3360 faces) → -")
+    );
+}
