@@ -16,7 +16,7 @@ path = sys.argv[sys.argv.index("--") + 1]
 bpy.ops.wm.read_factory_settings(use_empty=True)
 if path.endswith(".ply"):
     # Blender 4 has the new importer; Debian's 3.4 the add-on.
-    if hasattr(bpy.ops.wm, "ply_import"):
+    if bpy.app.version >= (4, 0, 0):
         bpy.ops.wm.ply_import(filepath=path)
     else:
         bpy.ops.import_mesh.ply(filepath=path)

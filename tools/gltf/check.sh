@@ -6,8 +6,12 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 morphoseg="$(realpath "$1")"
-if ! command -v node > /dev/null || ! command -v blender > /dev/null; then
-  (apt-get update -qq && apt-get install -y -qq nodejs npm blender python3-numpy) > /dev/null
+# Each only when missing: a machine's own Node.js (not Debian's) conflicts with Debian's npm.
+if ! command -v node > /dev/null; then
+  (apt-get update -qq && apt-get install -y -qq nodejs npm) > /dev/null
+fi
+if ! command -v blender > /dev/null; then
+  (apt-get update -qq && apt-get install -y -qq blender python3-numpy) > /dev/null
 fi
 (cd "$here" && npm ci --silent --no-audit --no-fund > /dev/null)
 out="$(mktemp -d)"
