@@ -126,7 +126,7 @@ fn every_malformed_file_fails_every_command_that_reads_a_mesh() {
     for name in &names {
         std::fs::copy(testdata("malformed").join(name), dir.path().join(name)).unwrap();
     }
-    let commands: [&[&str]; 10] = [
+    let commands: [&[&str]; 11] = [
         &["info"],
         &["convert", "{}", "out.ply"],
         &["repair", "{}", "-o", "out.off"],
@@ -138,6 +138,7 @@ fn every_malformed_file_fails_every_command_that_reads_a_mesh() {
             "segment", "{}", "--seg", "keep.seg", "-o", "keep.ply", "--report", "r.json",
         ],
         &["render", "{}", "-o", "k.png"],
+        &["view", "{}", "-o", "k.html"],
         &["index", "build", "-o", "out.idx", "{}"],
     ];
     let mut failures = Vec::new();
