@@ -14,6 +14,7 @@ pub fn write_coloured(
     path: &Path,
     mesh: &morphoseg_mesh::Mesh,
     labels: &[u32],
+    polygon_of_face: Option<&[u32]>,
     vertex_colours: bool,
 ) -> Result<()> {
     let options = WriteOptions {
@@ -23,9 +24,18 @@ pub fn write_coloured(
         }),
         ascii: false,
         vertex_colours,
+        polygon_of_face,
     };
     morphoseg_io::write_mesh_to(staged.outputs(), path, mesh, &options)?;
     Ok(())
+}
+
+/// The input polygon of each triangle of a loaded mesh, when some polygon had more than three
+/// corners: the writers put the polygons back together.
+#[must_use]
+pub fn input_polygons(input: &morphoseg_artifact::MeshArtifact) -> Option<&[u32]> {
+    let provenance = &input.provenance;
+    (!provenance.is_identity()).then_some(provenance.input_of_face.as_slice())
 }
 
 /// Refuses `--vertex-colours` for an output that is not PLY (the others carry regions their

@@ -42,6 +42,7 @@ fn files() -> &'static Files {
                 face_labels: None,
                 ascii,
                 vertex_colours: false,
+                polygon_of_face: None,
             };
             morphoseg_io::write_mesh(&path(name), &mesh, &options).unwrap();
             path(name)

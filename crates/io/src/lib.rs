@@ -21,6 +21,7 @@ mod obj;
 mod off;
 pub mod outputs;
 mod ply;
+mod polygons;
 mod seg;
 mod stl;
 pub mod stream;
@@ -39,6 +40,7 @@ pub use seg::{parse_seg, read_seg, write_seg, write_seg_to};
 
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::provenance::FaceProvenance;
+use polygons::Polygons;
 
 /// The mesh file formats morphoseg reads and writes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
@@ -387,6 +389,10 @@ pub struct WriteOptions<'a> {
     /// PLY with labels only: split vertices along region boundaries and give each its
     /// region's colour, for viewers that read vertex colours only (Blender).
     pub vertex_colours: bool,
+    /// The input polygon of each face (the load's fan split): OBJ, OFF and PLY write each
+    /// polygon's fan of consecutive triangles back as the polygon, taking its first
+    /// triangle's label. glTF and STL stay triangles.
+    pub polygon_of_face: Option<&'a [u32]>,
 }
 
 /// Region labels to write with a mesh, and how to colour them (the palette is the caller's:
@@ -475,9 +481,10 @@ pub fn write_mesh_to(
     let failed = |e: OutputError| output_failed(path, &e);
     match format {
         MeshFormat::Ply => outputs.write(path, |mut w| ply::write(&mut w, mesh, options)),
-        MeshFormat::Off => {
-            outputs.write(path, |mut w| off::write(&mut w, mesh, options.face_labels))
-        }
+        MeshFormat::Off => outputs.write(path, |mut w| {
+            let polygons = Polygons::new(mesh, options.polygon_of_face);
+            off::write(&mut w, mesh, options.face_labels, &polygons)
+        }),
         MeshFormat::Stl => {
             stl::check_range(mesh).map_err(|e| e.at_path(path))?;
             outputs.write(path, |mut w| stl::write(&mut w, mesh))
@@ -504,11 +511,13 @@ pub fn write_mesh_to(
                 .and_then(|(p, _)| p.file_name())
                 .map(|n| n.to_string_lossy().into_owned());
             outputs.write(path, |mut w| {
+                let polygons = Polygons::new(mesh, options.polygon_of_face);
                 obj::write(
                     &mut w,
                     mesh,
                     options.face_labels.map(|l| l.labels),
                     mtl_name.as_deref(),
+                    &polygons,
                 )
             })
         }

@@ -9,6 +9,7 @@ use std::borrow::Cow;
 use std::io::Write;
 
 use super::builder::MeshBuilder;
+use super::polygons::Polygons;
 use super::text::{lines, parse_i64, parse_xyz, strip_comment, tokens, write_xyz_line};
 use super::{Encoding, FaceLabels, FormatError, FormatResult, LoadedMesh, Location, MeshFormat};
 use morphoseg_mesh::Mesh;
@@ -117,13 +118,15 @@ fn region_name(label: u32) -> String {
     }
 }
 
-/// Writes OBJ. With labels, a `g` + `usemtl` line opens each run of faces of one region, so
-/// the face order of the mesh is kept (a region may be opened more than once).
+/// Writes OBJ, one `f` line per face of `polygons`. With labels, a `g` + `usemtl` line opens
+/// each run of faces of one region, so the face order of the mesh is kept (a region may be
+/// opened more than once).
 pub(super) fn write(
     w: &mut impl Write,
     mesh: &Mesh,
     labels: Option<&[u32]>,
     mtl_name: Option<&str>,
+    polygons: &Polygons,
 ) -> std::io::Result<()> {
     writeln!(w, "# written by morphoseg {}", env!("CARGO_PKG_VERSION"))?;
     if let Some(name) = mtl_name {
@@ -134,7 +137,9 @@ pub(super) fn write(
         write_xyz_line(w, *p)?;
     }
     let mut current = None;
-    for (f, [a, b, c]) in mesh.faces.iter().enumerate() {
+    let mut vertices = Vec::with_capacity(8);
+    for i in 0..polygons.len() {
+        let f = polygons.face(mesh, i, &mut vertices);
         if let Some(labels) = labels
             && current != Some(labels[f])
         {
@@ -142,7 +147,11 @@ pub(super) fn write(
             writeln!(w, "g {name}\nusemtl {name}")?;
             current = Some(labels[f]);
         }
-        writeln!(w, "f {} {} {}", a + 1, b + 1, c + 1)?;
+        w.write_all(b"f")?;
+        for v in &vertices {
+            write!(w, " {}", v + 1)?;
+        }
+        w.write_all(b"\n")?;
     }
     Ok(())
 }

@@ -4,6 +4,7 @@
 use std::io::Write;
 
 use super::builder::MeshBuilder;
+use super::polygons::Polygons;
 use super::text::{
     lines, parse_count, parse_i64, parse_xyz, strip_comment, tokens, write_xyz_line,
 };
@@ -122,24 +123,32 @@ pub(super) fn parse(bytes: &[u8]) -> FormatResult<LoadedMesh> {
     builder.finish(MeshFormat::Off, Encoding::Ascii)
 }
 
-/// Writes ASCII OFF; with labels, each face line carries its region's RGB colour.
+/// Writes ASCII OFF, one line per face of `polygons`; with labels, each face line carries its
+/// region's RGB colour.
 pub(super) fn write(
     w: &mut impl Write,
     mesh: &Mesh,
     labels: Option<FaceLabels<'_>>,
+    polygons: &Polygons,
 ) -> std::io::Result<()> {
     writeln!(w, "OFF")?;
-    writeln!(w, "{} {} 0", mesh.positions.len(), mesh.faces.len())?;
+    writeln!(w, "{} {} 0", mesh.positions.len(), polygons.len())?;
     for p in &mesh.positions {
         write_xyz_line(w, *p)?;
     }
-    for (f, [a, b, c]) in mesh.faces.iter().enumerate() {
+    let mut vertices = Vec::with_capacity(8);
+    for i in 0..polygons.len() {
+        let f = polygons.face(mesh, i, &mut vertices);
+        write!(w, "{}", vertices.len())?;
+        for v in &vertices {
+            write!(w, " {v}")?;
+        }
         match labels {
             Some(labels) => {
-                let [r, g, bl] = (labels.colour)(labels.labels[f]);
-                writeln!(w, "3 {a} {b} {c} {r} {g} {bl}")?;
+                let [r, g, b] = (labels.colour)(labels.labels[f]);
+                writeln!(w, " {r} {g} {b}")?;
             }
-            None => writeln!(w, "3 {a} {b} {c}")?,
+            None => w.write_all(b"\n")?,
         }
     }
     Ok(())

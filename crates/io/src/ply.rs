@@ -12,6 +12,7 @@ use ply_rs_bw::parser::Parser;
 use ply_rs_bw::ply::{DefaultElement, Property};
 
 use super::builder::MeshBuilder;
+use super::polygons::Polygons;
 use super::text::{write_f64, write_xyz_line};
 use super::{Encoding, FormatError, FormatResult, LoadedMesh, Location, MeshFormat, WriteOptions};
 use morphoseg_mesh::Mesh;
@@ -831,6 +832,7 @@ fn split_by_label(mesh: &Mesh, labels: &[u32]) -> (Mesh, Vec<u32>) {
 fn write_header(
     w: &mut impl Write,
     mesh: &Mesh,
+    faces: usize,
     options: &WriteOptions<'_>,
     single: bool,
     vertex_colours: bool,
@@ -855,8 +857,7 @@ fn write_header(
     }
     writeln!(
         w,
-        "element face {}\nproperty list uchar int vertex_indices",
-        mesh.faces.len()
+        "element face {faces}\nproperty list uchar int vertex_indices"
     )?;
     if options.face_labels.is_some() {
         w.write_all(
@@ -877,7 +878,16 @@ fn write_with(
         .iter()
         .flatten()
         .all(|&c| f64::from(c as f32) == c);
-    write_header(w, mesh, options, single, vertex_labels.is_some())?;
+    let polygons = Polygons::new(mesh, options.polygon_of_face);
+    write_header(
+        w,
+        mesh,
+        polygons.len(),
+        options,
+        single,
+        vertex_labels.is_some(),
+    )?;
+    let mut vertices = Vec::with_capacity(8);
     let label_of = |f: usize| options.face_labels.map(|l| l.labels[f]);
     // A label's colour, asked once per label (a face takes a table lookup) when the labels
     // are region numbers, as they are from a segmentation.
@@ -908,8 +918,12 @@ fn write_with(
                 None => write_xyz_line(w, *p)?,
             }
         }
-        for (f, [a, b, c]) in mesh.faces.iter().enumerate() {
-            write!(w, "3 {a} {b} {c}")?;
+        for i in 0..polygons.len() {
+            let f = polygons.face(mesh, i, &mut vertices);
+            write!(w, "{}", vertices.len())?;
+            for v in &vertices {
+                write!(w, " {v}")?;
+            }
             if let Some(label) = label_of(f) {
                 let [r, g, bl] = colour(label);
                 let s = signed(label);
@@ -937,21 +951,24 @@ fn write_with(
         }
         w.write_all(&block)?;
     }
-    for (chunk, faces) in mesh.faces.chunks(4096).enumerate() {
-        block.clear();
-        for (k, tri) in faces.iter().enumerate() {
-            block.push(3);
-            for &i in tri {
-                block.extend_from_slice(&(i as i32).to_le_bytes());
-            }
-            if let Some(label) = label_of(chunk * 4096 + k) {
-                block.extend_from_slice(&colour(label));
-                let s = signed(label);
-                block.extend_from_slice(&(s as f32).to_le_bytes());
-                block.extend_from_slice(&s.to_le_bytes());
-            }
+    block.clear();
+    for i in 0..polygons.len() {
+        let f = polygons.face(mesh, i, &mut vertices);
+        // At most 255 vertices (`Polygons`).
+        block.push(vertices.len() as u8);
+        for &v in &vertices {
+            block.extend_from_slice(&(v as i32).to_le_bytes());
         }
-        w.write_all(&block)?;
+        if let Some(label) = label_of(f) {
+            block.extend_from_slice(&colour(label));
+            let s = signed(label);
+            block.extend_from_slice(&(s as f32).to_le_bytes());
+            block.extend_from_slice(&s.to_le_bytes());
+        }
+        if block.len() >= 24 * 4096 {
+            w.write_all(&block)?;
+            block.clear();
+        }
     }
-    Ok(())
+    w.write_all(&block)
 }

@@ -238,6 +238,7 @@ pub fn save(
             face_labels,
             ascii: false,
             vertex_colours: false,
+            polygon_of_face: None,
         };
         morphoseg_io::write_mesh(&path, &mesh.mesh, &options)?;
         Ok(())

@@ -107,6 +107,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
             }),
         ascii: args.ascii,
         vertex_colours: args.vertex_colours,
+        polygon_of_face: crate::outputs::input_polygons(&input),
     };
     morphoseg_io::write_mesh_to(staged.outputs(), &args.output, &input.mesh, &options)?;
     staged.finish()

@@ -270,7 +270,15 @@ pub fn segment_one(
     if !coloured.is_empty() || png.is_some() {
         let labels = result.per_input_triangle();
         for path in coloured {
-            write_coloured(&mut staged, path, &result.input.mesh, &labels, false)?;
+            let polygons = crate::outputs::input_polygons(&result.input);
+            write_coloured(
+                &mut staged,
+                path,
+                &result.input.mesh,
+                &labels,
+                polygons,
+                false,
+            )?;
         }
         if let Some(path) = png {
             crate::commands::render::write_picture(

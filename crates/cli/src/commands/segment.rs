@@ -9,7 +9,9 @@ use morphoseg_pipeline::{PipelineParams, Run, Segmented, ms, stage};
 
 use crate::Global;
 use crate::commands::plural;
-use crate::outputs::{check_coloured_extension, check_vertex_colours, write_coloured};
+use crate::outputs::{
+    check_coloured_extension, check_vertex_colours, input_polygons, write_coloured,
+};
 use crate::staged::Staged;
 
 /// Arguments of `morphoseg segment`.
@@ -111,6 +113,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
                 path,
                 &result.input.mesh,
                 &labels,
+                input_polygons(&result.input),
                 args.vertex_colours,
             )?;
         }

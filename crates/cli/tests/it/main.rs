@@ -330,19 +330,28 @@ fn convert_with_seg_colours_faces() {
     succeeded(&convert(&ply));
     let bytes = std::fs::read(&ply).unwrap();
     assert!(String::from_utf8_lossy(&bytes[..300]).contains("property int label"));
-    // Issue 9: the quad's two triangles share its label (and so its colour).
+    // The quad stays a quad (issue 25): one face per label of the .seg, each with its colour.
     let off = dir.path().join("coloured.off");
     succeeded(&convert(&off));
     let text = std::fs::read_to_string(&off).unwrap();
-    let colours: Vec<&str> = text
+    let faces: Vec<Vec<&str>> = text
         .lines()
-        .filter(|l| l.starts_with("3 "))
-        .map(|l| l.splitn(5, ' ').nth(4).unwrap())
+        .skip(2 + 6)
+        .map(|l| l.split(' ').collect())
         .collect();
-    assert_eq!(colours.len(), 6, "{text}");
-    assert_eq!(colours[0], colours[1]);
-    assert_ne!(colours[1], colours[2]);
-    assert_eq!(colours[2], colours[3]);
+    assert_eq!(text.lines().nth(1), Some("6 5 0"), "{text}");
+    let corners: Vec<&str> = faces.iter().map(|f| f[0]).collect();
+    assert_eq!(corners, ["4", "3", "3", "3", "3"], "{text}");
+    let colours: Vec<&[&str]> = faces.iter().map(|f| &f[f.len() - 3..]).collect();
+    assert_eq!(colours[1], colours[2]);
+    assert_eq!(colours[3], colours[4]);
+    assert_ne!(colours[0], colours[1]);
+    assert_ne!(colours[1], colours[3]);
+    // Labels and faces line up one to one in the PLY too.
+    let info = info_json(&ply);
+    assert_eq!(info["faces"], 6, "triangulated on reading");
+    let header = String::from_utf8_lossy(&bytes[..300]);
+    assert!(header.contains("element face 5\n"), "{header}");
     // A .seg of the wrong length is refused.
     std::fs::write(&seg, "0\n1\n").unwrap();
     let out = convert(&ply);

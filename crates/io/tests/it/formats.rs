@@ -104,6 +104,7 @@ fn round_trip(mesh: &Mesh, dir: &Path, format: MeshFormat, ascii: bool) -> Mesh 
             face_labels: None,
             ascii,
             vertex_colours: false,
+            polygon_of_face: None,
         },
     )
     .unwrap();
@@ -174,6 +175,7 @@ fn binary_ply_records_carry_each_faces_colour_and_label() {
             }),
             ascii: false,
             vertex_colours: false,
+            polygon_of_face: None,
         };
         morphoseg_io::write_mesh(&path, &mesh, &options).unwrap();
         let bytes = std::fs::read(&path).unwrap();
@@ -220,6 +222,7 @@ fn labelled_outputs_keep_the_mesh_and_carry_labels() {
         }),
         ascii: false,
         vertex_colours: false,
+        polygon_of_face: None,
     };
     for ext in ["ply", "obj", "off"] {
         let path = dir.path().join(format!("labelled.{ext}"));
@@ -247,6 +250,7 @@ fn labelled_outputs_keep_the_mesh_and_carry_labels() {
             }),
             ascii: true,
             vertex_colours: false,
+            polygon_of_face: None,
         },
     )
     .unwrap();
@@ -431,6 +435,7 @@ fn vertex_colours_split_vertices_along_region_boundaries() {
             }),
             ascii,
             vertex_colours: true,
+            polygon_of_face: None,
         };
         morphoseg_io::write_mesh(&path, &mesh, &options).unwrap();
         path
@@ -476,5 +481,38 @@ fn vertex_colours_split_vertices_along_region_boundaries() {
         for k in 0..3 {
             assert_eq!(read.positions[a[k] as usize], mesh.positions[b[k] as usize]);
         }
+    }
+}
+
+#[test]
+fn polygons_are_written_back_as_polygons() {
+    let dir = tempfile::tempdir().unwrap();
+    let loaded = load("cube_quads.obj");
+    let labels: Vec<u32> = loaded.polygon_of_face.iter().map(|p| p % 2).collect();
+    for (ext, ascii) in [
+        ("obj", false),
+        ("off", false),
+        ("ply", false),
+        ("ply", true),
+    ] {
+        let path = dir.path().join(format!("cube_{ascii}.{ext}"));
+        let options = WriteOptions {
+            face_labels: Some(morphoseg_io::FaceLabels {
+                labels: &labels,
+                colour: &test_colour,
+            }),
+            ascii,
+            vertex_colours: false,
+            polygon_of_face: Some(&loaded.polygon_of_face),
+        };
+        morphoseg_io::write_mesh(&path, &loaded.mesh, &options).unwrap();
+        // Read back: the same six quads, split the same way.
+        let again = morphoseg_io::read_mesh(&path).unwrap();
+        assert_eq!(again.polygon_count, 6, "{ext} {ascii}");
+        assert_eq!(
+            again.polygon_of_face, loaded.polygon_of_face,
+            "{ext} {ascii}"
+        );
+        assert_eq!(again.mesh, loaded.mesh, "{ext} {ascii}");
     }
 }

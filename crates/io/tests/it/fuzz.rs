@@ -41,6 +41,7 @@ fn seeds() -> &'static Vec<Vec<u8>> {
                     }),
                     ascii,
                     vertex_colours: false,
+                    polygon_of_face: None,
                 },
             )
             .unwrap();

@@ -45,6 +45,7 @@ fn a_labelled_glb_has_one_primitive_per_region_with_its_faces() {
         }),
         ascii: false,
         vertex_colours: false,
+        polygon_of_face: None,
     };
     write_mesh(&path, &mesh, &options).unwrap();
 
