@@ -271,13 +271,13 @@ impl Regions {
             .map(|l| distinct.partition_point(|d| d < l) as u32)
             .collect();
         let mut colours = region_colours(mesh, &of_face);
-        let total: f64 = (0..mesh.faces.len()).map(|f| mesh.face_area(f)).sum();
         let mut area = vec![0.0f64; distinct.len()];
         let mut faces = vec![0usize; distinct.len()];
         for (f, &r) in of_face.iter().enumerate() {
             area[r as usize] += mesh.face_area(f);
             faces[r as usize] += 1;
         }
+        let total: f64 = area.iter().sum();
         if distinct.last() == Some(&UNASSIGNED)
             && let Some(last) = colours.last_mut()
         {

@@ -443,13 +443,7 @@ fn a_query_page_shows_the_query_beside_its_results() {
         "{stderr}"
     );
     let html = std::fs::read_to_string(&page).unwrap();
-    let open = "id=\"morphoseg-data\">";
-    let start = html.find(open).unwrap() + open.len();
-    let end = start + html[start..].find("</script>").unwrap();
-    let data: serde_json::Value = serde_json::from_str(&html[start..end]).unwrap();
-    let titles: Vec<String> = data["panels"]
-        .as_array()
-        .unwrap()
+    let titles: Vec<String> = super::view::panels(&html)
         .iter()
         .map(|p| p["title"].as_str().unwrap().to_owned())
         .collect();

@@ -3,7 +3,7 @@
 use super::{morphoseg, succeeded, testdata};
 
 /// The panels' JSON a page embeds.
-fn panels(html: &str) -> Vec<serde_json::Value> {
+pub(super) fn panels(html: &str) -> Vec<serde_json::Value> {
     let open = "id=\"morphoseg-data\">";
     let start = html.find(open).unwrap() + open.len();
     let end = start + html[start..].find("</script>").unwrap();
