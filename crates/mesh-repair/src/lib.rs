@@ -241,8 +241,8 @@ fn auto_at_unit_scale(
     let lengths = LocalLengths::on(mesh, params);
     let repaired = local::repair(mesh, &lengths)?;
     let after = morphoseg_mesh::topology::analyze(&repaired.mesh);
-    let welded = weld::clean(mesh, lengths.weld_tolerance);
-    let before = morphoseg_mesh::topology::analyze(&welded.mesh).components;
+    let before = morphoseg_mesh::topology::analyze(&weld::clean(mesh, lengths.weld_tolerance).mesh)
+        .components;
     let reason = if after.nonmanifold_edges > 0 || after.nonmanifold_vertices > 0 {
         Some(format!(
             "the local repair left {} non-manifold edges and {} vertices",
@@ -262,7 +262,11 @@ fn auto_at_unit_scale(
         None
     };
     match reason {
-        Some(reason) => Ok((voxel::repair(mesh, params)?, format!("voxel: {reason}"))),
+        Some(reason) => {
+            // Freed first: on a large soup the voxel repair's peak would hold this copy too.
+            drop(repaired);
+            Ok((voxel::repair(mesh, params)?, format!("voxel: {reason}")))
+        }
         None if repaired.provenance.is_identity() && repaired.mesh == *mesh => Ok((
             repaired,
             "none needed: already a clean 2-manifold".to_owned(),

@@ -100,8 +100,10 @@ fn repair_within(
         }
     };
     report.extracted_faces = surface.faces.len();
-    let input_index = FaceIndex::new(mesh);
     let parts = part_boxes(work, &component);
+    // The welded copy is done with: freed before the input's index, the peak on a large soup.
+    drop((cleaned, component, closed, wide_open));
+    let input_index = FaceIndex::new(mesh);
     let surface = report.time("drop specks", |report| {
         let (kept, dropped) = drop_specks(&surface, grid.cell, &input_index, &parts);
         report.dropped_specks = dropped;
