@@ -1,10 +1,11 @@
-//! Repository chores: `cargo xtask tidy` checks the written rules of the workspace; `cargo
+//! Repository chores: `cargo xtask test` runs every test suite (the README's test command and
+//! CI's); `cargo xtask tidy` checks the written rules of the workspace (also a `#[test]`); `cargo
 //! xtask perf` counts the instructions of fixed workloads against the budgets in `perf/`.
 //!
-//! The same checks run as a `#[test]`, so `cargo test --workspace` is the one local gate. This
-//! crate reads the repository; nothing depends on it.
+//! This crate reads the repository and runs its tools; nothing depends on it.
 
 mod perf;
+mod suites;
 mod tidy;
 
 use std::path::PathBuf;
@@ -15,8 +16,12 @@ fn main() -> ExitCode {
     match args.first().map(String::as_str) {
         Some("tidy") => tidy_main(),
         Some("perf") => perf_main(&args[1..]),
+        Some("test") => test_main(&args[1..]),
         _ => {
-            eprintln!("usage: cargo xtask tidy | cargo xtask perf [--update] [--binary PATH]");
+            eprintln!(
+                "usage: cargo xtask test [--list] [--keep-going] [SUITE...] | cargo xtask tidy | \
+                 cargo xtask perf [--update] [--binary PATH]"
+            );
             ExitCode::from(2)
         }
     }
@@ -40,6 +45,17 @@ fn perf_main(args: &[String]) -> ExitCode {
         Err(error) => {
             eprintln!("perf: {error}");
             ExitCode::FAILURE
+        }
+    }
+}
+
+fn test_main(args: &[String]) -> ExitCode {
+    match suites::run(&repository_root(), args) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::FAILURE,
+        Err(error) => {
+            eprintln!("test: {error}");
+            ExitCode::from(2)
         }
     }
 }

@@ -76,7 +76,7 @@ fn labels_are_split_into_connected_components_and_degenerate_cases_hold() {
     assert!(compare(&square(), &[0, 0, 0], &[0, 0, 0, 0]).is_err());
 }
 
-fn psb() -> Option<PathBuf> {
+fn psb() -> PathBuf {
     morphoseg_test_support::shared_testdata("psb")
 }
 
@@ -105,8 +105,9 @@ fn close(ours: &Metrics, reference: &serde_json::Value, model: &str, row: &str) 
 
 /// Issue #5 acceptance: the per-model Human / None / Every values within 1e-3, all 38 models.
 #[test]
+#[ignore = "needs ../shared/testdata: cargo xtask test runs it (its shared-data suite)"]
 fn reference_metrics_of_the_psb_subset() {
-    let Some(psb) = psb() else { return };
+    let psb = psb();
     let reference: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(psb.join("reference_metrics.json")).unwrap())
             .unwrap();

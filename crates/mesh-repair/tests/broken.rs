@@ -28,17 +28,16 @@ const BROKEN: [&str; 15] = [
 
 const CLEAN: [&str; 4] = ["spot.obj", "fandisk.obj", "armadillo.obj", "3holes.off"];
 
-fn load(relative: &str) -> Option<Mesh> {
-    let path = morphoseg_test_support::shared_testdata(relative)?;
-    Some(morphoseg_io::read_mesh(&path).unwrap().mesh)
+fn load(relative: &str) -> Mesh {
+    let path = morphoseg_test_support::shared_testdata(relative);
+    morphoseg_io::read_mesh(&path).unwrap().mesh
 }
 
 #[test]
+#[ignore = "needs ../shared/testdata: cargo xtask test runs it (its shared-data suite)"]
 fn local_repair_makes_every_broken_file_a_manifold_by_index_and_keeps_clean_ones() {
     for name in BROKEN {
-        let Some(mesh) = load(&format!("broken/{name}")) else {
-            return;
-        };
+        let mesh = load(&format!("broken/{name}"));
         let out = local(&mesh, &RepairParams::default()).unwrap();
         let t = analyze(&out.mesh);
         assert!(t.manifold && t.oriented, "{name}: {t:?}");
@@ -50,9 +49,7 @@ fn local_repair_makes_every_broken_file_a_manifold_by_index_and_keeps_clean_ones
         assert!(sources.windows(2).all(|w| w[0] <= w[1]), "{name}");
     }
     for name in CLEAN {
-        let Some(mesh) = load(&format!("models/{name}")) else {
-            return;
-        };
+        let mesh = load(&format!("models/{name}"));
         let out = local(&mesh, &RepairParams::default()).unwrap();
         assert_eq!(out.mesh.faces, mesh.faces, "{name}: same faces, same order");
         assert!(out.provenance.is_identity(), "{name}");
@@ -62,6 +59,7 @@ fn local_repair_makes_every_broken_file_a_manifold_by_index_and_keeps_clean_ones
 }
 
 #[test]
+#[ignore = "needs ../shared/testdata: cargo xtask test runs it (its shared-data suite)"]
 fn voxel_repair_closes_every_broken_file() {
     // A coarse grid keeps the debug-build test short; tools/repair_reference.py checks the
     // acceptance at 256 against trimesh and manifold3d.
@@ -70,9 +68,7 @@ fn voxel_repair_closes_every_broken_file() {
         ..RepairParams::default()
     };
     for name in BROKEN {
-        let Some(mesh) = load(&format!("broken/{name}")) else {
-            return;
-        };
+        let mesh = load(&format!("broken/{name}"));
         let out = voxel(&mesh, &params).unwrap();
         let check = check_manifold(&out.mesh);
         assert!(check.is_closed_manifold(), "{name}: {check:?}");

@@ -1,5 +1,5 @@
 //! Where test data lives: the repository's own `testdata/`, and the shared real meshes of
-//! `../shared/testdata` (or `$MORPHOSEG_TESTDATA`), which tests skip when they are absent.
+//! `../shared/testdata` (or `$MORPHOSEG_TESTDATA`), whose tests are ignored unless asked for.
 
 use std::path::PathBuf;
 
@@ -21,21 +21,22 @@ pub fn shared_root() -> PathBuf {
     )
 }
 
-/// `relative` under the shared test data, when that folder is present; `None` (with a line on
-/// stderr saying what is skipped) when it is not.
+/// `relative` under the shared test data. The tests that read it are `#[ignore]`d with the
+/// reason "needs ../shared/testdata", so that `cargo test` counts them as not run rather than
+/// passed; `cargo xtask test` runs them (with `--ignored`) when the folder is there and reports
+/// its shared-data suite as not run when it is not.
+///
+/// # Panics
+///
+/// When the folder is missing: a test that was asked to run and cannot read its data fails,
+/// saying where it looked.
 #[must_use]
-pub fn shared_testdata(relative: &str) -> Option<PathBuf> {
+pub fn shared_testdata(relative: &str) -> PathBuf {
     let root = shared_root();
-    if root.is_dir() {
-        Some(root.join(relative))
-    } else {
-        #[allow(clippy::print_stderr)] // the one place a skipped data test says so
-        {
-            eprintln!(
-                "skipping: shared test data not found at {} (needed for {relative})",
-                root.display()
-            );
-        }
-        None
-    }
+    assert!(
+        root.is_dir(),
+        "shared test data not found at {} (needed for {relative}; set MORPHOSEG_TESTDATA)",
+        root.display()
+    );
+    root.join(relative)
 }

@@ -393,6 +393,7 @@ fn outputs_do_not_depend_on_thread_count() {
 /// Acceptance: on a representative set of real meshes, `info --json` reports the files' own
 /// vertex and face counts (from their headers where they have one).
 #[test]
+#[ignore = "needs ../shared/testdata: cargo xtask test runs it (its shared-data suite)"]
 fn info_on_real_meshes_reports_file_counts() {
     let cases = [
         ("models/igea.ply", 134_345, 268_686),
@@ -405,10 +406,7 @@ fn info_on_real_meshes_reports_file_counts() {
         ("broken/cycloidal.ply", 21_384, 43_368),
     ];
     for (name, vertices, faces) in cases {
-        let Some(path) = shared(name) else {
-            eprintln!("skipping: shared test data not found");
-            return;
-        };
+        let path = shared(name);
         let report = info_json(&path);
         assert_eq!(
             (report["vertices"].as_u64(), report["faces"].as_u64()),
@@ -1111,11 +1109,9 @@ fn eval_and_render_from_the_command_line() {
 }
 
 #[test]
+#[ignore = "needs ../shared/testdata: cargo xtask test runs it (its shared-data suite)"]
 fn psb_scores_a_benchmark_folder() {
-    let Some(psb) = shared("psb/data") else {
-        eprintln!("skipped: no shared test data");
-        return;
-    };
+    let psb = shared("psb/data");
     // Two models of the subset in a folder of the benchmark's layout.
     let dir = tempfile::tempdir().unwrap();
     std::fs::create_dir_all(dir.path().join("off")).unwrap();

@@ -208,11 +208,9 @@ fn digest(path: &std::path::Path) -> String {
 }
 
 #[test]
+#[ignore = "needs ../shared/testdata: cargo xtask test runs it (its shared-data suite)"]
 fn segment_outputs_are_byte_identical_on_the_psb_subset() {
-    let Some(data) = shared("psb/data") else {
-        eprintln!("skipping: shared test data not found");
-        return;
-    };
+    let data = shared("psb/data");
     let k_file = std::fs::read_to_string(data.join("../parameters/nSeg-ByModel.txt")).unwrap();
     let k: Vec<&str> = k_file.split_whitespace().collect();
     let dir = tempfile::tempdir().unwrap();

@@ -253,11 +253,9 @@ fn an_empty_index_is_refused_with_advice() {
 }
 
 #[test]
+#[ignore = "needs ../shared/testdata: cargo xtask test runs it (its shared-data suite)"]
 fn retrieval_eval_scores_a_small_labelled_collection() {
-    let Some(root) = shared("retrieval/psb-seg-subset") else {
-        eprintln!("skipped: ../shared/testdata not found");
-        return;
-    };
+    let root = shared("retrieval/psb-seg-subset");
     // Three classes of three models (the first three of each in the shared table).
     let table = std::fs::read_to_string(root.join("labels.tsv")).unwrap();
     let mut lines = table.lines();

@@ -301,6 +301,7 @@ const MEASURED: &[Expected] = &[
 ];
 
 #[test]
+#[ignore = "needs ../shared/testdata: cargo xtask test runs it (its shared-data suite)"]
 fn defect_counts_match_independent_measurements() {
     for &(
         name,
@@ -316,7 +317,7 @@ fn defect_counts_match_independent_measurements() {
         genus,
     ) in MEASURED
     {
-        let Some(path) = shared(name) else { return };
+        let path = shared(name);
         let loaded = morphoseg_io::read_mesh(&path).unwrap();
         let r = analyze(&loaded.mesh);
         let got = (
@@ -364,6 +365,7 @@ fn defect_counts_match_independent_measurements() {
 
 /// Orientation as measured by trimesh (`truck`, `bed` are inconsistently wound).
 #[test]
+#[ignore = "needs ../shared/testdata: cargo xtask test runs it (its shared-data suite)"]
 fn winding_consistency_matches() {
     for (name, oriented) in [
         ("broken/truck.obj", false),
@@ -371,7 +373,7 @@ fn winding_consistency_matches() {
         ("models/fandisk.obj", true),
         ("broken/beetle.obj", true),
     ] {
-        let Some(path) = shared(name) else { return };
+        let path = shared(name);
         assert_eq!(
             analyze(&morphoseg_io::read_mesh(&path).unwrap().mesh).oriented,
             oriented,
@@ -382,10 +384,9 @@ fn winding_consistency_matches() {
 
 /// Every benchmark mesh: counts equal to its OFF header, one `.seg` line per face.
 #[test]
+#[ignore = "needs ../shared/testdata: cargo xtask test runs it (its shared-data suite)"]
 fn psb_meshes_match_their_headers_and_segmentations() {
-    let Some(dir) = shared("psb/data/off") else {
-        return;
-    };
+    let dir = shared("psb/data/off");
     let mut checked = 0;
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
@@ -419,8 +420,9 @@ fn psb_meshes_match_their_headers_and_segmentations() {
 
 /// Every shared model loads and survives a binary PLY round trip bit for bit.
 #[test]
+#[ignore = "needs ../shared/testdata: cargo xtask test runs it (its shared-data suite)"]
 fn shared_models_round_trip_through_binary_ply() {
-    let Some(dir) = shared("models") else { return };
+    let dir = shared("models");
     let out = tempfile::tempdir().unwrap();
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
