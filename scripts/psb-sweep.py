@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Runs `morphoseg psb` over maps x attributes x curvature methods on a benchmark folder and
 prints one markdown table of the overall scores (ByModel k). Used to choose the defaults of
-`morphoseg segment`; the README's table is its output.
+`morphoseg segment`; docs/segmentation.md's sweep summary comes from it.
 
     python3 scripts/psb-sweep.py --morphoseg target/release/morphoseg --data ../shared/testdata/psb/data
 """
