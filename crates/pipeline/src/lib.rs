@@ -30,7 +30,7 @@ pub use error::{Error, ErrorKind, Result};
 pub use params::{TableError, describe_value, field_names};
 pub use report::Report;
 pub use run::{
-    Interrupt, Reason, Record, Run, Source, Stage, Status, Warn, WorkUsage, ms,
+    Interrupt, Progress, Reason, Record, Run, Source, Stage, Status, Warn, WorkUsage, ms,
     refuse_misnamed_artifact,
 };
 pub use segmented::{RegionStats, Segmented};

@@ -83,6 +83,10 @@ pub type Warn<'a> = &'a (dyn Fn(&str) + Sync);
 /// Ctrl-C; the error's kind is usually [`ErrorKind::Interrupted`](crate::ErrorKind)).
 pub type Interrupt<'a> = &'a (dyn Fn() -> Result<()> + Sync);
 
+/// Told the stage a run is about to compute (not one it reads from a cache or its input): a
+/// front end's progress line.
+pub type Progress<'a> = &'a (dyn Fn(StageId) + Sync);
+
 /// What a run reads.
 enum Input {
     /// A mesh file's bytes.
@@ -387,6 +391,7 @@ pub struct Run<'a> {
     /// False after [`Run::recompute_without_cache`]: the work directory is written, not read.
     reads_cache: bool,
     interrupt: Option<Interrupt<'a>>,
+    progress: Option<Progress<'a>>,
 }
 
 impl<'a> Run<'a> {
@@ -432,6 +437,7 @@ impl<'a> Run<'a> {
             notes: Vec::new(),
             reads_cache: true,
             interrupt: None,
+            progress: None,
         };
         if let Input::Mesh(mesh, _) = &run.source.input {
             let mesh = Arc::clone(mesh);
@@ -451,6 +457,11 @@ impl<'a> Run<'a> {
     /// Asks `interrupt` before computing each stage, and stops with its error.
     pub fn set_interrupt(&mut self, interrupt: Interrupt<'a>) {
         self.interrupt = Some(interrupt);
+    }
+
+    /// Tells `progress` each stage before it is computed.
+    pub fn set_progress(&mut self, progress: Progress<'a>) {
+        self.progress = Some(progress);
     }
 
     /// The input.
@@ -567,6 +578,9 @@ impl<'a> Run<'a> {
                     let parents = S::Parents::outputs(self)?;
                     if let Some(interrupt) = self.interrupt {
                         interrupt()?;
+                    }
+                    if let Some(progress) = self.progress {
+                        progress(S::ID);
                     }
                     let computed = Instant::now();
                     let value = S::compute(&self.source, &parents, S::params(self.params))?;

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Result, bail};
-use morphoseg_artifact::{Bundle, RepairArtifact};
+use morphoseg_artifact::{Bundle, MeshArtifact, RepairArtifact};
 use morphoseg_io::{MeshFormat, WriteOptions};
 use morphoseg_mesh::provenance::NO_FACE;
 use morphoseg_mesh::topology;
@@ -83,7 +83,7 @@ struct MeanMax {
 /// One line per face of `mesh`: the input face it comes from, `-1` for none.
 fn write_face_map(
     w: &mut dyn std::io::Write,
-    mesh: &morphoseg_artifact::MeshArtifact,
+    mesh: &MeshArtifact,
 ) -> std::io::Result<()> {
     for f in 0..mesh.mesh.faces.len() {
         match mesh.provenance.input_of(f) {
@@ -127,6 +127,32 @@ fn summary_line(args: &Args, repair: &RepairArtifact, faces: usize, closed: bool
     )
 }
 
+/// Stages the repaired mesh (a file or a mesh artifact) and the face map.
+fn stage_outputs(
+    staged: &mut Staged,
+    args: &Args,
+    is_artifact: bool,
+    run: &mut Run<'_>,
+    working: &MeshArtifact,
+) -> Result<()> {
+    if is_artifact {
+        let mut bundle = Bundle::new();
+        bundle.add_of_stage(StageId::Load.code(), working, run.key::<stage::Repair>()?)?;
+        staged.bytes(&args.output, &bundle.encode())?;
+    } else {
+        morphoseg_io::write_mesh_to(
+            staged.outputs(),
+            &args.output,
+            &working.mesh,
+            &WriteOptions::default(),
+        )?;
+    }
+    if let Some(path) = &args.face_map {
+        staged.write(path, |w| write_face_map(w, working))?;
+    }
+    Ok(())
+}
+
 pub fn run(args: &Args, global: Global) -> Result<()> {
     let started = Instant::now();
     let is_artifact = args
@@ -145,31 +171,23 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     staged.mesh(Some(&args.output), false)?;
     staged.text(args.face_map.as_deref())?;
     staged.text(args.report.as_deref())?;
-    let warn = |w: &str| global.warn(w);
+    let stages = crate::progress::Stages::new(&args.input, global);
+    let warn = |w: &str| stages.warn(global, w);
+    let show = |stage| stages.show(stage);
     let mut run = Run::open(&args.input, params, None, &warn)?;
+    run.set_progress(&show);
     let load = run.output::<stage::Load>()?;
+    stages.show(StageId::Repair);
     let repaired_at = Instant::now();
     // The repair's own report (counts, step times) is not part of its artifact: call it here.
     let (repair, steps) = repair_mesh(&args.input, &load, &params.repair)?;
     let repair_ms = ms(repaired_at.elapsed());
     let working = repair.working(&load);
+    stages.doing("writing");
     let written = Instant::now();
-    if is_artifact {
-        let mut bundle = Bundle::new();
-        bundle.add_of_stage(StageId::Load.code(), working, run.key::<stage::Repair>()?)?;
-        staged.bytes(&args.output, &bundle.encode())?;
-    } else {
-        morphoseg_io::write_mesh_to(
-            staged.outputs(),
-            &args.output,
-            &working.mesh,
-            &WriteOptions::default(),
-        )?;
-    }
-    if let Some(path) = &args.face_map {
-        staged.write(path, |w| write_face_map(w, working))?;
-    }
+    stage_outputs(&mut staged, args, is_artifact, &mut run, working)?;
     let write_ms = ms(written.elapsed());
+    stages.doing("checking the output");
     let check = check_manifold(&working.mesh);
     let summary = summary_line(
         args,
@@ -179,6 +197,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     );
     if args.report.is_none() && !args.json {
         staged.finish()?;
+        drop(stages);
         if !global.quiet {
             crate::outln!("{summary}")?;
         }
@@ -219,6 +238,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         staged.line(path, &text)?;
     }
     staged.finish()?;
+    drop(stages);
     if args.json {
         crate::outln!("{text}")?;
     } else if !global.quiet {

@@ -90,16 +90,20 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     staged.text(args.seg.as_deref())?;
     staged.file(args.png.as_deref())?;
     staged.text(args.report.as_deref())?;
-    let warn = |w: &str| global.warn(w);
+    let stages = crate::progress::Stages::new(&args.mesh, global);
+    let warn = |w: &str| stages.warn(global, w);
+    let show = |stage| stages.show(stage);
     let mut run = Run::open(&args.mesh, &args.params, args.work.as_deref(), &warn)?;
+    run.set_progress(&show);
     let result = Segmented::of(&mut run)?;
     let hierarchy = match &args.report {
         Some(_) => Some(run.output::<stage::Hierarchy>()?),
         None => None,
     };
     for note in &run.notes {
-        global.warn(note);
+        stages.warn(global, note);
     }
+    stages.doing("writing");
     let written = Instant::now();
     let per_input_face = result.per_input_face();
     if let Some(path) = &args.seg {
@@ -135,6 +139,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         staged.line(path, &report.to_json())?;
     }
     staged.finish()?;
+    drop(stages);
     if !global.quiet {
         let written: Vec<String> = [&args.output, &args.seg, &args.png, &args.report]
             .into_iter()

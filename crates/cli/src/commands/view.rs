@@ -123,11 +123,14 @@ pub fn segmented(
     work: Option<&Path>,
     global: Global,
 ) -> Result<(Arc<MeshArtifact>, Vec<u32>)> {
-    let warn = |w: &str| global.warn(w);
+    let stages = crate::progress::Stages::new(path, global);
+    let warn = |w: &str| stages.warn(global, w);
+    let show = |stage| stages.show(stage);
     let mut run = Run::open(path, params, work, &warn)?;
+    run.set_progress(&show);
     let result = Segmented::of(&mut run)?;
     for note in &run.notes {
-        global.warn(note);
+        stages.warn(global, note);
     }
     let labels = result.per_input_triangle();
     Ok((result.input, labels))
