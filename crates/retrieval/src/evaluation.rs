@@ -176,6 +176,7 @@ pub struct Collection {
     fragments: Option<(Distances, Vec<usize>)>,
     encoded_models: Vec<Encoded>,
     encoded_fragments: Vec<Encoded>,
+    object: Geometry,
     region: Geometry,
 }
 
@@ -225,6 +226,7 @@ impl Collection {
             fragments,
             encoded_models,
             encoded_fragments,
+            object,
             region,
         })
     }
@@ -281,6 +283,37 @@ impl Collection {
             source_first,
             class_first,
         }
+    }
+
+    /// Source-first and class-first shares of other fragments (with the index of the model
+    /// each was cut from) queried against every model with `weights`, each in its own mode.
+    pub fn score_fragments(
+        &self,
+        fragments: Vec<(usize, Descriptors)>,
+        weights: &Weights,
+    ) -> Result<(f64, f64), SearchError> {
+        let sources: Vec<usize> = fragments.iter().map(|(i, _)| *i).collect();
+        let encoded: Vec<Encoded> = fragments
+            .into_iter()
+            .map(|(_, d)| Encoded::new(d))
+            .collect::<Result<_, _>>()?;
+        let distances = Distances::new(
+            &encoded,
+            &self.encoded_models,
+            &self.object,
+            &self.region,
+            weights,
+        );
+        let all: Vec<usize> = (0..self.len()).collect();
+        let matrix = distances.matrix(weights, None);
+        Ok(fragment_scores(
+            &matrix,
+            self.len(),
+            &sources,
+            &self.classes,
+            &all,
+            &all,
+        ))
     }
 
     fn set_region_weights(&mut self, weights: &Weights) {

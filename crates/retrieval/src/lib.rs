@@ -12,7 +12,9 @@
 //! - [`metrics`]: the Princeton Shape Benchmark's NN, FT, ST, E and DCG;
 //! - [`evaluation`]: retrieval scores of a labelled collection (whole objects and fragments),
 //!   the fit of the distance weights and its 5-fold cross-validation;
-//! - [`sections`]: the index file's sections as data (the artifact container stores them).
+//! - [`sections`]: the index file's sections as data (the artifact container stores them);
+//! - [`fragments`]: the fragments retrieval is measured with (region sets, planar breaks,
+//!   partial scans), each drawn from a seed.
 //!
 //! This crate depends on `morphoseg-mesh` only; it reads no files (a search asks its caller for
 //! the region blocks it needs) and prints nothing.
@@ -20,6 +22,7 @@
 pub mod distance;
 pub mod encode;
 pub mod evaluation;
+pub mod fragments;
 pub mod index;
 pub mod metrics;
 pub mod sections;

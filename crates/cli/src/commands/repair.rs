@@ -81,10 +81,7 @@ struct MeanMax {
 }
 
 /// One line per face of `mesh`: the input face it comes from, `-1` for none.
-fn write_face_map(
-    w: &mut dyn std::io::Write,
-    mesh: &MeshArtifact,
-) -> std::io::Result<()> {
+fn write_face_map(w: &mut dyn std::io::Write, mesh: &MeshArtifact) -> std::io::Result<()> {
     for f in 0..mesh.mesh.faces.len() {
         match mesh.provenance.input_of(f) {
             NO_FACE => writeln!(w, "-1")?,

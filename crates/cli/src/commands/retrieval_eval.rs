@@ -8,9 +8,11 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::descriptors::Descriptors;
+use morphoseg_retrieval::Weights;
 use morphoseg_retrieval::evaluation::{
     Collection, CrossValidation, Row, cross_validate, descriptor_rows,
 };
+use morphoseg_retrieval::fragments::{self, FragmentKind};
 use morphoseg_retrieval::metrics::Scores;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -18,8 +20,9 @@ use serde::Serialize;
 use crate::Global;
 use morphoseg_artifact::MeshArtifact;
 use morphoseg_mesh::provenance::FaceProvenance;
-use morphoseg_pipeline::index::describe_mesh;
-use morphoseg_pipeline::{PipelineParams, Run, stage};
+use morphoseg_pipeline::index::describe_run;
+use morphoseg_pipeline::{PipelineParams, Run, Segmented, stage};
+use std::sync::Arc;
 
 use crate::commands::index::retrieval_default;
 use crate::progress;
@@ -42,7 +45,13 @@ Fragments: each model's largest human segments by area, until they cover half of
 at most all segments but one, are cut out and queried like any query mesh (in memory; cached
 in --work by their content).
 `source first`: the model it was cut from ranks first; `class first`: with the source left
-out, the first result has the query's class.
+out, the first result has the query's class. The distance weights are fitted on these.
+
+Fragments by kind, scored with the default weights: a region set (the largest regions of the
+model's own segmentation, covering 30–70 % of its area), a planar break (the faces on one side
+of a random plane, 30–70 % of the area) and a partial scan (the faces seen from one random
+direction). Each is drawn from --fragment-seed and the model's row in LABELS, so the same table
+and seed give the same fragments.
 
 --cross-validate fits the weights of the distances on 4 of 5 folds (the k-th model of every
 class in fold k) and scores the fifth with them, for each fold; the in-sample row fits on all.")]
@@ -59,6 +68,9 @@ pub struct Args {
     /// Score whole objects only.
     #[arg(long)]
     no_fragments: bool,
+    /// The seed the region sets, planar breaks and partial scans are drawn from.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    fragment_seed: u64,
     /// Fit the distance weights by 5-fold cross-validation and report both.
     #[arg(long)]
     cross_validate: bool,
@@ -193,9 +205,20 @@ struct Report {
     classes: usize,
     fragments: usize,
     rows: Vec<(String, Row)>,
+    fragment_kinds: Vec<KindRow>,
     per_class: Vec<(String, Scores)>,
     cross_validation: Option<CrossValidation>,
     seconds: f64,
+}
+
+/// The scores of one kind of fragment (default weights).
+#[derive(Serialize)]
+struct KindRow {
+    kind: &'static str,
+    fragments: usize,
+    mean_area_share: f64,
+    source_first: f64,
+    class_first: f64,
 }
 
 /// Runs `morphoseg retrieval-eval`.
@@ -210,14 +233,32 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     };
     let (models, class_names) = read_labels(&labels, &args.data)?;
     let described = describe_models(&models, args, global)?;
+    let (descriptors, segmented): (Vec<Descriptors>, Vec<Option<Segmented>>) =
+        described.into_iter().unzip();
     let fragments = if args.no_fragments {
         Vec::new()
     } else {
         describe_fragments(&models, args, global)?
     };
     let classes = models.iter().map(|m| m.class).collect();
-    let mut collection = Collection::new(classes, described, fragments)?;
+    let mut collection = Collection::new(classes, descriptors, fragments)?;
     let rows = descriptor_rows(&collection);
+    let mut fragment_kinds = Vec::new();
+    if !args.no_fragments {
+        for kind in FragmentKind::ALL {
+            let (cut, mean_area_share) = describe_kind(&models, &segmented, kind, args, global)?;
+            let fragments = cut.len();
+            let (source_first, class_first) =
+                collection.score_fragments(cut, &Weights::default())?;
+            fragment_kinds.push(KindRow {
+                kind: kind.name(),
+                fragments,
+                mean_area_share,
+                source_first,
+                class_first,
+            });
+        }
+    }
     let per_class: Vec<(String, Scores)> = collection
         .per_class()
         .into_iter()
@@ -233,6 +274,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         classes: class_names.len(),
         fragments: collection.fragments(),
         rows,
+        fragment_kinds,
         per_class,
         cross_validation,
         seconds: started.elapsed().as_secs_f64(),
@@ -245,22 +287,89 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     Ok(())
 }
 
-/// Every model through the pipeline, in parallel, with a progress bar.
-fn describe_models(models: &[Model], args: &Args, global: Global) -> Result<Vec<Descriptors>> {
+/// Every model through the pipeline, in parallel, with a progress bar: its descriptors, and
+/// (unless fragments are off) its input mesh and segmentation, for cutting fragments.
+fn describe_models(
+    models: &[Model],
+    args: &Args,
+    global: Global,
+) -> Result<Vec<(Descriptors, Option<Segmented>)>> {
     let warn = |message: &str| global.warn(message);
     let bar = progress::bar(models.len() as u64, "describing", global);
     let described = models
         .par_iter()
         .map(|m| {
-            let result = describe_mesh(&m.mesh, &args.params, args.work.as_deref(), &warn)
-                .map(|(d, _)| d)
-                .map_err(anyhow::Error::from);
+            let result = (|| {
+                let mut run = Run::open(&m.mesh, &args.params, args.work.as_deref(), &warn)?;
+                let (descriptors, _) = describe_run(&mut run)?;
+                let segmented = if args.no_fragments {
+                    None
+                } else {
+                    Some(Segmented::of(&mut run)?)
+                };
+                Ok((descriptors, segmented))
+            })();
             bar.inc(1);
             result
         })
         .collect::<Result<_>>();
     bar.finish_and_clear();
     described
+}
+
+/// One fragment of `kind` per model (where one exists), described like any query, with the
+/// model it came from; and the mean share of the area they keep.
+fn describe_kind(
+    models: &[Model],
+    segmented: &[Option<Segmented>],
+    kind: FragmentKind,
+    args: &Args,
+    global: Global,
+) -> Result<(Vec<(usize, Descriptors)>, f64)> {
+    let warn = |message: &str| global.warn(message);
+    let bar = progress::bar(models.len() as u64, kind.name(), global);
+    let results: Vec<Result<Option<(usize, Descriptors, f64)>>> = segmented
+        .par_iter()
+        .enumerate()
+        .map(|(i, model)| {
+            let result = (|| {
+                let Some(model) = model else { return Ok(None) };
+                let labels = model.per_input_triangle();
+                // The i-th row's seed: the same table and seed give the same fragments.
+                let seed = args
+                    .fragment_seed
+                    .wrapping_add((i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+                let Some(fragment) = fragments::cut(kind, &model.input.mesh, &labels, seed) else {
+                    return Ok(None);
+                };
+                let part = fragment.mesh(&model.input.mesh);
+                let name = PathBuf::from(format!("{}.{}.fragment", models[i].id, kind.name()));
+                let mesh = MeshArtifact {
+                    provenance: FaceProvenance::identity(part.faces.len()),
+                    mesh: part,
+                    welded_vertices: 0,
+                };
+                let mut run = Run::of_mesh(
+                    &name,
+                    Arc::new(mesh),
+                    &args.params,
+                    args.work.as_deref(),
+                    &warn,
+                )?;
+                let descriptors = run.output::<stage::Describe>()?;
+                Ok(Some((i, (*descriptors).clone(), fragment.area_share)))
+            })();
+            bar.inc(1);
+            result
+        })
+        .collect();
+    bar.finish_and_clear();
+    let cut: Vec<(usize, Descriptors, f64)> = results
+        .into_iter()
+        .filter_map(Result::transpose)
+        .collect::<Result<_>>()?;
+    let mean = cut.iter().map(|(_, _, a)| a).sum::<f64>() / cut.len().max(1) as f64;
+    Ok((cut.into_iter().map(|(i, d, _)| (i, d)).collect(), mean))
 }
 
 /// Every model's fragment, put through the pipeline in memory like any query (cached in the
@@ -347,6 +456,19 @@ fn print_report(report: &Report) -> Result<()> {
         )?;
         for (k, (weights, _)) in cv.folds.iter().enumerate() {
             crate::outln!("fold {k} weights: {weights:?}")?;
+        }
+    }
+    if !report.fragment_kinds.is_empty() {
+        crate::outln!("\nfragments by kind (combined, default weights):")?;
+        for k in &report.fragment_kinds {
+            crate::outln!(
+                "{:<22} {:>4} fragments, {:>5.1} % of the area on average  {:>12} {:>12}",
+                k.kind,
+                k.fragments,
+                100.0 * k.mean_area_share,
+                percent(Some(k.source_first)),
+                percent(Some(k.class_first))
+            )?;
         }
     }
     crate::outln!("\nper class (combined, default weights):")?;

@@ -307,6 +307,47 @@ fn retrieval_eval_scores_a_small_labelled_collection() {
         combined[1]["whole"]["nn"].as_f64().unwrap() >= 0.6,
         "{combined}"
     );
+    // The three kinds of fragment, each cut from every model that has one: a planar break
+    // and a scan from every model, keeping 30-70 % and some of the area.
+    let kinds = report["fragment_kinds"].as_array().unwrap();
+    let kind_names: Vec<&str> = kinds.iter().map(|k| k["kind"].as_str().unwrap()).collect();
+    assert_eq!(kind_names, ["region set", "planar break", "partial scan"]);
+    for k in kinds {
+        let share = k["mean_area_share"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&share), "{k}");
+        for key in ["source_first", "class_first"] {
+            assert!((0.0..=1.0).contains(&k[key].as_f64().unwrap()), "{k}");
+        }
+    }
+    assert_eq!(kinds[1]["fragments"], 9);
+    assert!((0.3..=0.71).contains(&kinds[1]["mean_area_share"].as_f64().unwrap()));
+    assert_eq!(kinds[2]["fragments"], 9);
+    // The same seed gives the same fragments, another seed others.
+    let again = morphoseg(&[
+        "retrieval-eval",
+        "--data",
+        s(&root),
+        "--labels",
+        s(&labels),
+        "--json",
+    ]);
+    let again: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
+    assert_eq!(again["fragment_kinds"], report["fragment_kinds"]);
+    let other = morphoseg(&[
+        "retrieval-eval",
+        "--data",
+        s(&root),
+        "--labels",
+        s(&labels),
+        "--fragment-seed",
+        "2",
+        "--json",
+    ]);
+    let other: serde_json::Value = serde_json::from_slice(&other.stdout).unwrap();
+    assert_ne!(
+        other["fragment_kinds"][1]["mean_area_share"],
+        report["fragment_kinds"][1]["mean_area_share"]
+    );
 }
 
 /// Issue 20 (case 2): concurrent `index add`s each keep the others' additions.
