@@ -6,7 +6,7 @@ use std::path::Path;
 use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use morphoseg_pipeline::StageId;
+use morphoseg_pipeline::{PipelineParams, Run, StageId};
 
 use crate::Global;
 
@@ -25,10 +25,13 @@ pub fn bar(len: u64, message: &'static str, global: Global) -> ProgressBar {
 }
 
 /// One line naming the stage a command is computing (`mesh.ply: curvature`), under the same
-/// rules as [`bar`]; cleared when dropped, so the summary line that follows stands alone.
+/// rules as [`bar`]; runs opened through it report to it. Cleared by [`Stages::done`] or when
+/// dropped, so the summary line that follows stands alone.
 pub struct Stages {
     line: ProgressBar,
     file: String,
+    show: Box<dyn Fn(StageId) + Send + Sync>,
+    warn: Box<dyn Fn(&str) + Send + Sync>,
 }
 
 impl Stages {
@@ -45,12 +48,38 @@ impl Stages {
         };
         let file = file.display().to_string();
         line.set_message(format!("{file}: reading"));
-        Self { line, file }
+        let show = {
+            let (line, file) = (line.clone(), file.clone());
+            Box::new(move |stage: StageId| line.set_message(format!("{file}: {}", stage.name())))
+        };
+        let warn = {
+            let line = line.clone();
+            Box::new(move |message: &str| line.suspend(|| global.warn(message)))
+        };
+        Self {
+            line,
+            file,
+            show,
+            warn,
+        }
     }
 
-    /// Shows that `stage` is being computed (a [`morphoseg_pipeline::Progress`]).
+    /// A run of `path` (see [`Run::open`]) that shows each stage it computes on this line and
+    /// prints its warnings without tearing it.
+    pub fn open<'a>(
+        &'a self,
+        path: &'a Path,
+        params: &'a PipelineParams,
+        work: Option<&Path>,
+    ) -> morphoseg_pipeline::Result<Run<'a>> {
+        let mut run = Run::open(path, params, work, &*self.warn)?;
+        run.set_progress(&*self.show);
+        Ok(run)
+    }
+
+    /// Shows that `stage` is being computed.
     pub fn show(&self, stage: StageId) {
-        self.doing(stage.name());
+        (self.show)(stage);
     }
 
     /// Shows what the command is doing now (`writing`).
@@ -59,8 +88,13 @@ impl Stages {
     }
 
     /// Prints a warning without tearing the line.
-    pub fn warn(&self, global: Global, message: &str) {
-        self.line.suspend(|| global.warn(message));
+    pub fn warn(&self, message: &str) {
+        (self.warn)(message);
+    }
+
+    /// Clears the line: the work is done and the summary comes next.
+    pub fn done(&self) {
+        self.line.finish_and_clear();
     }
 }
 

@@ -6,11 +6,12 @@ use std::time::Instant;
 use anyhow::Result;
 use morphoseg_mesh::curvature::CurvatureField;
 use morphoseg_pipeline::cli::{StageOptions, refuse_options_of_given_stages};
-use morphoseg_pipeline::{Report, Run, ms, stage};
+use morphoseg_pipeline::{Report, ms, stage};
 use serde::Serialize;
 
 use crate::Global;
 use crate::commands::{stage_summary, write_stage_artifact};
+use crate::progress::Stages;
 use crate::staged::Staged;
 
 /// Arguments of `morphoseg curvature`.
@@ -64,12 +65,12 @@ fn range(values: &[f64]) -> Range {
 
 pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()> {
     let started = Instant::now();
-    let warn = |w: &str| global.warn(w);
     super::warn_ignored(&args.options.params, global);
     let mut staged = Staged::new(&[&args.mesh]);
     staged.file(args.output.as_deref())?;
     staged.text(args.export_tsv.as_deref())?;
-    let mut run = Run::open(&args.mesh, &args.options.params, None, &warn)?;
+    let stages = Stages::new(&args.mesh, global);
+    let mut run = stages.open(&args.mesh, &args.options.params, None)?;
     refuse_options_of_given_stages(&run, matches)?;
     let curvature = run.output::<stage::Curvature>()?;
     let written = Instant::now();
@@ -80,6 +81,7 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
         staged.write(path, |w| write_tsv(w, &curvature.field))?;
     }
     staged.finish()?;
+    stages.done();
     let field = &curvature.field;
     let mut report = Report::of_run(
         "curvature",

@@ -6,10 +6,11 @@ use std::time::Instant;
 use anyhow::Result;
 use morphoseg_mesh::graph::DualGraph;
 use morphoseg_pipeline::cli::{StageOptions, refuse_options_of_given_stages};
-use morphoseg_pipeline::{Report, Run, StageId, ms, stage};
+use morphoseg_pipeline::{Report, StageId, ms, stage};
 
 use crate::Global;
 use crate::commands::{stage_summary, write_stage_artifact};
+use crate::progress::Stages;
 use crate::staged::Staged;
 
 /// Arguments of `morphoseg graph`.
@@ -46,12 +47,12 @@ pub struct Args {
 
 pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()> {
     let started = Instant::now();
-    let warn = |w: &str| global.warn(w);
     let mut staged = Staged::new(&[&args.input]);
     staged.file(args.output.as_deref())?;
     staged.text(args.export_tsv.as_deref())?;
     let params = &args.options.params;
-    let mut run = Run::open(&args.input, params, None, &warn)?;
+    let stages = Stages::new(&args.input, global);
+    let mut run = stages.open(&args.input, params, None)?;
     refuse_options_of_given_stages(&run, matches)?;
     let dual = run.output::<stage::Graph>()?;
     let written = Instant::now();
@@ -62,6 +63,7 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
         staged.write(path, |w| write_tsv(w, &dual))?;
     }
     staged.finish()?;
+    stages.done();
     let weights = &dual.graph.weights;
     let weight_range = (!weights.is_empty()).then(|| {
         [

@@ -346,8 +346,13 @@ fn warn_about_orphans(data: &Path, models: &[u32], global: Global) {
     orphans.sort_unstable();
     if !orphans.is_empty() {
         global.warn(&format!(
-            "{}: human segmentations without a mesh (no off/<N>.off), skipped: {orphans:?}",
-            data.join("seg/Benchmark").display()
+            "{}: human segmentations without a mesh (no off/<N>.off), skipped: {}",
+            data.join("seg/Benchmark").display(),
+            orphans
+                .iter()
+                .map(u32::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
         ));
     }
 }

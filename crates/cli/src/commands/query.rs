@@ -12,7 +12,7 @@ use crate::commands::printable;
 use crate::commands::view::{self, Shown};
 use crate::staged::Staged;
 use morphoseg_pipeline::index::{IndexReader, describe_run};
-use morphoseg_pipeline::{PipelineParams, Run, Segmented};
+use morphoseg_pipeline::{PipelineParams, Segmented};
 
 /// How to compare.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -146,11 +146,11 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         Source::File(reader) => reader.params()?,
         Source::Database(db) => morphoseg_pipeline::index::stored_params(&db.pipeline()?)?,
     };
-    let warn = |message: &str| global.warn(message);
     let mut all = Vec::with_capacity(queries.len());
     let mut query_shown = None;
     for path in &queries {
-        let mut run = Run::open(path, &params, args.work.as_deref(), &warn)?;
+        let stages = crate::progress::Stages::new(path, global);
+        let mut run = stages.open(path, &params, args.work.as_deref())?;
         let (descriptors, _) = describe_run(&mut run)?;
         if args.html.is_some() {
             let result = Segmented::of(&mut run)?;

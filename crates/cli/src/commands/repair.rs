@@ -169,10 +169,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     staged.text(args.face_map.as_deref())?;
     staged.text(args.report.as_deref())?;
     let stages = crate::progress::Stages::new(&args.input, global);
-    let warn = |w: &str| stages.warn(global, w);
-    let show = |stage| stages.show(stage);
-    let mut run = Run::open(&args.input, params, None, &warn)?;
-    run.set_progress(&show);
+    let mut run = stages.open(&args.input, params, None)?;
     let load = run.output::<stage::Load>()?;
     stages.show(StageId::Repair);
     let repaired_at = Instant::now();
@@ -194,7 +191,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     );
     if args.report.is_none() && !args.json {
         staged.finish()?;
-        drop(stages);
+        stages.done();
         if !global.quiet {
             crate::outln!("{summary}")?;
         }
@@ -235,7 +232,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         staged.line(path, &text)?;
     }
     staged.finish()?;
-    drop(stages);
+    stages.done();
     if args.json {
         crate::outln!("{text}")?;
     } else if !global.quiet {

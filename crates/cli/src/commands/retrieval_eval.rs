@@ -450,12 +450,19 @@ fn print_report(report: &Report) -> Result<()> {
     if let Some(cv) = &report.cross_validation {
         line("fitted, in-sample", &cv.in_sample)?;
         line("fitted, 5-fold held out", &cv.held_out)?;
+        let list = |weights: &[f32]| {
+            weights
+                .iter()
+                .map(|w| format!("{w:.3}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
         crate::outln!(
-            "in-sample weights (object 6, partial 6, region 6, region set, area, layout, unmatched): {:?}",
-            cv.in_sample_weights
+            "in-sample weights (object 6, partial 6, region 6, region set, area, layout, unmatched): {}",
+            list(&cv.in_sample_weights)
         )?;
         for (k, (weights, _)) in cv.folds.iter().enumerate() {
-            crate::outln!("fold {k} weights: {weights:?}")?;
+            crate::outln!("fold {k} weights: {}", list(weights))?;
         }
     }
     if !report.fragment_kinds.is_empty() {

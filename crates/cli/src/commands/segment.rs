@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Result, bail};
-use morphoseg_pipeline::{PipelineParams, Run, Segmented, ms, stage};
+use morphoseg_pipeline::{PipelineParams, Segmented, ms, stage};
 
 use crate::Global;
 use crate::commands::plural;
@@ -91,17 +91,14 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     staged.file(args.png.as_deref())?;
     staged.text(args.report.as_deref())?;
     let stages = crate::progress::Stages::new(&args.mesh, global);
-    let warn = |w: &str| stages.warn(global, w);
-    let show = |stage| stages.show(stage);
-    let mut run = Run::open(&args.mesh, &args.params, args.work.as_deref(), &warn)?;
-    run.set_progress(&show);
+    let mut run = stages.open(&args.mesh, &args.params, args.work.as_deref())?;
     let result = Segmented::of(&mut run)?;
     let hierarchy = match &args.report {
         Some(_) => Some(run.output::<stage::Hierarchy>()?),
         None => None,
     };
     for note in &run.notes {
-        stages.warn(global, note);
+        stages.warn(note);
     }
     stages.doing("writing");
     let written = Instant::now();
@@ -139,7 +136,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         staged.line(path, &report.to_json())?;
     }
     staged.finish()?;
-    drop(stages);
+    stages.done();
     if !global.quiet {
         let written: Vec<String> = [&args.output, &args.seg, &args.png, &args.report]
             .into_iter()

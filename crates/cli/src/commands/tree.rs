@@ -6,10 +6,11 @@ use std::time::Instant;
 
 use anyhow::Result;
 use morphoseg_pipeline::cli::{StageOptions, refuse_options_of_given_stages};
-use morphoseg_pipeline::{Report, Run, ms, stage};
+use morphoseg_pipeline::{Report, ms, stage};
 
 use crate::Global;
 use crate::commands::{plural, stage_summary, write_stage_artifact};
+use crate::progress::Stages;
 use crate::staged::Staged;
 
 /// Arguments of `morphoseg tree`.
@@ -39,10 +40,10 @@ pub struct Args {
 
 pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()> {
     let started = Instant::now();
-    let warn = |w: &str| global.warn(w);
     let mut staged = Staged::new(&[&args.input]);
     staged.file(args.output.as_deref())?;
-    let mut run = Run::open(&args.input, &args.options.params, None, &warn)?;
+    let stages = Stages::new(&args.input, global);
+    let mut run = stages.open(&args.input, &args.options.params, None)?;
     refuse_options_of_given_stages(&run, matches)?;
     let hierarchy = run.output::<stage::Hierarchy>()?;
     let written = Instant::now();
@@ -50,6 +51,7 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
         write_stage_artifact::<stage::Hierarchy>(&mut staged, &mut run, path)?;
     }
     staged.finish()?;
+    stages.done();
     let mut report = Report::of_run("tree", &run, &StageOptions::<stage::Hierarchy>::stages());
     report.count("vertices", hierarchy.tree.leaf_count);
     report.count("tree_nodes", hierarchy.tree.len());

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use anyhow::{Result, bail};
 use morphoseg_artifact::MeshArtifact;
-use morphoseg_pipeline::{PipelineParams, Run, Segmented};
+use morphoseg_pipeline::{PipelineParams, Segmented};
 use morphoseg_view::{PageOptions, Panel, PanelSummary, write_page};
 
 use crate::Global;
@@ -124,13 +124,10 @@ pub fn segmented(
     global: Global,
 ) -> Result<(Arc<MeshArtifact>, Vec<u32>)> {
     let stages = crate::progress::Stages::new(path, global);
-    let warn = |w: &str| stages.warn(global, w);
-    let show = |stage| stages.show(stage);
-    let mut run = Run::open(path, params, work, &warn)?;
-    run.set_progress(&show);
+    let mut run = stages.open(path, params, work)?;
     let result = Segmented::of(&mut run)?;
     for note in &run.notes {
-        stages.warn(global, note);
+        stages.warn(note);
     }
     let labels = result.per_input_triangle();
     Ok((result.input, labels))

@@ -5,10 +5,11 @@ use std::time::Instant;
 
 use anyhow::{Result, bail};
 use morphoseg_pipeline::cli::{StageOptions, refuse_options_of_given_stages};
-use morphoseg_pipeline::{Report, Run, Segmented, ms, stage};
+use morphoseg_pipeline::{Report, Segmented, ms, stage};
 
 use crate::Global;
 use crate::commands::{plural, stage_summary, write_stage_artifact};
+use crate::progress::Stages;
 use crate::staged::Staged;
 
 /// Arguments of `morphoseg watershed`.
@@ -41,11 +42,11 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
     if args.output.is_none() && args.export_seg.is_none() {
         bail!("nothing to write: give -o seg.art and/or --export-seg FILE");
     }
-    let warn = |w: &str| global.warn(w);
     let mut staged = Staged::new(&[&args.input]);
     staged.file(args.output.as_deref())?;
     staged.text(args.export_seg.as_deref())?;
-    let mut run = Run::open(&args.input, &args.options.params, None, &warn)?;
+    let stages = Stages::new(&args.input, global);
+    let mut run = stages.open(&args.input, &args.options.params, None)?;
     refuse_options_of_given_stages(&run, matches)?;
     let result = Segmented::of(&mut run)?;
     let written = Instant::now();
@@ -57,6 +58,7 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
         morphoseg_io::write_seg_to(staged.outputs(), path, &per_input_face)?;
     }
     staged.finish()?;
+    stages.done();
     let mut report = Report::of_run("watershed", &run, &StageOptions::<stage::Cut>::stages());
     report.count("faces", per_input_face.len());
     report.count(
