@@ -82,6 +82,13 @@ impl Stages {
         (self.show)(stage);
     }
 
+    /// An observer of the repair's steps (for `morphoseg_mesh_repair::observing_steps`) that
+    /// shows each on this line.
+    pub fn repair_steps(&self) -> impl Fn(&str) + 'static {
+        let (line, file) = (self.line.clone(), self.file.clone());
+        move |step: &str| line.set_message(format!("{file}: repair: {step}"))
+    }
+
     /// Shows what the command is doing now (`writing`).
     pub fn doing(&self, what: &str) {
         self.line.set_message(format!("{}: {what}", self.file));

@@ -12,7 +12,8 @@
 //!   and decimates it (quadric error, link condition, no normal flips). Every output face maps
 //!   to the nearest input face and every input face to the nearest output face.
 //!
-//! A pure function of a mesh and parameters: no IO, no printing, no other stage crate.
+//! A pure function of a mesh and parameters: no IO, no printing, no other stage crate (a caller
+//! may watch the steps go by with [`observing_steps`]).
 
 mod clean;
 mod local;
@@ -90,12 +91,42 @@ pub struct RepairReport {
 
 impl RepairReport {
     fn time<T>(&mut self, step: &'static str, f: impl FnOnce(&mut Self) -> T) -> T {
+        STEP_OBSERVER.with_borrow(|observer| {
+            if let Some(observer) = observer {
+                observer(step);
+            }
+        });
         let started = std::time::Instant::now();
         let value = f(self);
         self.steps
             .push((step, started.elapsed().as_secs_f64() * 1e3));
         value
     }
+}
+
+/// What [`observing_steps`] is told.
+type StepObserver = Box<dyn Fn(&str)>;
+
+thread_local! {
+    /// Told each step's name as it starts (see [`observing_steps`]).
+    static STEP_OBSERVER: std::cell::RefCell<Option<StepObserver>> =
+        const { std::cell::RefCell::new(None) };
+}
+
+/// Runs `f` with `observer` told the name of each repair step as it starts (`decimate`,
+/// `face map`…) — a front end's progress line. Steps run on the calling thread, so the observer
+/// is kept for this thread, for the duration of `f` only.
+pub fn observing_steps<T>(observer: impl Fn(&str) + 'static, f: impl FnOnce() -> T) -> T {
+    /// Takes the observer away again, also when `f` unwinds.
+    struct Reset;
+    impl Drop for Reset {
+        fn drop(&mut self) {
+            STEP_OBSERVER.set(None);
+        }
+    }
+    STEP_OBSERVER.set(Some(Box::new(observer)));
+    let _reset = Reset;
+    f()
 }
 
 /// Why a mesh cannot be repaired.
@@ -363,3 +394,41 @@ fn check_input(mesh: &Mesh) -> Result<(), RepairError> {
 
 /// This crate's identity in cache keys (see [`morphoseg_mesh::implementation!`]).
 pub const IMPLEMENTATION: &str = morphoseg_mesh::implementation!();
+
+#[cfg(test)]
+mod tests {
+    use std::cell::RefCell;
+    use std::rc::Rc;
+
+    use super::*;
+
+    #[test]
+    fn an_observer_sees_every_step_in_order_and_only_while_it_is_set() {
+        // Three faces on one edge: the local repair cuts it, and the voxel repair runs too.
+        let mesh = morphoseg_test_support::shapes::three_faces_on_one_edge();
+        let params = RepairParams {
+            repair: RepairMode::Voxel,
+            resolution: 16i64.try_into().unwrap(),
+            ..RepairParams::default()
+        };
+        let seen = Rc::new(RefCell::new(Vec::new()));
+        let log = Rc::clone(&seen);
+        let outcome = observing_steps(
+            move |step: &str| log.borrow_mut().push(step.to_owned()),
+            || repair(&mesh, &params),
+        )
+        .unwrap();
+        let steps: Vec<String> = outcome
+            .report
+            .steps
+            .iter()
+            .map(|(name, _)| (*name).to_owned())
+            .collect();
+        assert!(steps.contains(&"decimate".to_owned()), "{steps:?}");
+        assert_eq!(*seen.borrow(), steps);
+        // Gone once the call returned.
+        let before = seen.borrow().len();
+        repair(&mesh, &params).unwrap();
+        assert_eq!(seen.borrow().len(), before);
+    }
+}

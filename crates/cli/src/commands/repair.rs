@@ -174,7 +174,9 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     stages.show(StageId::Repair);
     let repaired_at = Instant::now();
     // The repair's own report (counts, step times) is not part of its artifact: call it here.
-    let (repair, steps) = repair_mesh(&args.input, &load, &params.repair)?;
+    let (repair, steps) = morphoseg_mesh_repair::observing_steps(stages.repair_steps(), || {
+        repair_mesh(&args.input, &load, &params.repair)
+    })?;
     let repair_ms = ms(repaired_at.elapsed());
     let working = repair.working(&load);
     stages.doing("writing");

@@ -92,7 +92,8 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     staged.text(args.report.as_deref())?;
     let stages = crate::progress::Stages::new(&args.mesh, global);
     let mut run = stages.open(&args.mesh, &args.params, args.work.as_deref())?;
-    let result = Segmented::of(&mut run)?;
+    let result =
+        morphoseg_mesh_repair::observing_steps(stages.repair_steps(), || Segmented::of(&mut run))?;
     let hierarchy = match &args.report {
         Some(_) => Some(run.output::<stage::Hierarchy>()?),
         None => None,
