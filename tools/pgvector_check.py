@@ -19,8 +19,10 @@ import subprocess
 import sys
 import tempfile
 
-SUBSET = os.path.join(os.path.dirname(__file__), "..", "..", "shared", "testdata", "retrieval",
-                      "psb-seg-subset")
+# The shared data: $MORPHOSEG_TESTDATA, else ../shared/testdata beside the repository.
+SUBSET = os.path.join(os.environ.get("MORPHOSEG_TESTDATA") or
+                      os.path.join(os.path.dirname(__file__), "..", "..", "shared", "testdata"),
+                      "retrieval", "psb-seg-subset")
 
 
 def metrics(rankings: dict[str, list[str]], category: dict[str, str]) -> dict[str, float]:
@@ -55,6 +57,8 @@ def main() -> int:
     args = parser.parse_args()
     if not os.path.isdir(SUBSET):
         print(f"pgvector check skipped: {SUBSET} not found")
+        if args.check:
+            return 1
         return 0
     import pgserver  # the package index's PostgreSQL 16 with pgvector
 

@@ -257,8 +257,8 @@ def main():
         files = [(d, n) for d, n in files
                  if os.path.getsize(os.path.join(args.data, d, n)) < SMALL_LIMIT]
     if not files:
-        print("repair_reference: no shared test data found; nothing checked")
-        return 0
+        print(f"repair_reference: no shared test data found in {args.data}; nothing checked")
+        return 1 if args.check else 0
     failures, results = [], {}
     print(f"| file | morphoseg voxel ({args.resolution}) | segment | "
           + ("pymeshfix | manifold3d | alpha wrap |" if not args.no_references else ""))

@@ -51,9 +51,9 @@ const SUITES: &[Suite] = &[
     },
     Suite {
         name: "higra",
-        checks: "component trees and watersheds against Higra",
-        needs: &[Venv, DebugBinary, SharedData],
-        script: "\"$python\" tools/higra_reference.py --morphoseg target/debug/morphoseg --graphs 15 --psb-meshes 3",
+        checks: "component trees and watersheds against Higra (random graphs, and 3 PSB meshes when the shared data is there)",
+        needs: &[Venv, DebugBinary],
+        script: "\"$python\" tools/higra_reference.py --morphoseg target/debug/morphoseg --graphs 15 --psb \"$MORPHOSEG_TESTDATA/psb\" --psb-meshes 3",
     },
     Suite {
         name: "python",
@@ -93,6 +93,9 @@ rm -rf "$example_out""#,
         script: r#"if ! command -v chromium > /dev/null; then
   (apt-get update -qq && apt-get install -y -qq chromium) > /dev/null
 fi
+if ! command -v node > /dev/null; then
+  (apt-get update -qq && apt-get install -y -qq nodejs npm) > /dev/null
+fi
 bash tools/view/bundle.sh --check
 "$python" tools/view/browser_check.py --morphoseg target/debug/morphoseg"#,
     },
@@ -100,7 +103,7 @@ bash tools/view/bundle.sh --check
         name: "repair",
         checks: "repair against manifold3d, pymeshfix and alpha wrap (files under 300 kB)",
         needs: &[Venv, DebugBinary, SharedData],
-        script: "\"$python\" tools/repair_reference.py --morphoseg target/debug/morphoseg --files small --check",
+        script: "\"$python\" tools/repair_reference.py --morphoseg target/debug/morphoseg --data \"$MORPHOSEG_TESTDATA\" --files small --check",
     },
     Suite {
         name: "retrieval",
@@ -164,7 +167,7 @@ pub fn run(root: &Path, args: &[String]) -> Result<bool, String> {
     }
     let mut ready = Prepared::default();
     let mut outcomes = Vec::new();
-    for suite in chosen {
+    for suite in chosen.iter().copied() {
         println!("== {}: {}", suite.name, suite.checks);
         let started = Instant::now();
         let outcome = run_suite(root, suite, &mut ready)?;
@@ -179,6 +182,12 @@ pub fn run(root: &Path, args: &[String]) -> Result<bool, String> {
         if failed && !keep_going {
             break;
         }
+    }
+    for suite in &chosen[outcomes.len()..] {
+        outcomes.push((
+            suite.name,
+            Outcome::NotRun("an earlier suite failed".to_owned()),
+        ));
     }
     print_summary(&outcomes);
     Ok(!outcomes.iter().any(|(_, o)| matches!(o, Outcome::Failed)))

@@ -91,11 +91,11 @@ pub struct RepairReport {
 
 impl RepairReport {
     fn time<T>(&mut self, step: &'static str, f: impl FnOnce(&mut Self) -> T) -> T {
-        STEP_OBSERVER.with_borrow(|observer| {
-            if let Some(observer) = observer {
-                observer(step);
-            }
-        });
+        // Cloned out first: an observer may itself repair (and so observe) without a borrow
+        // of the cell still held.
+        if let Some(observer) = STEP_OBSERVER.with_borrow(Clone::clone) {
+            observer(step);
+        }
         let started = std::time::Instant::now();
         let value = f(self);
         self.steps
@@ -105,7 +105,7 @@ impl RepairReport {
 }
 
 /// What [`observing_steps`] is told.
-type StepObserver = Box<dyn Fn(&str)>;
+type StepObserver = std::rc::Rc<dyn Fn(&str)>;
 
 thread_local! {
     /// Told each step's name as it starts (see [`observing_steps`]).
@@ -117,15 +117,14 @@ thread_local! {
 /// `face map`…) — a front end's progress line. Steps run on the calling thread, so the observer
 /// is kept for this thread, for the duration of `f` only.
 pub fn observing_steps<T>(observer: impl Fn(&str) + 'static, f: impl FnOnce() -> T) -> T {
-    /// Takes the observer away again, also when `f` unwinds.
-    struct Reset;
-    impl Drop for Reset {
+    /// Puts the observer from before back, also when `f` unwinds (calls may nest).
+    struct Restore(Option<StepObserver>);
+    impl Drop for Restore {
         fn drop(&mut self) {
-            STEP_OBSERVER.set(None);
+            STEP_OBSERVER.set(self.0.take());
         }
     }
-    STEP_OBSERVER.set(Some(Box::new(observer)));
-    let _reset = Reset;
+    let _restore = Restore(STEP_OBSERVER.replace(Some(std::rc::Rc::new(observer))));
     f()
 }
 
@@ -430,5 +429,29 @@ mod tests {
         let before = seen.borrow().len();
         repair(&mesh, &params).unwrap();
         assert_eq!(seen.borrow().len(), before);
+        // Nested: the inner observer sees the inner repair, then the outer one is back; an
+        // observer may itself repair.
+        let (outer, inner) = (Rc::new(RefCell::new(0)), Rc::new(RefCell::new(0)));
+        let (o, i) = (Rc::clone(&outer), Rc::clone(&inner));
+        let nested = mesh.clone();
+        let nested_params = params.clone();
+        observing_steps(
+            move |_: &str| *o.borrow_mut() += 1,
+            || {
+                observing_steps(
+                    move |_: &str| {
+                        *i.borrow_mut() += 1;
+                        if *i.borrow() == 1 {
+                            repair(&nested, &nested_params).unwrap();
+                        }
+                    },
+                    || repair(&mesh, &params).unwrap(),
+                );
+                let after_inner = *outer.borrow();
+                repair(&mesh, &params).unwrap();
+                assert!(*outer.borrow() > after_inner);
+            },
+        );
+        assert_eq!(*inner.borrow(), 2 * steps.len());
     }
 }

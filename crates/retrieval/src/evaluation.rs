@@ -286,12 +286,16 @@ impl Collection {
     }
 
     /// Source-first and class-first shares of other fragments (with the index of the model
-    /// each was cut from) queried against every model with `weights`, each in its own mode.
+    /// each was cut from) queried against every model with `weights`, each in its own mode;
+    /// `None` without fragments.
     pub fn score_fragments(
         &self,
         fragments: Vec<(usize, Descriptors)>,
         weights: &Weights,
-    ) -> Result<(f64, f64), SearchError> {
+    ) -> Result<Option<(f64, f64)>, SearchError> {
+        if fragments.is_empty() {
+            return Ok(None);
+        }
         let sources: Vec<usize> = fragments.iter().map(|(i, _)| *i).collect();
         let encoded: Vec<Encoded> = fragments
             .into_iter()
@@ -306,14 +310,14 @@ impl Collection {
         );
         let all: Vec<usize> = (0..self.len()).collect();
         let matrix = distances.matrix(weights, None);
-        Ok(fragment_scores(
+        Ok(Some(fragment_scores(
             &matrix,
             self.len(),
             &sources,
             &self.classes,
             &all,
             &all,
-        ))
+        )))
     }
 
     fn set_region_weights(&mut self, weights: &Weights) {

@@ -3,8 +3,9 @@
 //!
 //! - [`FragmentKind::RegionSet`]: the largest regions of the object's own segmentation,
 //!   covering 30–70 % of its area (a broken-off group of parts);
-//! - [`FragmentKind::PlanarBreak`]: the faces on one side of a random plane, 30–70 % of the
-//!   area (a clean break; faces are kept whole, by their centroid, and the cut is left open);
+//! - [`FragmentKind::PlanarBreak`]: the faces on one side of a random plane, as many as make
+//!   a share of the area drawn from 30–70 % (a clean break; faces are kept whole, by their
+//!   centroid, so on a coarse mesh the last one may take it past 70 %; the cut is left open);
 //! - [`FragmentKind::PartialScan`]: the faces seen from one random direction (a scan from one
 //!   side: facing the viewer and not hidden behind another face, by ray casts on
 //!   [`morphoseg_mesh::spatial`]), about half of a convex surface.
@@ -74,9 +75,10 @@ impl Fragment {
 }
 
 /// The fragment of `kind` cut from `mesh` (valid, with faces) with `seed`; `labels` (one per
-/// face) is the segmentation a region set is made of. `None` when no fragment of that kind
-/// exists: a region set of a segmentation whose regions cannot cover 30–70 % of the area, a
-/// scan that sees nothing.
+/// face) is the segmentation a region set is made of, a label of the face count or more
+/// meaning no region (`u32::MAX` for a face the pipeline dropped). `None` when no fragment of
+/// that kind exists: a region set of a segmentation whose regions cannot cover 30–70 % of the
+/// area, a mesh without area, a scan that sees nothing.
 #[must_use]
 pub fn cut(kind: FragmentKind, mesh: &Mesh, labels: &[u32], seed: u64) -> Option<Fragment> {
     let mut random = SplitMix(seed ^ kind as u64);
@@ -100,10 +102,18 @@ fn region_set(mesh: &Mesh, labels: &[u32], random: &mut SplitMix) -> Option<Frag
     if labels.len() != mesh.faces.len() || total <= 0.0 {
         return None;
     }
-    let regions = labels.iter().max().map_or(0, |&m| m as usize + 1);
+    // A segmentation has at most one region per face: larger labels are no region.
+    let region_of = |label: u32| (label as usize) < labels.len();
+    let regions = labels
+        .iter()
+        .filter(|&&l| region_of(l))
+        .max()
+        .map_or(0, |&m| m as usize + 1);
     let mut region_area = vec![0.0; regions];
     for (&label, &area) in labels.iter().zip(&face_areas) {
-        region_area[label as usize] += area;
+        if region_of(label) {
+            region_area[label as usize] += area;
+        }
     }
     let mut order: Vec<usize> = (0..regions).filter(|&r| region_area[r] > 0.0).collect();
     order.sort_by(|&a, &b| region_area[b].total_cmp(&region_area[a]).then(a.cmp(&b)));
@@ -114,7 +124,7 @@ fn region_set(mesh: &Mesh, labels: &[u32], random: &mut SplitMix) -> Option<Frag
         if covered >= target {
             break;
         }
-        if (covered + region_area[r]) / total <= *AREA_SHARE.end() {
+        if covered + region_area[r] / total <= *AREA_SHARE.end() {
             chosen[r] = true;
             covered += region_area[r] / total;
         }
@@ -123,7 +133,7 @@ fn region_set(mesh: &Mesh, labels: &[u32], random: &mut SplitMix) -> Option<Frag
         return None;
     }
     let faces = (0..mesh.faces.len() as u32)
-        .filter(|&f| chosen[labels[f as usize] as usize])
+        .filter(|&f| region_of(labels[f as usize]) && chosen[labels[f as usize] as usize])
         .collect();
     Some(Fragment {
         faces,
@@ -376,6 +386,22 @@ mod tests {
             assert!(kept.contains(&1), "{kept:?}");
             assert!(kept.len() == 1 || kept == [1, 2].into(), "{kept:?}");
         }
+        // The same regions on the sphere scaled by 10 and by 0.1 give the same set, and a
+        // face without a region (the pipeline's u32::MAX) is left out.
+        for scale in [10.0, 0.1] {
+            let mut scaled = mesh.clone();
+            for p in &mut scaled.positions {
+                *p = p.map(|c| c * scale);
+            }
+            assert_eq!(
+                cut(FragmentKind::RegionSet, &scaled, &labels, 3).map(|f| f.faces),
+                cut(FragmentKind::RegionSet, &mesh, &labels, 3).map(|f| f.faces),
+            );
+        }
+        let mut dropped = labels.clone();
+        dropped[0] = u32::MAX;
+        let fragment = cut(FragmentKind::RegionSet, &mesh, &dropped, 3).unwrap();
+        assert!(!fragment.faces.contains(&0));
         // One region: no set covers 30–70 %.
         assert_eq!(
             cut(

@@ -216,9 +216,9 @@ struct Report {
 struct KindRow {
     kind: &'static str,
     fragments: usize,
-    mean_area_share: f64,
-    source_first: f64,
-    class_first: f64,
+    mean_area_share: Option<f64>,
+    source_first: Option<f64>,
+    class_first: Option<f64>,
 }
 
 /// Runs `morphoseg retrieval-eval`.
@@ -248,14 +248,13 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         for kind in FragmentKind::ALL {
             let (cut, mean_area_share) = describe_kind(&models, &segmented, kind, args, global)?;
             let fragments = cut.len();
-            let (source_first, class_first) =
-                collection.score_fragments(cut, &Weights::default())?;
+            let scores = collection.score_fragments(cut, &Weights::default())?;
             fragment_kinds.push(KindRow {
                 kind: kind.name(),
                 fragments,
-                mean_area_share,
-                source_first,
-                class_first,
+                mean_area_share: (fragments > 0).then_some(mean_area_share),
+                source_first: scores.map(|s| s.0),
+                class_first: scores.map(|s| s.1),
             });
         }
     }
@@ -469,12 +468,12 @@ fn print_report(report: &Report) -> Result<()> {
         crate::outln!("\nfragments by kind (combined, default weights):")?;
         for k in &report.fragment_kinds {
             crate::outln!(
-                "{:<22} {:>4} fragments, {:>5.1} % of the area on average  {:>12} {:>12}",
+                "{:<22} {:>4} fragments, {:>7} of the area on average  {:>12} {:>12}",
                 k.kind,
                 k.fragments,
-                100.0 * k.mean_area_share,
-                percent(Some(k.source_first)),
-                percent(Some(k.class_first))
+                percent(k.mean_area_share),
+                percent(k.source_first),
+                percent(k.class_first)
             )?;
         }
     }
