@@ -89,19 +89,24 @@ pub fn cut(kind: FragmentKind, mesh: &Mesh, labels: &[u32], seed: u64) -> Option
     }
 }
 
-fn areas(mesh: &Mesh) -> (Vec<f64>, f64) {
+/// Each face's area and their sum; `None` for a mesh without area.
+fn areas(mesh: &Mesh) -> Option<(Vec<f64>, f64)> {
     let areas: Vec<f64> = (0..mesh.faces.len()).map(|f| mesh.face_area(f)).collect();
-    let total = areas.iter().sum();
-    (areas, total)
+    let total: f64 = areas.iter().sum();
+    (total > 0.0).then_some((areas, total))
+}
+
+fn centroid([a, b, c]: [[f64; 3]; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|i| (a[i] + b[i] + c[i]) / 3.0)
 }
 
 /// Regions by decreasing area (ties to the lower label) while they stay under a target drawn
 /// from [`AREA_SHARE`], skipping a region that would take the set past its top.
 fn region_set(mesh: &Mesh, labels: &[u32], random: &mut SplitMix) -> Option<Fragment> {
-    let (face_areas, total) = areas(mesh);
-    if labels.len() != mesh.faces.len() || total <= 0.0 {
+    if labels.len() != mesh.faces.len() {
         return None;
     }
+    let (face_areas, total) = areas(mesh)?;
     // A segmentation has at most one region per face: larger labels are no region.
     let region_of = |label: u32| (label as usize) < labels.len();
     let regions = labels
@@ -144,16 +149,10 @@ fn region_set(mesh: &Mesh, labels: &[u32], random: &mut SplitMix) -> Option<Frag
 /// The faces whose centroids lie below a plane of random normal, placed so that they make a
 /// share of the area drawn from [`AREA_SHARE`].
 fn planar_break(mesh: &Mesh, random: &mut SplitMix) -> Option<Fragment> {
-    let (face_areas, total) = areas(mesh);
-    if total <= 0.0 {
-        return None;
-    }
+    let (face_areas, total) = areas(mesh)?;
     let normal = random.direction();
     let height: Vec<f64> = (0..mesh.faces.len())
-        .map(|f| {
-            let [a, b, c] = mesh.triangle(f);
-            dot(normal, [0, 1, 2].map(|i| (a[i] + b[i] + c[i]) / 3.0))
-        })
+        .map(|f| dot(normal, centroid(mesh.triangle(f))))
         .collect();
     let mut order: Vec<u32> = (0..mesh.faces.len() as u32).collect();
     order.sort_by(|&a, &b| {
@@ -181,10 +180,7 @@ fn planar_break(mesh: &Mesh, random: &mut SplitMix) -> Option<Fragment> {
 /// The faces that face a random direction and whose centroid sees out along it past every
 /// other face.
 fn partial_scan(mesh: &Mesh, random: &mut SplitMix) -> Option<Fragment> {
-    let (face_areas, total) = areas(mesh);
-    if total <= 0.0 {
-        return None;
-    }
+    let (face_areas, total) = areas(mesh)?;
     let towards = random.direction();
     let index = FaceIndex::new(mesh);
     // Rays start at the centroid: a hit closer than this is the face's own edge or a
@@ -199,10 +195,9 @@ fn partial_scan(mesh: &Mesh, random: &mut SplitMix) -> Option<Fragment> {
             if dot(normal, towards) <= 0.0 {
                 return false;
             }
-            let centroid = [0, 1, 2].map(|i| (a[i] + b[i] + c[i]) / 3.0);
             index
                 .first_hit(
-                    centroid,
+                    centroid([a, b, c]),
                     towards,
                     (near, f64::INFINITY),
                     usize::MAX,
@@ -286,7 +281,7 @@ mod tests {
     }
 
     fn share(mesh: &Mesh, faces: &[u32]) -> f64 {
-        let (areas, total) = areas(mesh);
+        let (areas, total) = areas(mesh).unwrap();
         faces.iter().map(|&f| areas[f as usize]).sum::<f64>() / total
     }
 
@@ -303,10 +298,7 @@ mod tests {
             // the plane's, which the same seed draws again.
             let mut random = SplitMix(seed ^ FragmentKind::PlanarBreak as u64);
             let normal = random.direction();
-            let height = |f: usize| {
-                let [a, b, c] = mesh.triangle(f);
-                dot(normal, [0, 1, 2].map(|i| (a[i] + b[i] + c[i]) / 3.0))
-            };
+            let height = |f: usize| dot(normal, centroid(mesh.triangle(f)));
             let top = fragment
                 .faces
                 .iter()

@@ -111,7 +111,7 @@ fn distances(input: &morphoseg_mesh::Mesh, output: &morphoseg_mesh::Mesh) -> Dis
     }
 }
 
-/// `IN → OUT: local (why), 1,234 faces, a closed 2-manifold`.
+/// `IN → OUT: local (why), 1234 faces, a closed 2-manifold`.
 fn summary_line(args: &Args, repair: &RepairArtifact, faces: usize, closed: bool) -> String {
     format!(
         "{} → {}: {} ({}), {}{}",

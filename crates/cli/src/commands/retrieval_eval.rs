@@ -21,7 +21,7 @@ use crate::Global;
 use morphoseg_artifact::MeshArtifact;
 use morphoseg_mesh::provenance::FaceProvenance;
 use morphoseg_pipeline::index::describe_run;
-use morphoseg_pipeline::{PipelineParams, Run, Segmented, stage};
+use morphoseg_pipeline::{PipelineParams, Run, Segmented, Warn, stage};
 use std::sync::Arc;
 
 use crate::commands::index::retrieval_default;
@@ -180,21 +180,31 @@ fn fragment(mesh_path: &Path, segmentation: &Path) -> Result<Option<Mesh>> {
             break;
         }
     }
-    let mut index = vec![u32::MAX; mesh.positions.len()];
-    let mut part = Mesh::default();
-    for (f, face) in mesh.faces.iter().enumerate() {
-        if !chosen[labels[polygon(f)] as usize] {
-            continue;
-        }
-        part.faces.push(face.map(|v| {
-            if index[v as usize] == u32::MAX {
-                index[v as usize] = part.positions.len() as u32;
-                part.positions.push(mesh.positions[v as usize]);
-            }
-            index[v as usize]
-        }));
-    }
-    Ok(Some(part))
+    let part = fragments::Fragment {
+        faces: (0..mesh.faces.len() as u32)
+            .filter(|&f| chosen[labels[polygon(f as usize)] as usize])
+            .collect(),
+        area_share: covered / total,
+    };
+    Ok(Some(part.mesh(mesh)))
+}
+
+/// A fragment's descriptors: `part` through the pipeline in memory like any query (cached in
+/// the work directory by its content when there is one), `name` its name in messages.
+fn describe_part(name: &Path, part: Mesh, args: &Args, warn: Warn<'_>) -> Result<Descriptors> {
+    let mesh = MeshArtifact {
+        provenance: FaceProvenance::identity(part.faces.len()),
+        mesh: part,
+        welded_vertices: 0,
+    };
+    let mut run = Run::of_mesh(
+        name,
+        Arc::new(mesh),
+        &args.params,
+        args.work.as_deref(),
+        warn,
+    )?;
+    Ok((*run.output::<stage::Describe>()?).clone())
 }
 
 #[derive(Serialize)]
@@ -341,22 +351,10 @@ fn describe_kind(
                 let Some(fragment) = fragments::cut(kind, &model.input.mesh, &labels, seed) else {
                     return Ok(None);
                 };
-                let part = fragment.mesh(&model.input.mesh);
                 let name = PathBuf::from(format!("{}.{}.fragment", models[i].id, kind.name()));
-                let mesh = MeshArtifact {
-                    provenance: FaceProvenance::identity(part.faces.len()),
-                    mesh: part,
-                    welded_vertices: 0,
-                };
-                let mut run = Run::of_mesh(
-                    &name,
-                    Arc::new(mesh),
-                    &args.params,
-                    args.work.as_deref(),
-                    &warn,
-                )?;
-                let descriptors = run.output::<stage::Describe>()?;
-                Ok(Some((i, (*descriptors).clone(), fragment.area_share)))
+                let part = fragment.mesh(&model.input.mesh);
+                let descriptors = describe_part(&name, part, args, &warn)?;
+                Ok(Some((i, descriptors, fragment.area_share)))
             })();
             bar.inc(1);
             result
@@ -371,14 +369,13 @@ fn describe_kind(
     Ok((cut.into_iter().map(|(i, d, _)| (i, d)).collect(), mean))
 }
 
-/// Every model's fragment, put through the pipeline in memory like any query (cached in the
-/// work directory by its content when there is one), with the model it came from.
+/// Every model's fragment of its largest human segments, described ([`describe_part`]), with
+/// the model it came from.
 fn describe_fragments(
     models: &[Model],
     args: &Args,
     global: Global,
 ) -> Result<Vec<(usize, Descriptors)>> {
-    let work = args.work.as_deref();
     let warn = |message: &str| global.warn(message);
     let bar = progress::bar(models.len() as u64, "fragments", global);
     let results: Vec<Result<Option<(usize, Descriptors)>>> = models
@@ -393,14 +390,7 @@ fn describe_fragments(
                     return Ok(None);
                 };
                 let name = PathBuf::from(format!("{}.fragment", m.id));
-                let mesh = MeshArtifact {
-                    provenance: FaceProvenance::identity(part.faces.len()),
-                    mesh: part,
-                    welded_vertices: 0,
-                };
-                let mut run = Run::of_mesh(&name, mesh, &args.params, work, &warn)?;
-                let descriptors = run.output::<stage::Describe>()?;
-                Ok(Some((i, (*descriptors).clone())))
+                Ok(Some((i, describe_part(&name, part, args, &warn)?)))
             })();
             bar.inc(1);
             result

@@ -269,8 +269,8 @@ pub fn segment_one(
     }
     if !coloured.is_empty() || png.is_some() {
         let labels = result.per_input_triangle();
+        let polygons = crate::outputs::input_polygons(&result.input);
         for path in coloured {
-            let polygons = crate::outputs::input_polygons(&result.input);
             write_coloured(
                 &mut staged,
                 path,

@@ -272,16 +272,24 @@ fn retrieval_eval_scores_a_small_labelled_collection() {
     let dir = tempfile::tempdir().unwrap();
     let labels = dir.path().join("labels.tsv");
     std::fs::write(&labels, kept.join("\n") + "\n").unwrap();
-    let out = morphoseg(&[
-        "retrieval-eval",
-        "--data",
-        s(&root),
-        "--labels",
-        s(&labels),
-        "--json",
-    ]);
-    succeeded(&out);
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let eval = |extra: &[&str]| {
+        let args = [
+            &[
+                "retrieval-eval",
+                "--data",
+                s(&root),
+                "--labels",
+                s(&labels),
+                "--json",
+            ],
+            extra,
+        ]
+        .concat();
+        let out = morphoseg(&args);
+        succeeded(&out);
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let report = eval(&[]);
     assert_eq!(report["models"], 9);
     assert_eq!(report["classes"], 3);
     assert_eq!(report["fragments"], 9);
@@ -323,27 +331,8 @@ fn retrieval_eval_scores_a_small_labelled_collection() {
     assert!((0.3..=0.71).contains(&kinds[1]["mean_area_share"].as_f64().unwrap()));
     assert_eq!(kinds[2]["fragments"], 9);
     // The same seed gives the same fragments, another seed others.
-    let again = morphoseg(&[
-        "retrieval-eval",
-        "--data",
-        s(&root),
-        "--labels",
-        s(&labels),
-        "--json",
-    ]);
-    let again: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
-    assert_eq!(again["fragment_kinds"], report["fragment_kinds"]);
-    let other = morphoseg(&[
-        "retrieval-eval",
-        "--data",
-        s(&root),
-        "--labels",
-        s(&labels),
-        "--fragment-seed",
-        "2",
-        "--json",
-    ]);
-    let other: serde_json::Value = serde_json::from_slice(&other.stdout).unwrap();
+    assert_eq!(eval(&[])["fragment_kinds"], report["fragment_kinds"]);
+    let other = eval(&["--fragment-seed", "2"]);
     assert_ne!(
         other["fragment_kinds"][1]["mean_area_share"],
         report["fragment_kinds"][1]["mean_area_share"]
