@@ -72,33 +72,10 @@ impl LocalityOrder {
     #[must_use]
     pub fn of(mesh: &Mesh) -> Self {
         let vertices = mesh.positions.len();
-        let (lo, hi) = mesh
-            .positions
-            .par_iter()
-            .fold(
-                || ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
-                |(lo, hi), p| (array_min(lo, *p), array_max(hi, *p)),
-            )
-            .reduce(
-                || ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
-                |(lo, hi), (a, b)| (array_min(lo, a), array_max(hi, b)),
-            );
-        // Cells per unit length on each axis; a flat axis puts every vertex in cell 0.
-        let cells = [0, 1, 2].map(|k| {
-            let extent = hi[k] - lo[k];
-            if extent > 0.0 { 1023.0 / extent } else { 0.0 }
-        });
-        let mut keys: Vec<u64> = mesh
-            .positions
-            .par_iter()
+        let mut keys: Vec<u64> = morton_codes(&mesh.positions)
+            .into_par_iter()
             .enumerate()
-            .map(|(v, p)| {
-                // `as` saturates (and maps NaN to 0): a cell is always in 0..1024.
-                let cell = |k: usize| (((p[k] - lo[k]) * cells[k]) as u32).min(1023);
-                let code =
-                    spread_bits(cell(0)) | spread_bits(cell(1)) << 1 | spread_bits(cell(2)) << 2;
-                u64::from(code) << 32 | v as u64
-            })
+            .map(|(v, code)| u64::from(code) << 32 | v as u64)
             .collect();
         keys.par_sort_unstable();
         let old_vertex: Vec<u32> = keys.par_iter().map(|&key| key as u32).collect();
@@ -160,6 +137,55 @@ impl LocalityOrder {
             .map(|&v| values[v as usize])
             .collect()
     }
+}
+
+/// The Morton code of each point: 10 bits per axis over the points' bounding box.
+fn morton_codes(points: &[[f64; 3]]) -> Vec<u32> {
+    let (lo, hi) = points
+        .par_iter()
+        .fold(
+            || ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
+            |(lo, hi), p| (array_min(lo, *p), array_max(hi, *p)),
+        )
+        .reduce(
+            || ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
+            |(lo, hi), (a, b)| (array_min(lo, a), array_max(hi, b)),
+        );
+    // Cells per unit length on each axis; a flat axis puts every point in cell 0.
+    let cells = [0, 1, 2].map(|k| {
+        let extent = hi[k] - lo[k];
+        if extent > 0.0 { 1023.0 / extent } else { 0.0 }
+    });
+    points
+        .par_iter()
+        .map(|p| {
+            // `as` saturates (and maps NaN to 0): a cell is always in 0..1024.
+            let cell = |k: usize| (((p[k] - lo[k]) * cells[k]) as u32).min(1023);
+            spread_bits(cell(0)) | spread_bits(cell(1)) << 1 | spread_bits(cell(2)) << 2
+        })
+        .collect()
+}
+
+/// The indices of `points` along a Morton curve, ties broken by the coordinates themselves
+/// (then by index, for equal points): a function of the points as a set, so a caller that
+/// walks its elements in this order does the same work whatever order the file gave them.
+#[must_use]
+pub fn spatial_order(points: &[[f64; 3]]) -> Vec<u32> {
+    let codes = morton_codes(points);
+    let mut order: Vec<u32> = (0..points.len() as u32).collect();
+    order.par_sort_unstable_by(|&a, &b| {
+        let (a, b) = (a as usize, b as usize);
+        codes[a]
+            .cmp(&codes[b])
+            .then_with(|| {
+                (0..3)
+                    .map(|k| points[a][k].total_cmp(&points[b][k]))
+                    .find(|o| o.is_ne())
+                    .unwrap_or(std::cmp::Ordering::Equal)
+            })
+            .then(a.cmp(&b))
+    });
+    order
 }
 
 /// The inverse of a permutation of `0..n`.

@@ -11,6 +11,7 @@
 
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::geometry::{ClusteredProxy, signed_volume};
+use morphoseg_mesh::locality::spatial_order;
 use morphoseg_mesh::mesh::{add, cross, normalize, scale, sub};
 use morphoseg_mesh::spatial::FaceIndex;
 use rayon::prelude::*;
@@ -146,9 +147,11 @@ impl Sight {
     }
 }
 
-/// `samples` points per region, each at the face its area quantile falls on (in face order),
-/// moved inwards from the face's centroid by a ten-thousandth of the mesh's diagonal; with its
-/// region and the area it stands for.
+/// `samples` points per region, each at the face its area quantile falls on, moved inwards
+/// from the face's centroid by a ten-thousandth of the mesh's diagonal; with its region and
+/// the area it stands for. Faces are walked along a Morton curve through their centroids, not
+/// in file order: the samples spread over the region, and a mesh with its faces or vertices
+/// listed in another order gets the same samples.
 fn sample_points(
     mesh: &Mesh,
     labels: &[u32],
@@ -156,10 +159,16 @@ fn sample_points(
     samples: usize,
 ) -> Vec<([f64; 3], u32, f64)> {
     let inwards = if signed_volume(mesh) < 0.0 { 1.0 } else { -1.0 } * 1e-4 * mesh.diagonal();
+    let centroids: Vec<[f64; 3]> = (0..mesh.faces.len())
+        .map(|f| {
+            let t = mesh.triangle(f);
+            std::array::from_fn(|k| (t[0][k] + t[1][k] + t[2][k]) / 3.0)
+        })
+        .collect();
     let mut faces_of: Vec<Vec<u32>> = vec![Vec::new(); regions];
-    for (f, &label) in labels.iter().enumerate() {
-        if let Some(faces) = faces_of.get_mut(label as usize) {
-            faces.push(f as u32);
+    for f in spatial_order(&centroids) {
+        if let Some(faces) = faces_of.get_mut(labels[f as usize] as usize) {
+            faces.push(f);
         }
     }
     let mut points = Vec::with_capacity(regions * samples);
@@ -178,10 +187,10 @@ fn sample_points(
             let at = cumulative
                 .partition_point(|&c| c < quantile)
                 .min(faces.len() - 1);
-            let t = mesh.triangle(faces[at] as usize);
+            let face = faces[at] as usize;
+            let t = mesh.triangle(face);
             let normal = normalize(cross(sub(t[1], t[0]), sub(t[2], t[0])));
-            let centroid: [f64; 3] = std::array::from_fn(|k| (t[0][k] + t[1][k] + t[2][k]) / 3.0);
-            let point = add(centroid, scale(normal, inwards));
+            let point = add(centroids[face], scale(normal, inwards));
             points.push((point, region as u32, total / samples as f64));
         }
     }

@@ -1,6 +1,6 @@
 //! The locality order: a renumbering that keeps every face, taken only when it pays.
 
-use morphoseg_mesh::locality::{LocalityOrder, MIN_FACES, is_scattered};
+use morphoseg_mesh::locality::{LocalityOrder, MIN_FACES, is_scattered, spatial_order};
 use morphoseg_test_support::shapes;
 
 fn is_permutation(p: &[u32]) -> bool {
@@ -55,4 +55,33 @@ fn a_scattered_file_is_reordered_and_the_result_is_not() {
     assert!(!is_scattered(&local));
     // Small meshes stay in file order whatever it is.
     assert!(!is_scattered(&shapes::benchmark_icosphere(5)));
+}
+
+#[test]
+fn the_spatial_order_walks_the_same_points_whatever_order_they_come_in() {
+    // Points on a sphere, some of them repeated, some in one Morton cell: listed forwards and
+    // backwards, they are walked as the same sequence of positions.
+    let mut points = shapes::benchmark_icosphere(3).positions;
+    points.extend_from_within(..5);
+    points.push([0.5, 0.5, 0.5]);
+    points.push([0.5, 0.5, 0.500_000_1]);
+    let reversed: Vec<[f64; 3]> = points.iter().rev().copied().collect();
+    let walk = |points: &[[f64; 3]]| -> Vec<[f64; 3]> {
+        let order = spatial_order(points);
+        assert!(is_permutation(&order));
+        order.iter().map(|&i| points[i as usize]).collect()
+    };
+    assert_eq!(walk(&points), walk(&reversed));
+    // Neighbours along the walk are close: the mean step is a small part of the diameter.
+    let walked = walk(&points);
+    let steps: f64 = walked
+        .windows(2)
+        .map(|w| {
+            (0..3)
+                .map(|k| (w[1][k] - w[0][k]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .sum();
+    assert!(steps / (walked.len() - 1) as f64 <= 0.25, "{steps}");
 }

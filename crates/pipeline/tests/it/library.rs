@@ -1,6 +1,7 @@
 //! The pipeline as a library: a mesh in memory segments as its file does, stage artifacts
 //! name their stages, and the report says what ran.
 
+use std::collections::BTreeSet;
 use std::path::Path;
 
 use morphoseg_artifact::{ArtifactFile, ArtifactKind, MeshArtifact};
@@ -258,4 +259,90 @@ fn the_parts_row_merges_an_over_cut_back_to_the_asked_count() {
     assert_eq!(seen.segmentation.region_count, 4);
     nested(&seen.segmentation.labels);
     assert_ne!(sighted.key::<stage::Parts>().unwrap(), merged_key);
+}
+
+#[test]
+fn the_regions_do_not_depend_on_the_order_the_file_lists_faces_and_vertices_in() {
+    let mut mesh = morphoseg_io::read_mesh(&figure()).unwrap().mesh;
+    // Jittered a little (a fixed pseudo-random offset per vertex): the figure's mirror-image
+    // limbs would otherwise tie exactly, and a tie may go either way.
+    for (v, p) in mesh.positions.iter_mut().enumerate() {
+        for (k, x) in p.iter_mut().enumerate() {
+            let hash = (v as u64 * 3 + k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 40;
+            *x += 1e-3 * (hash as f64 / f64::from(1u32 << 24) - 0.5);
+        }
+    }
+    for asked in [4, 7, 8] {
+        assert_order_free(&mesh, &morphoseg_comptree::CutParams::exact(asked));
+    }
+}
+
+#[test]
+#[ignore = "needs ../shared/testdata: cargo xtask test runs it (its shared-data suite)"]
+fn benchmark_models_segment_the_same_whatever_their_file_order() {
+    // The lines of sight once sampled each region in file order: a shuffle moved 7.5 % of
+    // model 1's faces, 7.6 % of 124's and 2.5 % of 142's to other regions.
+    for model in [1, 124, 142] {
+        let path = morphoseg_test_support::shared_testdata(&format!("psb/data/off/{model}.off"));
+        let mesh = morphoseg_io::read_mesh(&path).unwrap().mesh;
+        assert_order_free(&mesh, &morphoseg_comptree::CutParams::default());
+    }
+}
+
+/// Segments `mesh` with the defaults and `cut`, then the same mesh with its vertices and faces
+/// shuffled, and asserts that the same faces end up together.
+fn assert_order_free(mesh: &morphoseg_mesh::Mesh, cut: &morphoseg_comptree::CutParams) {
+    let warn = |_: &str| {};
+    let shuffle = |n: usize| -> Vec<u32> {
+        let step = (7919..7919 + n.max(1)).find(|s| gcd(*s, n) == 1).unwrap();
+        (0..n).map(|i| ((i * step + 13) % n) as u32).collect()
+    };
+    let (old_vertex, old_face) = (shuffle(mesh.positions.len()), shuffle(mesh.faces.len()));
+    let mut new_vertex = vec![0u32; old_vertex.len()];
+    for (new, &old) in old_vertex.iter().enumerate() {
+        new_vertex[old as usize] = new as u32;
+    }
+    let shuffled = morphoseg_mesh::Mesh {
+        positions: old_vertex
+            .iter()
+            .map(|&v| mesh.positions[v as usize])
+            .collect(),
+        faces: old_face
+            .iter()
+            .map(|&f| mesh.faces[f as usize].map(|v| new_vertex[v as usize]))
+            .collect(),
+    };
+    let labels = |mesh: &morphoseg_mesh::Mesh| {
+        let artifact = MeshArtifact {
+            provenance: morphoseg_mesh::provenance::FaceProvenance::identity(mesh.faces.len()),
+            mesh: mesh.clone(),
+            welded_vertices: 0,
+        };
+        let params = PipelineParams {
+            cut: cut.clone(),
+            ..PipelineParams::default()
+        };
+        let mut run = Run::of_mesh(Path::new("mesh"), artifact, &params, None, &warn).unwrap();
+        Segmented::of(&mut run).unwrap().per_input_face()
+    };
+    let (original, moved) = (labels(mesh), labels(&shuffled));
+    // Labels are numbered by first face, so compare partitions: as many distinct pairs of labels
+    // as regions on either side.
+    let pairs: BTreeSet<(u32, u32)> = old_face
+        .iter()
+        .zip(&moved)
+        .map(|(&f, &label)| (original[f as usize], label))
+        .collect();
+    let regions = original.iter().collect::<BTreeSet<_>>().len();
+    assert!(regions > 1, "{cut:?}: one region");
+    assert_eq!(
+        moved.iter().collect::<BTreeSet<_>>().len(),
+        regions,
+        "{cut:?}"
+    );
+    assert_eq!(pairs.len(), regions, "{cut:?}: {pairs:?}");
+}
+
+fn gcd(a: usize, b: usize) -> usize {
+    if b == 0 { a } else { gcd(b, a % b) }
 }
