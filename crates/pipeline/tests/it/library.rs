@@ -346,3 +346,57 @@ fn assert_order_free(mesh: &morphoseg_mesh::Mesh, cut: &morphoseg_comptree::CutP
 fn gcd(a: usize, b: usize) -> usize {
     if b == 0 { a } else { gcd(b, a % b) }
 }
+
+#[test]
+fn a_scattered_mesh_is_worked_on_in_locality_order_and_shown_in_file_order() {
+    // The benchmark icosphere writes neighbouring faces far apart: the repair row renumbers it
+    // (and a small figure it leaves alone); labels still come back per face of the file, and
+    // the segmentation equals that of the renumbered mesh given as the input.
+    let mut sphere = morphoseg_test_support::shapes::benchmark_icosphere(6);
+    for p in &mut sphere.positions {
+        let bump = 1.0 + 0.1 * (5.0 * p[0]).sin() * (6.0 * p[1] + 0.3).sin() * (7.0 * p[2]).sin();
+        *p = p.map(|x| x * bump);
+    }
+    let order = morphoseg_mesh::locality::LocalityOrder::when_scattered(&sphere)
+        .expect("the benchmark icosphere is scattered");
+    let artifact = |mesh: &morphoseg_mesh::Mesh| MeshArtifact {
+        provenance: morphoseg_mesh::provenance::FaceProvenance::identity(mesh.faces.len()),
+        mesh: mesh.clone(),
+        welded_vertices: 0,
+    };
+    let params = PipelineParams {
+        cut: morphoseg_comptree::CutParams::exact(6),
+        ..PipelineParams::default()
+    };
+    let warn = |_: &str| {};
+    let segment = |mesh: &morphoseg_mesh::Mesh| {
+        let mut run =
+            Run::of_mesh(Path::new("mesh"), artifact(mesh), &params, None, &warn).unwrap();
+        let segmented = Segmented::of(&mut run).unwrap();
+        (segmented.working().clone(), segmented.per_input_face())
+    };
+    let (working, labels) = segment(&sphere);
+    assert_eq!(working.mesh, order.apply(&sphere));
+    assert_eq!(working.provenance.input_of_face, order.old_face);
+    let ordered = order.apply(&sphere);
+    let (ordered_working, ordered_labels) = segment(&ordered);
+    assert_eq!(
+        ordered_working.mesh, ordered,
+        "an ordered mesh is used as it is"
+    );
+    assert!(ordered_working.provenance.is_identity());
+    assert_eq!(labels.len(), sphere.faces.len());
+    let relabelled: Vec<u32> = order
+        .new_face
+        .iter()
+        .map(|&f| ordered_labels[f as usize])
+        .collect();
+    assert_eq!(
+        morphoseg_mesh::tree::Segmentation::from_labels(&labels),
+        morphoseg_mesh::tree::Segmentation::from_labels(&relabelled)
+    );
+
+    let figure = morphoseg_io::read_mesh(&figure()).unwrap().mesh;
+    let (working, _) = segment(&figure);
+    assert_eq!(working.mesh, figure, "a small mesh keeps its file order");
+}
