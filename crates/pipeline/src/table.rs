@@ -628,7 +628,7 @@ fn parts(
     let (over, _) = morphoseg_comptree::cut(hierarchy, over);
     let computed = computed_on(&mesh.mesh);
     let failed = |e| Error::stage(source.path, "parts", e);
-    let adjacency = FaceAdjacency::new(&computed).map_err(failed)?;
+    let adjacency = FaceAdjacency::between_regions(&computed, &over.labels).map_err(failed)?;
     let cues = EdgeCues::new(&computed, &adjacency);
     let mut sight = (params.part_sight.get() > 0.0)
         .then(|| {

@@ -161,7 +161,8 @@ impl StageParams for PartParams {
 pub struct FaceAdjacency {
     /// #F: each face's area.
     pub face_areas: Vec<f64>,
-    /// #E: the two faces of each interior mesh edge (the dual graph's edges, in its order).
+    /// #E: the two faces of each interior mesh edge (the dual graph's edges, in its order;
+    /// only those between regions from [`FaceAdjacency::between_regions`]).
     pub faces: Vec<[u32; 2]>,
     /// #E: the mesh edge `[a, b]`, `a < b`.
     pub mesh_edges: Vec<[u32; 2]>,
@@ -170,6 +171,24 @@ pub struct FaceAdjacency {
 impl FaceAdjacency {
     /// The adjacency of `mesh`'s faces through its interior edges, in the dual graph's order.
     pub fn new(mesh: &Mesh) -> Result<Self, MergeError> {
+        Self::keeping(mesh, |_, _| true)
+    }
+
+    /// The edges of [`FaceAdjacency::new`] whose two faces have different `labels` (one per
+    /// face), in the same order: all the merge reads, since an edge inside a region joins
+    /// nothing. An over-segmentation of a million faces has about one edge in fifty on a
+    /// boundary, so the cues are computed for those only.
+    pub fn between_regions(mesh: &Mesh, labels: &[u32]) -> Result<Self, MergeError> {
+        if labels.len() != mesh.faces.len() {
+            return Err(MergeError::LengthMismatch {
+                labels: labels.len(),
+                vertices: mesh.faces.len(),
+            });
+        }
+        Self::keeping(mesh, |f, g| labels[f as usize] != labels[g as usize])
+    }
+
+    fn keeping(mesh: &Mesh, keep: impl Fn(u32, u32) -> bool + Sync) -> Result<Self, MergeError> {
         mesh.validate()?;
         let table = EdgeTable::new(mesh);
         let interior = table
@@ -181,9 +200,10 @@ impl FaceAdjacency {
         let (faces, mesh_edges) = interior
             .par_iter()
             .with_min_len(1 << 12)
-            .map(|&e| {
+            .filter_map(|&e| {
                 let sides = table.sides(e as usize);
-                ([sides[0] / 3, sides[1] / 3], table.edges[e as usize])
+                let (f, g) = (sides[0] / 3, sides[1] / 3);
+                keep(f, g).then(|| ([f, g], table.edges[e as usize]))
             })
             .unzip();
         let face_areas = (0..mesh.faces.len())

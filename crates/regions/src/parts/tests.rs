@@ -342,3 +342,45 @@ fn blocked_lines_of_sight_keep_the_arms_apart() {
         out.labels
     );
 }
+
+proptest! {
+    /// The boundary edges alone merge exactly as the whole adjacency does.
+    #[test]
+    fn the_edges_between_regions_merge_as_all_edges_do(
+        seeds in prop::collection::vec(0u32..400, 1..12),
+        regions in 1u32..6,
+    ) {
+        // Regions grown as runs of the torus's faces from the seeded starts.
+        let mesh = morphoseg_test_support::shapes::torus(2.0, 0.7, 16, 12);
+        let mut starts = seeds;
+        starts.sort_unstable();
+        let labels: Vec<u32> = (0..mesh.faces.len() as u32)
+            .map(|f| starts.partition_point(|&s| s <= f) as u32)
+            .collect();
+        let over = Segmentation::from_labels(&labels);
+        let all = adjacency(&mesh);
+        let boundary = FaceAdjacency::between_regions(&mesh, &over.labels).unwrap();
+        prop_assert!(boundary.faces.len() < all.faces.len());
+        prop_assert!(boundary
+            .faces
+            .iter()
+            .all(|&[f, g]| over.labels[f as usize] != over.labels[g as usize]));
+        let merge = |adjacency: &FaceAdjacency| {
+            let cues = EdgeCues::new(&mesh, adjacency);
+            merge_parts(adjacency, &cues, None, &over, regions, &params(0.25)).unwrap()
+        };
+        prop_assert_eq!(merge(&boundary), merge(&all));
+    }
+}
+
+#[test]
+fn the_edges_between_regions_need_a_label_per_face() {
+    let cube = axis_cube([0.0; 3], 1.0);
+    assert!(matches!(
+        FaceAdjacency::between_regions(&cube, &[0; 3]),
+        Err(MergeError::LengthMismatch {
+            labels: 3,
+            vertices: 12
+        })
+    ));
+}
