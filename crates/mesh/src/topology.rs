@@ -23,6 +23,40 @@ pub struct NonManifoldEdges {
     pub faces: usize,
 }
 
+/// The face sides of `mesh` on the edges where faces of different `face_labels` (one per face)
+/// may meet, as `[lower vertex, higher vertex, side id]` (side `3f + i` runs from corner `i` of
+/// face `f` to the next), sorted: the sides whose two ends are each touched by faces of more
+/// than one label. Every edge whose faces carry more than one label has all its sides here, in
+/// the order [`EdgeTable`] lists them (edges by vertex pair, sides by id), so sums over these
+/// edges equal the table's to the bit. One pass over the faces and a sort of the few sides
+/// near a boundary, instead of a table of every edge.
+#[must_use]
+pub fn sides_where_labels_meet(mesh: &Mesh, face_labels: &[u32]) -> Vec<[u32; 3]> {
+    let mut vertex_label: Vec<Option<u32>> = vec![None; mesh.positions.len()];
+    let mut mixed = vec![false; mesh.positions.len()];
+    for (&face, &label) in mesh.faces.iter().zip(face_labels) {
+        for v in face {
+            match vertex_label[v as usize] {
+                None => vertex_label[v as usize] = Some(label),
+                Some(seen) if seen != label => mixed[v as usize] = true,
+                Some(_) => {}
+            }
+        }
+    }
+    drop(vertex_label);
+    let mut sides: Vec<[u32; 3]> = Vec::new();
+    for (f, face) in mesh.faces.iter().enumerate().take(face_labels.len()) {
+        for i in 0..3 {
+            let (u, v) = (face[i], face[(i + 1) % 3]);
+            if u != v && mixed[u as usize] && mixed[v as usize] {
+                sides.push([u.min(v), u.max(v), (3 * f + i) as u32]);
+            }
+        }
+    }
+    sides.par_sort_unstable();
+    sides
+}
+
 /// Undirected edges of a mesh with the faces that use them.
 ///
 /// A *side* is the directed pair `(faces[f][s], faces[f][(s + 1) % 3])` for `s` in 0..3; side id

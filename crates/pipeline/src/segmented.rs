@@ -7,6 +7,7 @@ use std::sync::Arc;
 use morphoseg_artifact::{MeshArtifact, RepairArtifact, SegmentationArtifact};
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::mesh::{norm, sub, triangle_area};
+use morphoseg_mesh::topology::sides_where_labels_meet;
 use morphoseg_mesh::tree::Hierarchy;
 use serde::Serialize;
 
@@ -193,37 +194,20 @@ impl Segmented {
 /// of the few sides there.
 #[must_use]
 pub fn boundary_lengths(mesh: &Mesh, triangle_labels: &[u32], k: usize) -> Vec<f64> {
-    const UNSEEN: u32 = u32::MAX - 1;
-    let mut vertex_label = vec![UNSEEN; mesh.positions.len()];
-    let mut mixed = vec![false; mesh.positions.len()];
-    for (&face, &label) in mesh.faces.iter().zip(triangle_labels) {
-        for v in face {
-            let seen = &mut vertex_label[v as usize];
-            if *seen == UNSEEN {
-                *seen = label;
-            } else if *seen != label {
-                mixed[v as usize] = true;
-            }
-        }
-    }
-    let mut sides: Vec<(u32, u32, u32)> = Vec::new();
-    for (&face, &label) in mesh.faces.iter().zip(triangle_labels) {
-        for i in 0..3 {
-            let (u, v) = (face[i], face[(i + 1) % 3]);
-            if u != v && mixed[u as usize] && mixed[v as usize] {
-                sides.push((u.min(v), u.max(v), label));
-            }
-        }
-    }
-    sides.sort_unstable();
+    let sides = sides_where_labels_meet(mesh, triangle_labels);
     let mut lengths = vec![0.0; k];
     let mut labels = Vec::new();
-    for group in sides.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
+    for group in sides.chunk_by(|x, y| x[..2] == y[..2]) {
         labels.clear();
-        labels.extend(group.iter().map(|side| side.2));
+        labels.extend(
+            group
+                .iter()
+                .map(|side| triangle_labels[side[2] as usize / 3]),
+        );
+        labels.sort_unstable();
         labels.dedup();
         if labels.len() > 1 {
-            let (a, b) = (group[0].0 as usize, group[0].1 as usize);
+            let (a, b) = (group[0][0] as usize, group[0][1] as usize);
             let length = norm(sub(mesh.positions[a], mesh.positions[b]));
             for &label in &labels {
                 if let Some(total) = lengths.get_mut(label as usize) {

@@ -22,7 +22,7 @@ use morphoseg_mesh::checked_number;
 use morphoseg_mesh::geometry::{SHARP_FOLD, dihedral_fold, signed_volume};
 use morphoseg_mesh::mesh::{norm, sub};
 use morphoseg_mesh::params::StageParams;
-use morphoseg_mesh::topology::EdgeTable;
+use morphoseg_mesh::topology::{EdgeTable, sides_where_labels_meet};
 use morphoseg_mesh::tree::Segmentation;
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
@@ -171,24 +171,6 @@ pub struct FaceAdjacency {
 impl FaceAdjacency {
     /// The adjacency of `mesh`'s faces through its interior edges, in the dual graph's order.
     pub fn new(mesh: &Mesh) -> Result<Self, MergeError> {
-        Self::keeping(mesh, |_, _| true)
-    }
-
-    /// The edges of [`FaceAdjacency::new`] whose two faces have different `labels` (one per
-    /// face), in the same order: all the merge reads, since an edge inside a region joins
-    /// nothing. An over-segmentation of a million faces has about one edge in fifty on a
-    /// boundary, so the cues are computed for those only.
-    pub fn between_regions(mesh: &Mesh, labels: &[u32]) -> Result<Self, MergeError> {
-        if labels.len() != mesh.faces.len() {
-            return Err(MergeError::LengthMismatch {
-                labels: labels.len(),
-                vertices: mesh.faces.len(),
-            });
-        }
-        Self::keeping(mesh, |f, g| labels[f as usize] != labels[g as usize])
-    }
-
-    fn keeping(mesh: &Mesh, keep: impl Fn(u32, u32) -> bool + Sync) -> Result<Self, MergeError> {
         mesh.validate()?;
         let table = EdgeTable::new(mesh);
         let interior = table
@@ -200,23 +182,70 @@ impl FaceAdjacency {
         let (faces, mesh_edges) = interior
             .par_iter()
             .with_min_len(1 << 12)
-            .filter_map(|&e| {
+            .map(|&e| {
                 let sides = table.sides(e as usize);
-                let (f, g) = (sides[0] / 3, sides[1] / 3);
-                keep(f, g).then(|| ([f, g], table.edges[e as usize]))
+                ([sides[0] / 3, sides[1] / 3], table.edges[e as usize])
             })
             .unzip();
-        let face_areas = (0..mesh.faces.len())
-            .into_par_iter()
-            .with_min_len(1 << 12)
-            .map(|f| mesh.face_area(f))
-            .collect();
         Ok(Self {
-            face_areas,
+            face_areas: face_areas(mesh),
             faces,
             mesh_edges,
         })
     }
+
+    /// The edges of [`FaceAdjacency::new`] whose two faces have different `labels` (one per
+    /// face), in the same order: all the merge reads, since an edge inside a region joins
+    /// nothing. Found from the few sides near a boundary ([`sides_where_labels_meet`]), without
+    /// a table of every edge; an edge of more than two sides among them is an error.
+    pub fn between_regions(mesh: &Mesh, labels: &[u32]) -> Result<Self, MergeError> {
+        mesh.validate()?;
+        if labels.len() != mesh.faces.len() {
+            return Err(MergeError::LengthMismatch {
+                labels: labels.len(),
+                vertices: mesh.faces.len(),
+            });
+        }
+        let sides = sides_where_labels_meet(mesh, labels);
+        let (mut faces, mut mesh_edges) = (Vec::new(), Vec::new());
+        let (mut nonmanifold, mut first) = (0, None);
+        for group in sides.chunk_by(|x, y| x[..2] == y[..2]) {
+            match *group {
+                [[a, b, s], [_, _, t]] => {
+                    let (f, g) = (s / 3, t / 3);
+                    if f != g && labels[f as usize] != labels[g as usize] {
+                        faces.push([f, g]);
+                        mesh_edges.push([a, b]);
+                    }
+                }
+                [_] => {}
+                _ => {
+                    nonmanifold += 1;
+                    first.get_or_insert([group[0][0], group[0][1]]);
+                }
+            }
+        }
+        if let Some(first) = first {
+            return Err(MergeError::NonManifold {
+                count: nonmanifold,
+                first,
+            });
+        }
+        Ok(Self {
+            face_areas: face_areas(mesh),
+            faces,
+            mesh_edges,
+        })
+    }
+}
+
+/// Each face's area.
+fn face_areas(mesh: &Mesh) -> Vec<f64> {
+    (0..mesh.faces.len())
+        .into_par_iter()
+        .with_min_len(1 << 12)
+        .map(|f| mesh.face_area(f))
+        .collect()
 }
 
 /// What the merge reads of each dual edge's mesh edge: its length, and its concavity

@@ -344,27 +344,39 @@ fn blocked_lines_of_sight_keep_the_arms_apart() {
 }
 
 proptest! {
-    /// The boundary edges alone merge exactly as the whole adjacency does.
+    /// The boundary edges are the whole adjacency's edges between two regions, in its order,
+    /// and merge exactly as all edges do.
     #[test]
     fn the_edges_between_regions_merge_as_all_edges_do(
         seeds in prop::collection::vec(0u32..400, 1..12),
+        scattered in prop::collection::vec((0usize..384, 0u32..4), 0..40),
         regions in 1u32..6,
     ) {
-        // Regions grown as runs of the torus's faces from the seeded starts.
+        // Regions grown as runs of the torus's faces from the seeded starts, with some faces
+        // relabelled at random (regions that touch at a vertex only, or not at all).
         let mesh = morphoseg_test_support::shapes::torus(2.0, 0.7, 16, 12);
         let mut starts = seeds;
         starts.sort_unstable();
-        let labels: Vec<u32> = (0..mesh.faces.len() as u32)
+        let mut labels: Vec<u32> = (0..mesh.faces.len() as u32)
             .map(|f| starts.partition_point(|&s| s <= f) as u32)
             .collect();
+        for &(f, label) in &scattered {
+            labels[f] = 100 + label;
+        }
         let over = Segmentation::from_labels(&labels);
         let all = adjacency(&mesh);
         let boundary = FaceAdjacency::between_regions(&mesh, &over.labels).unwrap();
-        prop_assert!(boundary.faces.len() < all.faces.len());
-        prop_assert!(boundary
+        // The whole adjacency's edges between two labels, in its order.
+        let (faces, mesh_edges): (Vec<[u32; 2]>, Vec<[u32; 2]>) = all
             .faces
             .iter()
-            .all(|&[f, g]| over.labels[f as usize] != over.labels[g as usize]));
+            .zip(&all.mesh_edges)
+            .filter(|(fg, _)| over.labels[fg[0] as usize] != over.labels[fg[1] as usize])
+            .map(|(&f, &e)| (f, e))
+            .unzip();
+        prop_assert_eq!(&boundary.faces, &faces);
+        prop_assert_eq!(&boundary.mesh_edges, &mesh_edges);
+        prop_assert_eq!(&boundary.face_areas, &all.face_areas);
         let merge = |adjacency: &FaceAdjacency| {
             let cues = EdgeCues::new(&mesh, adjacency);
             merge_parts(adjacency, &cues, None, &over, regions, &params(0.25)).unwrap()
