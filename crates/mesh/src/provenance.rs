@@ -42,18 +42,6 @@ impl FaceProvenance {
         }
     }
 
-    /// Working faces that are the input faces renumbered: working face `f` is input face
-    /// `input_of_face[f]`, and `face_of_input` is its inverse (both permutations of the same
-    /// length).
-    #[must_use]
-    pub fn renumbering(input_of_face: Vec<u32>, face_of_input: Vec<u32>) -> Self {
-        Self {
-            input_faces: face_of_input.len() as u32,
-            input_of_face,
-            face_of_input,
-        }
-    }
-
     /// The fan split of a reader: `polygon_of_face[t]` is the polygon of triangle `t` (empty
     /// when every polygon was a triangle); each polygon speaks through its first triangle.
     #[must_use]

@@ -27,10 +27,8 @@ use morphoseg_io::LoadParams;
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::descriptors::Descriptors;
 use morphoseg_mesh::graph::DualGraph;
-use morphoseg_mesh::locality::LocalityOrder;
 use morphoseg_mesh::mesh::power_of_two;
 use morphoseg_mesh::params::StageParams;
-use morphoseg_mesh::provenance::FaceProvenance;
 use morphoseg_mesh::thickness::Thickness;
 use morphoseg_mesh::tree::Hierarchy;
 use morphoseg_mesh_repair::RepairParams;
@@ -451,35 +449,13 @@ fn load(source: &Source<'_>, (): &(), _: &LoadParams) -> Result<MeshArtifact> {
     Ok(MeshArtifact::from(loaded))
 }
 
-/// The repair stage's row: the working mesh of every later stage. A large mesh whose file
-/// order is scattered is renumbered first ([`in_locality_order`]) and repaired in that order,
-/// so the check and every stage after it read neighbours close together in memory; outputs
-/// still show the loaded mesh, in file order, through the face provenance.
+/// The repair stage's row.
 fn repair(
     source: &Source<'_>,
     (load,): &(Arc<MeshArtifact>,),
     params: &RepairParams,
 ) -> Result<RepairArtifact> {
-    let ordered = in_locality_order(load);
-    let mut artifact = repair_mesh(source.path, ordered.as_ref().unwrap_or(load), params)?.0;
-    if artifact.repaired.is_none() {
-        artifact.repaired = ordered;
-    }
-    Ok(artifact)
-}
-
-/// `load` with its faces and vertices in [`LocalityOrder`] and the permutation composed onto
-/// its provenance, when [`LocalityOrder::when_scattered`] says it pays (a 1.31M-face
-/// subdivided sphere: `segment` 19 % faster); `None` otherwise.
-fn in_locality_order(load: &MeshArtifact) -> Option<MeshArtifact> {
-    let order = LocalityOrder::when_scattered(&load.mesh)?;
-    let mesh = order.apply(&load.mesh);
-    let permutation = FaceProvenance::renumbering(order.old_face, order.new_face);
-    Some(MeshArtifact {
-        mesh,
-        provenance: load.provenance.then(&permutation),
-        welded_vertices: load.welded_vertices,
-    })
+    Ok(repair_mesh(source.path, load, params)?.0)
 }
 
 /// Repairs a loaded mesh as asked, composing the repair's face map onto the load's; also

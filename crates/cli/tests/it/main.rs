@@ -976,50 +976,6 @@ fn segment_output_is_byte_identical_on_one_and_two_threads() {
 }
 
 #[test]
-fn a_scattered_mesh_is_written_back_in_file_order_whatever_the_thread_count() {
-    // The stages run on the mesh renumbered for locality; the coloured mesh shows the file's
-    // own vertices and faces, in the file's order.
-    let dir = tempfile::tempdir().unwrap();
-    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
-    let sphere = morphoseg_test_support::shapes::benchmark_icosphere(6);
-    assert!(morphoseg_mesh::locality::is_scattered(&sphere));
-    morphoseg_io::write_mesh(
-        Path::new(&path("sphere.ply")),
-        &sphere,
-        &morphoseg_io::WriteOptions::default(),
-    )
-    .unwrap();
-    for threads in ["1", "2"] {
-        let out = morphoseg(&[
-            "--threads",
-            threads,
-            "segment",
-            &path("sphere.ply"),
-            "--regions",
-            "5",
-            "-o",
-            &path(&format!("t{threads}.ply")),
-            "--seg",
-            &path(&format!("t{threads}.seg")),
-        ]);
-        succeeded(&out);
-    }
-    for ext in ["ply", "seg"] {
-        assert_eq!(
-            std::fs::read(path(&format!("t1.{ext}"))).unwrap(),
-            std::fs::read(path(&format!("t2.{ext}"))).unwrap(),
-            "{ext}"
-        );
-    }
-    let written = morphoseg_io::read_mesh(Path::new(&path("t1.ply")))
-        .unwrap()
-        .mesh;
-    assert_eq!(written, sphere);
-    let seg = std::fs::read_to_string(path("t1.seg")).unwrap();
-    assert_eq!(seg.lines().count(), sphere.faces.len());
-}
-
-#[test]
 fn segment_refuses_nonmanifold_and_handles_components_and_boundaries() {
     let dir = tempfile::tempdir().unwrap();
     let fin = dir.path().join("fin.obj");
