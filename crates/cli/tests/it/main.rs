@@ -976,6 +976,50 @@ fn segment_output_is_byte_identical_on_one_and_two_threads() {
 }
 
 #[test]
+fn a_scattered_mesh_is_written_in_file_order_whatever_the_thread_count() {
+    // Curvature computes a scattered mesh on a copy in locality order; the outputs are the
+    // file's own vertices and faces, in the file's order, the same on one thread and two.
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    let sphere = morphoseg_test_support::shapes::benchmark_icosphere(6);
+    assert!(morphoseg_mesh::locality::is_scattered(&sphere));
+    morphoseg_io::write_mesh(
+        Path::new(&path("sphere.ply")),
+        &sphere,
+        &morphoseg_io::WriteOptions::default(),
+    )
+    .unwrap();
+    for threads in ["1", "2"] {
+        let out = morphoseg(&[
+            "--threads",
+            threads,
+            "segment",
+            &path("sphere.ply"),
+            "--regions",
+            "5",
+            "-o",
+            &path(&format!("t{threads}.ply")),
+            "--seg",
+            &path(&format!("t{threads}.seg")),
+        ]);
+        succeeded(&out);
+    }
+    for ext in ["ply", "seg"] {
+        assert_eq!(
+            std::fs::read(path(&format!("t1.{ext}"))).unwrap(),
+            std::fs::read(path(&format!("t2.{ext}"))).unwrap(),
+            "{ext}"
+        );
+    }
+    let written = morphoseg_io::read_mesh(Path::new(&path("t1.ply")))
+        .unwrap()
+        .mesh;
+    assert_eq!(written, sphere);
+    let seg = std::fs::read_to_string(path("t1.seg")).unwrap();
+    assert_eq!(seg.lines().count(), sphere.faces.len());
+}
+
+#[test]
 fn segment_refuses_nonmanifold_and_handles_components_and_boundaries() {
     let dir = tempfile::tempdir().unwrap();
     let fin = dir.path().join("fin.obj");
