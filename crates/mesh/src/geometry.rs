@@ -48,13 +48,17 @@ pub fn dihedral_fold(mesh: &Mesh, f: u32, g: u32) -> f64 {
 
 /// The signed volume the faces enclose (positive when they face outwards; a closed surface's
 /// volume), by the divergence theorem about the first vertex, which keeps the sums well
-/// conditioned far from the origin. Summed in face order: the same at any thread count.
+/// conditioned far from the origin. The faces' shares are computed in parallel (the pass is
+/// bound by reading the corners) and summed in face order: the same at any thread count.
 #[must_use]
 pub fn signed_volume(mesh: &Mesh) -> f64 {
     let origin = volume_origin(mesh);
-    (0..mesh.faces.len())
+    let shares: Vec<f64> = (0..mesh.faces.len())
+        .into_par_iter()
+        .with_min_len(1 << 12)
         .map(|f| tetrahedron_volume(mesh, f, origin))
-        .sum()
+        .collect();
+    shares.iter().sum()
 }
 
 /// The signed volume of each component: `labels` gives each face's component (of `count`).
