@@ -197,7 +197,9 @@ impl FaceAdjacency {
     /// The edges of [`FaceAdjacency::new`] whose two faces have different `labels` (one per
     /// face), in the same order: all the merge reads, since an edge inside a region joins
     /// nothing. Found from the few sides near a boundary ([`sides_where_labels_meet`]), without
-    /// a table of every edge; an edge of more than two sides among them is an error.
+    /// a table of every edge; so only the edges there are checked: one of more than two sides
+    /// among them is an error (counted among them only), one elsewhere is not seen. The
+    /// pipeline reaches this on meshes the dual graph already accepted as edge-manifold.
     pub fn between_regions(mesh: &Mesh, labels: &[u32]) -> Result<Self, MergeError> {
         mesh.validate()?;
         if labels.len() != mesh.faces.len() {

@@ -151,7 +151,8 @@ impl Sight {
 /// from the face's centroid by a ten-thousandth of the mesh's diagonal; with its region and
 /// the area it stands for. Faces are walked along a Morton curve through their centroids, not
 /// in file order: the samples spread over the region, and a mesh with its faces or vertices
-/// listed in another order gets the same samples.
+/// listed in another order gets the same samples (on a large mesh's proxy, up to the rounding
+/// of the proxy's cluster positions, which are summed in vertex order).
 fn sample_points(
     mesh: &Mesh,
     labels: &[u32],

@@ -950,73 +950,48 @@ fn a_new_region_count_or_contrast_reuses_what_it_can() {
 #[test]
 fn segment_output_is_byte_identical_on_one_and_two_threads() {
     let dir = tempfile::tempdir().unwrap();
-    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
     let mesh = dir.path().join("torus.obj");
     std::fs::write(&mesh, morphoseg_core_torus_obj()).unwrap();
-    for threads in ["1", "2"] {
-        let out = morphoseg(&[
-            "--threads",
-            threads,
-            "segment",
-            mesh.to_str().unwrap(),
-            "-o",
-            &path(&format!("t{threads}.ply")),
-            "--seg",
-            &path(&format!("t{threads}.seg")),
-        ]);
-        assert!(out.status.success());
-    }
-    for ext in ["ply", "seg"] {
-        assert_eq!(
-            std::fs::read(path(&format!("t1.{ext}"))).unwrap(),
-            std::fs::read(path(&format!("t2.{ext}"))).unwrap(),
-            "{ext}"
-        );
-    }
+    segment_on_one_and_two_threads(&mesh, &[]);
 }
 
 #[test]
 fn a_scattered_mesh_is_written_in_file_order_whatever_the_thread_count() {
-    // Curvature computes a scattered mesh on a copy in locality order; the outputs are the
-    // file's own vertices and faces, in the file's order, the same on one thread and two.
+    // The default curvature (Rusinkiewicz) computes a mesh this scattered on a copy in
+    // locality order; the outputs are the file's own vertices and faces, in the file's order.
     let dir = tempfile::tempdir().unwrap();
-    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    let path = dir.path().join("sphere.ply");
     let sphere = morphoseg_test_support::shapes::benchmark_icosphere(6);
     assert!(morphoseg_mesh::locality::is_scattered(&sphere));
-    morphoseg_io::write_mesh(
-        Path::new(&path("sphere.ply")),
-        &sphere,
-        &morphoseg_io::WriteOptions::default(),
-    )
-    .unwrap();
+    morphoseg_io::write_mesh(&path, &sphere, &morphoseg_io::WriteOptions::default()).unwrap();
+    let (ply, seg) = segment_on_one_and_two_threads(&path, &["--regions", "5"]);
+    assert_eq!(morphoseg_io::read_mesh(&ply).unwrap().mesh, sphere);
+    let labels = std::fs::read_to_string(seg).unwrap();
+    assert_eq!(labels.lines().count(), sphere.faces.len());
+}
+
+/// Runs `segment MESH EXTRA... -o .ply --seg .seg` on one thread and on two, beside `mesh`,
+/// asserts the outputs are byte-identical and returns the one-thread run's paths.
+fn segment_on_one_and_two_threads(
+    mesh: &Path,
+    extra: &[&str],
+) -> (std::path::PathBuf, std::path::PathBuf) {
+    let out = |threads: &str, ext: &str| mesh.with_extension(format!("t{threads}.{ext}"));
     for threads in ["1", "2"] {
-        let out = morphoseg(&[
-            "--threads",
-            threads,
-            "segment",
-            &path("sphere.ply"),
-            "--regions",
-            "5",
-            "-o",
-            &path(&format!("t{threads}.ply")),
-            "--seg",
-            &path(&format!("t{threads}.seg")),
-        ]);
-        succeeded(&out);
+        let (ply, seg) = (out(threads, "ply"), out(threads, "seg"));
+        let mut args = vec!["--threads", threads, "segment", mesh.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        args.extend(["-o", ply.to_str().unwrap(), "--seg", seg.to_str().unwrap()]);
+        succeeded(&morphoseg(&args));
     }
     for ext in ["ply", "seg"] {
         assert_eq!(
-            std::fs::read(path(&format!("t1.{ext}"))).unwrap(),
-            std::fs::read(path(&format!("t2.{ext}"))).unwrap(),
+            std::fs::read(out("1", ext)).unwrap(),
+            std::fs::read(out("2", ext)).unwrap(),
             "{ext}"
         );
     }
-    let written = morphoseg_io::read_mesh(Path::new(&path("t1.ply")))
-        .unwrap()
-        .mesh;
-    assert_eq!(written, sphere);
-    let seg = std::fs::read_to_string(path("t1.seg")).unwrap();
-    assert_eq!(seg.lines().count(), sphere.faces.len());
+    (out("1", "ply"), out("1", "seg"))
 }
 
 #[test]

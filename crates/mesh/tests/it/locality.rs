@@ -84,4 +84,13 @@ fn the_spatial_order_walks_the_same_points_whatever_order_they_come_in() {
         })
         .sum();
     assert!(steps / (walked.len() - 1) as f64 <= 0.25, "{steps}");
+    // Points that are not finite sort somewhere, without a panic, the same way every time.
+    let odd = [
+        [f64::NAN, 0.0, 0.0],
+        [0.0, 1.0, 2.0],
+        [f64::INFINITY, 0.0, -1.0],
+    ];
+    let order = spatial_order(&odd);
+    assert!(is_permutation(&order));
+    assert_eq!(order, spatial_order(&odd));
 }

@@ -386,6 +386,22 @@ proptest! {
 }
 
 #[test]
+fn the_edges_between_regions_see_a_non_manifold_edge_where_labels_meet() {
+    // Three faces on one edge: an error when the labels differ across it, unseen when one
+    // region holds all three (nothing there for the merge to read).
+    let mesh = three_faces_on_one_edge();
+    assert_eq!(
+        FaceAdjacency::between_regions(&mesh, &[0, 0, 1]),
+        Err(MergeError::NonManifold {
+            count: 1,
+            first: [0, 1]
+        })
+    );
+    let one_region = FaceAdjacency::between_regions(&mesh, &[0, 0, 0]).unwrap();
+    assert!(one_region.faces.is_empty());
+}
+
+#[test]
 fn the_edges_between_regions_need_a_label_per_face() {
     let cube = axis_cube([0.0; 3], 1.0);
     assert!(matches!(
