@@ -21,9 +21,11 @@ Curvatures are signed, kmax ≥ kmin, positive on convex parts of a mesh whose f
 counter-clockwise seen from outside, in inverse file units (a unit sphere gives 1, 1).
 
 The artifact (-o) holds the mesh and its field, and is what `morphoseg graph` reads.
-The TSV (--export-tsv) has a header line and one row per input vertex, in input order:
-kmax, kmin, the kmax direction (x y z), the kmin direction (x y z) and the unit normal
-(x y z). Vertices without a usable face have zeros. --json prints the report (see
+The TSV (--export-tsv) has a header line and one row per vertex of the mesh the stages
+work on: the input's vertices in input order, unless the repair changed the mesh (the
+report's `repair` says; then its rows follow the repaired mesh, which `repair -o` writes,
+and --repair none keeps the input's): kmax, kmin, the kmax direction (x y z), the kmin
+direction (x y z) and the unit normal (x y z). Vertices without a usable face have zeros. --json prints the report (see
 ARCHITECTURE.md, \"The report\") with the ranges of kmax and kmin.")]
 pub struct Args {
     /// Mesh file (.obj, .ply, .off, .stl) or artifact.
