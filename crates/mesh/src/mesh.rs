@@ -220,6 +220,12 @@ pub fn triangle_area([a, b, c]: [[f64; 3]; 3]) -> f64 {
     0.5 * norm(cross(sub(b, a), sub(c, a)))
 }
 
+/// Centroid of a triangle given by its corners.
+#[must_use]
+pub fn triangle_centroid([a, b, c]: [[f64; 3]; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|i| (a[i] + b[i] + c[i]) / 3.0)
+}
+
 /// `a − b`.
 #[must_use]
 pub fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {

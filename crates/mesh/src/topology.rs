@@ -57,6 +57,11 @@ pub fn sides_where_labels_meet(mesh: &Mesh, face_labels: &[u32]) -> Vec<[u32; 3]
     sides
 }
 
+/// [`sides_where_labels_meet`]'s sides grouped by edge: each item the sides of one mesh edge.
+pub fn sides_by_edge(sides: &[[u32; 3]]) -> impl Iterator<Item = &[[u32; 3]]> {
+    sides.chunk_by(|x, y| x[..2] == y[..2])
+}
+
 /// Undirected edges of a mesh with the faces that use them.
 ///
 /// A *side* is the directed pair `(faces[f][s], faces[f][(s + 1) % 3])` for `s` in 0..3; side id

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use morphoseg_artifact::{MeshArtifact, RepairArtifact, SegmentationArtifact};
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::mesh::{norm, sub, triangle_area};
-use morphoseg_mesh::topology::sides_where_labels_meet;
+use morphoseg_mesh::topology::{sides_by_edge, sides_where_labels_meet};
 use morphoseg_mesh::tree::Hierarchy;
 use serde::Serialize;
 
@@ -197,7 +197,7 @@ pub fn boundary_lengths(mesh: &Mesh, triangle_labels: &[u32], k: usize) -> Vec<f
     let sides = sides_where_labels_meet(mesh, triangle_labels);
     let mut lengths = vec![0.0; k];
     let mut labels = Vec::new();
-    for group in sides.chunk_by(|x, y| x[..2] == y[..2]) {
+    for group in sides_by_edge(&sides) {
         labels.clear();
         labels.extend(
             group

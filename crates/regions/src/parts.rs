@@ -22,7 +22,7 @@ use morphoseg_mesh::checked_number;
 use morphoseg_mesh::geometry::{SHARP_FOLD, dihedral_fold, signed_volume};
 use morphoseg_mesh::mesh::{norm, sub};
 use morphoseg_mesh::params::StageParams;
-use morphoseg_mesh::topology::{EdgeTable, sides_where_labels_meet};
+use morphoseg_mesh::topology::{EdgeTable, sides_by_edge, sides_where_labels_meet};
 use morphoseg_mesh::tree::Segmentation;
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
@@ -211,7 +211,7 @@ impl FaceAdjacency {
         let sides = sides_where_labels_meet(mesh, labels);
         let (mut faces, mut mesh_edges) = (Vec::new(), Vec::new());
         let (mut nonmanifold, mut first) = (0, None);
-        for group in sides.chunk_by(|x, y| x[..2] == y[..2]) {
+        for group in sides_by_edge(&sides) {
             match *group {
                 [[a, b, s], [_, _, t]] => {
                     let (f, g) = (s / 3, t / 3);

@@ -12,7 +12,7 @@
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::geometry::{ClusteredProxy, signed_volume};
 use morphoseg_mesh::locality::spatial_order;
-use morphoseg_mesh::mesh::{add, cross, normalize, scale, sub};
+use morphoseg_mesh::mesh::{add, cross, normalize, scale, sub, triangle_centroid};
 use morphoseg_mesh::spatial::FaceIndex;
 use rayon::prelude::*;
 
@@ -161,10 +161,7 @@ fn sample_points(
 ) -> Vec<([f64; 3], u32, f64)> {
     let inwards = if signed_volume(mesh) < 0.0 { 1.0 } else { -1.0 } * 1e-4 * mesh.diagonal();
     let centroids: Vec<[f64; 3]> = (0..mesh.faces.len())
-        .map(|f| {
-            let t = mesh.triangle(f);
-            std::array::from_fn(|k| (t[0][k] + t[1][k] + t[2][k]) / 3.0)
-        })
+        .map(|f| triangle_centroid(mesh.triangle(f)))
         .collect();
     let mut faces_of: Vec<Vec<u32>> = vec![Vec::new(); regions];
     for f in spatial_order(&centroids) {

@@ -11,7 +11,7 @@
 //!   [`morphoseg_mesh::spatial`]), about half of a convex surface.
 
 use morphoseg_mesh::Mesh;
-use morphoseg_mesh::mesh::{cross, dot, normalize, sub};
+use morphoseg_mesh::mesh::{cross, dot, normalize, sub, triangle_centroid};
 use morphoseg_mesh::spatial::FaceIndex;
 use rayon::prelude::*;
 
@@ -96,10 +96,6 @@ fn areas(mesh: &Mesh) -> Option<(Vec<f64>, f64)> {
     (total > 0.0).then_some((areas, total))
 }
 
-fn centroid([a, b, c]: [[f64; 3]; 3]) -> [f64; 3] {
-    [0, 1, 2].map(|i| (a[i] + b[i] + c[i]) / 3.0)
-}
-
 /// Regions by decreasing area (ties to the lower label) while they stay under a target drawn
 /// from [`AREA_SHARE`], skipping a region that would take the set past its top.
 fn region_set(mesh: &Mesh, labels: &[u32], random: &mut SplitMix) -> Option<Fragment> {
@@ -152,7 +148,7 @@ fn planar_break(mesh: &Mesh, random: &mut SplitMix) -> Option<Fragment> {
     let (face_areas, total) = areas(mesh)?;
     let normal = random.direction();
     let height: Vec<f64> = (0..mesh.faces.len())
-        .map(|f| dot(normal, centroid(mesh.triangle(f))))
+        .map(|f| dot(normal, triangle_centroid(mesh.triangle(f))))
         .collect();
     let mut order: Vec<u32> = (0..mesh.faces.len() as u32).collect();
     order.sort_by(|&a, &b| {
@@ -197,7 +193,7 @@ fn partial_scan(mesh: &Mesh, random: &mut SplitMix) -> Option<Fragment> {
             }
             index
                 .first_hit(
-                    centroid([a, b, c]),
+                    triangle_centroid([a, b, c]),
                     towards,
                     (near, f64::INFINITY),
                     usize::MAX,
@@ -298,7 +294,7 @@ mod tests {
             // the plane's, which the same seed draws again.
             let mut random = SplitMix(seed ^ FragmentKind::PlanarBreak as u64);
             let normal = random.direction();
-            let height = |f: usize| dot(normal, centroid(mesh.triangle(f)));
+            let height = |f: usize| dot(normal, triangle_centroid(mesh.triangle(f)));
             let top = fragment
                 .faces
                 .iter()
