@@ -34,18 +34,23 @@ pub struct Stages {
     warn: Box<dyn Fn(&str) + Send + Sync>,
 }
 
+/// A spinning line with `message` and the time spent, for work that reports no steps, under
+/// the same rules as [`bar`].
+pub fn spinner(message: String, global: Global) -> ProgressBar {
+    if global.quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let line = ProgressBar::new_spinner().with_message(message);
+    if let Ok(style) = ProgressStyle::with_template("{spinner} {msg} {elapsed}") {
+        line.set_style(style);
+    }
+    line.enable_steady_tick(Duration::from_millis(120));
+    line
+}
+
 impl Stages {
     pub fn new(file: &Path, global: Global) -> Self {
-        let line = if global.quiet || !std::io::stderr().is_terminal() {
-            ProgressBar::hidden()
-        } else {
-            let line = ProgressBar::new_spinner();
-            if let Ok(style) = ProgressStyle::with_template("{spinner} {msg} {elapsed}") {
-                line.set_style(style);
-            }
-            line.enable_steady_tick(Duration::from_millis(120));
-            line
-        };
+        let line = spinner(String::new(), global);
         let file = file.display().to_string();
         line.set_message(format!("{file}: reading"));
         let show = {

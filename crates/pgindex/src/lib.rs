@@ -3,10 +3,11 @@
 //! `push` writes an index's objects into `<table>_objects` — per object its catalogue entry,
 //! its quantised row and region block (as bytes), and two ranking vectors
 //! ([`Geometry::ranking_vector`] under the object mode's and the regions mode's part weights)
-//! each under an HNSW index — and the index's parameters into `<table>_meta`. `search` asks
-//! the database for the nearest rows of the query's ranking vectors (one per EGI flip, four
-//! times as many as the search re-ranks, the union kept), runs the exact first pass on those
-//! rows and hands the objects it keeps to the file index's own [`search`]: the same distances,
+//! each under an HNSW index — and the index's parameters into `<table>_meta`; the rows go in
+//! by one binary `COPY`, and the HNSW indexes are built after them. `search` asks the database
+//! for the nearest rows of the query's ranking vector (four times as many as the search
+//! re-ranks, at most 1,000), runs the exact first pass on those rows and hands the objects it
+//! keeps to the file index's own [`search`]: the same distances,
 //! the same order, and the same results as the file whenever the rows the database returned
 //! hold the file search's first-pass candidates (95 of 95 rankings on the labelled subset; the
 //! HNSW recall decides it on large collections).
@@ -15,6 +16,7 @@
 //! pipeline or a front end; it touches no file.
 
 use std::fmt::Write as _;
+use std::io::Write as _;
 
 use morphoseg_mesh::descriptors::DescriptorLayout;
 use morphoseg_retrieval::distance::Geometry;
@@ -62,6 +64,9 @@ pub enum DbError {
         /// What is wrong.
         message: String,
     },
+    /// Writing rows into the database failed.
+    #[error("database: {0}")]
+    Copy(#[from] std::io::Error),
     /// The search itself refused.
     #[error(transparent)]
     Search(#[from] SearchError),
@@ -72,6 +77,46 @@ const OVERSAMPLE: usize = 4;
 
 /// pgvector's largest `hnsw.ef_search`.
 const MAX_EF_SEARCH: usize = 1000;
+
+/// The most memory asked for an HNSW build (MB): what a graph of 1.4 million objects needs.
+const MAX_BUILD_MEMORY_MB: u64 = 2048;
+
+/// Bytes of `COPY` data sent at a time.
+const COPY_BUFFER: usize = 1 << 20;
+
+/// The start of PostgreSQL's binary `COPY` format: signature, flags, header extension.
+const COPY_HEADER: &[u8] = b"PGCOPY\n\xff\r\n\0\0\0\0\0\0\0\0\0";
+
+/// One row of a binary `COPY`, written field by field.
+struct Tuple<'a> {
+    buffer: &'a mut Vec<u8>,
+}
+
+impl<'a> Tuple<'a> {
+    fn new(buffer: &'a mut Vec<u8>, fields: i16) -> Self {
+        buffer.extend_from_slice(&fields.to_be_bytes());
+        Self { buffer }
+    }
+
+    /// A field in its binary form (big-endian numbers, raw bytes for text and bytea).
+    fn field(&mut self, bytes: &[u8]) {
+        let len = i32::try_from(bytes.len()).unwrap_or(i32::MAX);
+        self.buffer.extend_from_slice(&len.to_be_bytes());
+        self.buffer.extend_from_slice(bytes);
+    }
+
+    /// A pgvector `vector` in its binary form: dimensions, a zero, the values.
+    fn vector(&mut self, values: &[f32]) {
+        let dims = i16::try_from(values.len()).unwrap_or(i16::MAX);
+        let len = 4 + 4 * i32::from(dims);
+        self.buffer.extend_from_slice(&len.to_be_bytes());
+        self.buffer.extend_from_slice(&dims.to_be_bytes());
+        self.buffer.extend_from_slice(&0i16.to_be_bytes());
+        for v in values {
+            self.buffer.extend_from_slice(&v.to_be_bytes());
+        }
+    }
+}
 
 /// What [`Database::push`] did.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -107,10 +152,10 @@ fn layout_text(layout: &DescriptorLayout) -> String {
     )
 }
 
-/// The weights the ranking vectors were made with, as text.
+/// The weights the ranking vectors were made with (and what they hold), as text.
 fn weights_text(params: &SearchParams) -> String {
     format!(
-        "object {:?} partial {:?}",
+        "object {:?} partial {:?}, histograms without the EGI",
         ranking_weights(Mode::Object, &params.weights),
         ranking_weights(Mode::Regions, &params.weights)
     )
@@ -341,7 +386,7 @@ impl Database {
         if let Some(theirs) = &existing {
             same_meta(&t, &ours, theirs)?;
         }
-        let dims = catalog.object_layout.len();
+        let dims = catalog.object_layout.len() - catalog.object_layout.egi_cells();
         let geometry = Geometry::new(&catalog.object_layout);
         let object_weights = ranking_weights(Mode::Object, &params.weights);
         let partial_weights = ranking_weights(Mode::Regions, &params.weights);
@@ -360,11 +405,11 @@ impl Database {
                 &[],
             )?
             .get(0);
-        let insert = tx.prepare(&format!(
-            "INSERT INTO {t}_objects VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9::text::vector, $10::text::vector)"
-        ))?;
         let row_len = objects.row_len as usize;
         let (mut added, mut skipped) = (0, 0);
+        let mut copy = tx.copy_in(&format!("COPY {t}_objects FROM STDIN (FORMAT binary)"))?;
+        let mut buffer = Vec::with_capacity(COPY_BUFFER + 16 * 1024);
+        buffer.extend_from_slice(COPY_HEADER);
         for (i, entry) in catalog.entries.iter().enumerate() {
             if known.contains(&entry.path) {
                 skipped += 1;
@@ -384,26 +429,39 @@ impl Database {
                 .checked_add(entry.block_len as usize)
                 .and_then(|end| regions.blocks.get(start..end))
                 .ok_or_else(|| damaged("its block lies outside the region table"))?;
-            tx.execute(
-                &insert,
-                &[
-                    &next,
-                    &entry.path,
-                    &entry.source.as_slice(),
-                    &i32::try_from(entry.regions).unwrap_or(i32::MAX),
-                    &entry.boundary_fraction,
-                    &entry.block_digest.as_slice(),
-                    &row,
-                    &block,
-                    &vector_text(&geometry.ranking_vector(row, object_weights)),
-                    &vector_text(&geometry.ranking_vector(row, partial_weights)),
-                ],
-            )?;
+            let mut tuple = Tuple::new(&mut buffer, 10);
+            tuple.field(&next.to_be_bytes());
+            tuple.field(entry.path.as_bytes());
+            tuple.field(&entry.source);
+            tuple.field(
+                &i32::try_from(entry.regions)
+                    .unwrap_or(i32::MAX)
+                    .to_be_bytes(),
+            );
+            tuple.field(&entry.boundary_fraction.to_be_bytes());
+            tuple.field(&entry.block_digest);
+            tuple.field(row);
+            tuple.field(block);
+            tuple.vector(&geometry.ranking_vector(row, object_weights));
+            tuple.vector(&geometry.ranking_vector(row, partial_weights));
+            if buffer.len() >= COPY_BUFFER {
+                copy.write_all(&buffer)?;
+                buffer.clear();
+            }
             next += 1;
             added += 1;
         }
+        buffer.extend_from_slice(&(-1i16).to_be_bytes());
+        copy.write_all(&buffer)?;
+        copy.finish()?;
         if existing.is_none() {
-            // Built after the rows are in: faster than growing the graphs row by row.
+            // Built after the rows are in: faster than growing the graphs row by row, and
+            // much faster with the graph in memory (pgvector's advice), for this build only.
+            // About 1.1 kB per object at 128 dimensions (the build overflowed 976 MB at
+            // 870,000 objects): each vector, its neighbour lists and their bookkeeping.
+            let graph_bytes = (added as u64).saturating_mul(dims as u64 * 4 + 1024);
+            let megabytes = (graph_bytes >> 20).clamp(64, MAX_BUILD_MEMORY_MB);
+            tx.batch_execute(&format!("SET LOCAL maintenance_work_mem = '{megabytes}MB'"))?;
             tx.batch_execute(&format!(
                 "CREATE INDEX {t}_objects_object ON {t}_objects USING hnsw (object vector_l2_ops);
                  CREATE INDEX {t}_objects_partial ON {t}_objects USING hnsw (partial vector_l2_ops);"
@@ -474,11 +532,13 @@ impl Database {
         let layout = query.descriptors.object_layout;
         let geometry = Geometry::new(&layout);
         let weights = ranking_weights(mode, &params.weights);
-        let prepared = geometry.prepare(&quantise(&query.descriptors.object));
-        let vectors = geometry.query_ranking_vectors(&prepared, weights);
-        // The ranking vectors order by L2, the first pass by a weighted L1: ask for
-        // OVERSAMPLE times the candidates the first pass keeps, so that they hold its choice.
-        // HNSW returns at most ef_search rows, and pgvector allows at most 1,000.
+        let query_bytes = quantise(&query.descriptors.object);
+        let prepared = geometry.prepare(&query_bytes);
+        let vector = geometry.ranking_vector(&query_bytes, weights);
+        // The ranking vector orders by L2 without the EGI, the first pass by a weighted L1
+        // with it: ask for OVERSAMPLE times the candidates the first pass keeps, so that they
+        // hold its choice. HNSW returns at most ef_search rows, and pgvector allows at most
+        // 1,000.
         let wanted = (OVERSAMPLE * params.candidates.max(params.k)).min(MAX_EF_SEARCH);
         let limit = i64::try_from(wanted).unwrap_or(i64::MAX);
         self.client
@@ -487,18 +547,13 @@ impl Database {
             "SELECT entry FROM {t}_objects ORDER BY {} <-> $1::text::vector LIMIT $2",
             column(mode)
         ))?;
-        let mut entries = std::collections::BTreeSet::new();
-        for vector in &vectors {
-            for row in self
-                .client
-                .query(&nearest, &[&vector_text(vector), &limit])?
-            {
-                entries.insert(row.get::<_, i32>(0));
-            }
-        }
-        // The exact first pass on the candidates' rows alone (a few hundred bytes each), so
-        // that only the objects it keeps send their region blocks.
-        let entries: Vec<i32> = entries.into_iter().collect();
+        let mut entries: Vec<i32> = self
+            .client
+            .query(&nearest, &[&vector_text(&vector), &limit])?
+            .iter()
+            .map(|row| row.get(0))
+            .collect();
+        entries.sort_unstable();
         let ranked = self.client.query(
             &format!("SELECT entry, row_bytes FROM {t}_objects WHERE entry = ANY($1)"),
             &[&entries],
@@ -537,7 +592,26 @@ impl Database {
 
 #[cfg(test)]
 mod tests {
-    use super::{Database, DbError, vector_text};
+    use super::{COPY_HEADER, Database, DbError, Tuple, vector_text};
+
+    #[test]
+    fn copy_rows_are_written_in_postgres_binary_form() {
+        // Signature (11 bytes), flags, header extension length.
+        assert_eq!(COPY_HEADER.len(), 19);
+        assert_eq!(&COPY_HEADER[..11], b"PGCOPY\n\xff\r\n\0");
+        let mut buffer = Vec::new();
+        let mut tuple = Tuple::new(&mut buffer, 2);
+        tuple.field(&7i32.to_be_bytes());
+        tuple.vector(&[1.0, -2.0]);
+        let expected: Vec<u8> = [
+            &[0, 2][..],                        // two fields
+            &[0, 0, 0, 4, 0, 0, 0, 7],          // int4 7
+            &[0, 0, 0, 12, 0, 2, 0, 0],         // a vector of 12 bytes: 2 dimensions, unused 0
+            &[0x3f, 0x80, 0, 0, 0xc0, 0, 0, 0], // 1.0, -2.0
+        ]
+        .concat();
+        assert_eq!(buffer, expected);
+    }
 
     #[test]
     fn vectors_are_written_as_pgvector_reads_them() {

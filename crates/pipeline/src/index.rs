@@ -13,7 +13,7 @@ use morphoseg_artifact::{
 use morphoseg_mesh::descriptors::Descriptors;
 use morphoseg_retrieval::index::{SearchParams, resolve_mode};
 use morphoseg_retrieval::sections::{INDEX_VERSION, IndexCatalog, IndexObjects, IndexRegions};
-use morphoseg_retrieval::{IndexBuilder, Mode, Query, search};
+use morphoseg_retrieval::{IndexBuilder, Mode, Query, RowBounds, search_bounded};
 
 use crate::error::{Error, ErrorKind, Result};
 use crate::run::{Run, Warn};
@@ -62,6 +62,10 @@ pub struct IndexReader {
     pub catalog: IndexCatalog,
     /// The object table.
     pub objects: IndexObjects,
+    /// The object rows' lower bounds, made by the first query: every later query of this
+    /// reader scores only the rows that can be candidates (a one-off query costs about what
+    /// the full scan would).
+    bounds: Option<RowBounds>,
 }
 
 /// The one-line reason an index cannot be used, with its path.
@@ -137,6 +141,7 @@ impl IndexReader {
             blocks: Blocks { file },
             catalog,
             objects,
+            bounds: None,
         })
     }
 
@@ -176,8 +181,10 @@ impl IndexReader {
             blocks,
             catalog,
             objects,
+            bounds,
         } = self;
-        let hits = search(catalog, objects, query, params, |entry| {
+        let bounds = bounds.get_or_insert_with(|| RowBounds::new(objects, &catalog.object_layout));
+        let hits = search_bounded(catalog, objects, bounds, query, params, |entry| {
             blocks.read(catalog, entry)
         })
         .map_err(|e| Error::input(format!("{}: {e}", what.display())))?;

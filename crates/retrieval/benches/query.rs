@@ -13,7 +13,7 @@ use std::sync::OnceLock;
 use morphoseg_mesh::descriptors::{DescriptorLayout, Descriptors, Frame, Part, RegionDescriptor};
 use morphoseg_retrieval::index::SearchParams;
 use morphoseg_retrieval::sections::{IndexCatalog, IndexObjects, IndexRegions};
-use morphoseg_retrieval::{Hit, IndexBuilder, Mode, Query, search};
+use morphoseg_retrieval::{Hit, IndexBuilder, Mode, Query, RowBounds, search, search_bounded};
 
 const OBJECTS: usize = 100_000;
 const REGIONS: usize = 12;
@@ -129,7 +129,7 @@ fn main() {
     divan::main();
 }
 
-fn run(mode: Mode) -> Vec<Hit> {
+fn run(mode: Mode, bounded: bool) -> Vec<Hit> {
     let index = index();
     let query = Query {
         descriptors: &index.query,
@@ -141,24 +141,52 @@ fn run(mode: Mode) -> Vec<Hit> {
         let start = e.block_offset as usize;
         Ok(index.regions.blocks[start..start + e.block_len as usize].to_vec())
     };
-    search(
-        &index.catalog,
-        &index.objects,
-        &query,
-        &SearchParams::default(),
-        fetch,
-    )
-    .unwrap()
+    let params = SearchParams::default();
+    if bounded {
+        let bounds = bounds();
+        search_bounded(
+            &index.catalog,
+            &index.objects,
+            bounds,
+            &query,
+            &params,
+            fetch,
+        )
+        .unwrap()
+    } else {
+        search(&index.catalog, &index.objects, &query, &params, fetch).unwrap()
+    }
+}
+
+/// The index's row bounds, made once (as an open index makes them at its first query).
+fn bounds() -> &'static RowBounds {
+    static BOUNDS: OnceLock<RowBounds> = OnceLock::new();
+    BOUNDS.get_or_init(|| {
+        let index = index();
+        RowBounds::new(&index.objects, &index.catalog.object_layout)
+    })
 }
 
 /// Object mode: every row scored, the best 256 re-ranked with their regions.
 #[divan::bench(sample_count = 10)]
 fn query_100k_objects_object_mode() -> Vec<Hit> {
-    run(Mode::Object)
+    run(Mode::Object, false)
 }
 
 /// Regions mode (a fragment): the same, ranked by the region-set distance.
 #[divan::bench(sample_count = 10)]
 fn query_100k_objects_regions_mode() -> Vec<Hit> {
-    run(Mode::Regions)
+    run(Mode::Regions, false)
+}
+
+/// Object mode with the row bounds: only the rows that can compete scored, the same results.
+#[divan::bench(sample_count = 10)]
+fn query_100k_objects_object_mode_bounded() -> Vec<Hit> {
+    run(Mode::Object, true)
+}
+
+/// Regions mode with the row bounds.
+#[divan::bench(sample_count = 10)]
+fn query_100k_objects_regions_mode_bounded() -> Vec<Hit> {
+    run(Mode::Regions, true)
 }

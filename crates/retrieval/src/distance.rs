@@ -50,6 +50,9 @@ impl Default for Weights {
     }
 }
 
+/// Position of the EGI among the parts ([`Part::ALL`] order).
+const EGI: usize = 3;
+
 /// Where each part lies in a layout's bytes, and how the EGI cells move under each flip.
 #[derive(Clone, Debug)]
 pub struct Geometry {
@@ -85,7 +88,7 @@ impl Geometry {
     /// `bytes` (one descriptor) made ready to be compared against many.
     #[must_use]
     pub fn prepare(&self, bytes: &[u8]) -> Prepared {
-        let egi = &bytes[self.ranges[3].clone()];
+        let egi = &bytes[self.ranges[EGI].clone()];
         let flipped = self.flips.clone().map(|flip| {
             let mut moved = vec![0u8; egi.len()];
             for (c, &to) in flip.iter().enumerate() {
@@ -104,7 +107,7 @@ impl Geometry {
     pub fn parts(&self, query: &Prepared, stored: &[u8]) -> [f32; 6] {
         std::array::from_fn(|p| {
             let range = self.ranges[p].clone();
-            let raw = if p == 3 {
+            let raw = if p == EGI {
                 query
                     .flipped_egi
                     .iter()
@@ -127,36 +130,23 @@ impl Geometry {
 }
 
 impl Geometry {
-    /// A stored descriptor as a vector for a Euclidean (L2) index: each part's bytes over 255
-    /// scaled by the square root of its weight, so the squared L2 distance is the weighted
+    /// A descriptor as a vector for a Euclidean (L2) index: each histogram part's bytes over
+    /// 255 scaled by the square root of its weight, so the squared L2 distance is the weighted
     /// sum of squared part differences — a stand-in for the weighted sum of absolute
     /// differences [`Geometry::parts`] measures, good enough to find candidates that the exact
-    /// distance then ranks.
+    /// distance then ranks. The EGI is left out, as from the file search's lower bound
+    /// ([`crate::bounds`]): it is the one part that needs four flips of the query (four
+    /// searches), more than half the bytes, and a small share of the distance.
     #[must_use]
     pub fn ranking_vector(&self, bytes: &[u8], weights: &[f32; 6]) -> Vec<f32> {
-        let mut vector = vec![0.0f32; self.len];
-        for (range, w) in self.ranges.iter().zip(weights) {
-            let scale = w.max(0.0).sqrt() / 255.0;
-            for i in range.clone() {
-                vector[i] = f32::from(bytes[i]) * scale;
+        let mut vector = Vec::with_capacity(self.len - self.ranges[EGI].len());
+        for (p, (range, w)) in self.ranges.iter().zip(weights).enumerate() {
+            if p != EGI {
+                let scale = w.max(0.0).sqrt() / 255.0;
+                vector.extend(bytes[range.clone()].iter().map(|&b| f32::from(b) * scale));
             }
         }
         vector
-    }
-
-    /// A prepared query as ranking vectors, one per EGI flip (the exact distance takes the
-    /// nearest flip; the union of each flip's neighbours holds it).
-    #[must_use]
-    pub fn query_ranking_vectors(&self, query: &Prepared, weights: &[f32; 6]) -> Vec<Vec<f32>> {
-        query
-            .flipped_egi
-            .iter()
-            .map(|egi| {
-                let mut bytes = query.bytes.clone();
-                bytes[self.ranges[3].clone()].copy_from_slice(egi);
-                self.ranking_vector(&bytes, weights)
-            })
-            .collect()
     }
 }
 
@@ -168,7 +158,7 @@ pub struct Prepared {
 }
 
 /// Sum of absolute differences (vectorises to `psadbw`-style code).
-fn sad(a: &[u8], b: &[u8]) -> u32 {
+pub(crate) fn sad(a: &[u8], b: &[u8]) -> u32 {
     a.iter()
         .zip(b)
         .map(|(x, y)| u32::from(x.abs_diff(*y)))
@@ -424,10 +414,13 @@ mod tests {
             geometry.ranking_vector(&a, &weights),
             geometry.ranking_vector(&b, &weights),
         );
+        assert_eq!(va.len(), LAYOUT.len() - LAYOUT.egi_cells());
         let l2: f32 = va.iter().zip(&vb).map(|(x, y)| (x - y) * (x - y)).sum();
+        // Every part but the EGI (weighed 4 here, so that leaving it out shows).
         let expected: f32 = Part::ALL
             .iter()
             .zip(&weights)
+            .filter(|(p, _)| **p != Part::Egi)
             .map(|(&p, w)| {
                 let squares: f32 = LAYOUT
                     .range(p)
@@ -440,14 +433,6 @@ mod tests {
             (l2 - expected).abs() < 1e-4 * expected.max(1.0),
             "{l2} {expected}"
         );
-        // One vector per EGI flip, each the query with its EGI moved.
-        let flips = geometry.query_ranking_vectors(&geometry.prepare(&a), &weights);
-        assert_eq!(flips.len(), 4);
-        let egi = LAYOUT.range(Part::ALL[3]);
-        for flip in &flips {
-            assert_eq!(flip[..egi.start], va[..egi.start]);
-            assert_eq!(flip[egi.end..], va[egi.end..]);
-        }
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! Building, extending and searching an index.
 //!
-//! A search scores every object row (rayon over the rows), keeps the best candidates, asks
+//! A search scores every object row (rayon over the rows; a bounded search only the rows whose
+//! lower bound can compete, see [`crate::bounds`]), keeps the best candidates, asks
 //! the caller for their region blocks and re-ranks them with the region-set distance. Ties
 //! are broken by index order, so results do not depend on the thread count.
 
@@ -10,7 +11,8 @@ use crate::sections::{
 use morphoseg_mesh::descriptors::{DescriptorLayout, Descriptors, RegionDescriptor};
 use rayon::prelude::*;
 
-use crate::distance::{Geometry, QueryRegions, RegionSetDistance, Weights, region_set};
+use crate::bounds::RowBounds;
+use crate::distance::{Geometry, Prepared, QueryRegions, RegionSetDistance, Weights, region_set};
 use crate::encode::{Block, EncodedRegion, MAX_REGIONS, quantise};
 
 /// Why an index could not be built, extended or searched.
@@ -441,9 +443,80 @@ pub fn combine(mode: Mode, weights: &Weights, parts: &[f32; 6], set: RegionSetDi
 
 /// The best `params.k` objects for `query`, best first. `fetch(entry)` returns an entry's
 /// region block bytes (checked here against the catalogue's digest).
+///
+/// Scores every row; [`search_bounded`] answers the queries of a large index faster, with the
+/// same results.
 pub fn search(
     catalog: &IndexCatalog,
     objects: &IndexObjects,
+    query: &Query<'_>,
+    params: &SearchParams,
+    fetch: impl FnMut(usize) -> Result<Vec<u8>, String>,
+) -> Result<Vec<Hit>, SearchError> {
+    search_rows(catalog, objects, None, query, params, fetch)
+}
+
+/// [`search`] with the lower bounds of `bounds` (made once per index, [`RowBounds::new`]):
+/// the exact first-pass distance is computed only for the rows whose bound could put them
+/// among the candidates; the results are [`search`]'s.
+pub fn search_bounded(
+    catalog: &IndexCatalog,
+    objects: &IndexObjects,
+    bounds: &RowBounds,
+    query: &Query<'_>,
+    params: &SearchParams,
+    fetch: impl FnMut(usize) -> Result<Vec<u8>, String>,
+) -> Result<Vec<Hit>, SearchError> {
+    search_rows(catalog, objects, Some(bounds), query, params, fetch)
+}
+
+/// The weighted sum of part distances, the first pass's ranking (and its bounds': the same
+/// operations in the same order keep a bound below the distance).
+pub(crate) fn weigh(parts: &[f32; 6], weights: &[f32; 6]) -> f32 {
+    parts.iter().zip(weights).map(|(d, w)| d * w).sum()
+}
+
+/// One first-pass candidate: its ranking distance, entry and part distances.
+pub(crate) type Candidate = (f32, usize, [f32; 6]);
+
+fn by_rank(a: &Candidate, b: &Candidate) -> std::cmp::Ordering {
+    a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
+}
+
+/// The `candidates` best rows by their ranking distance (ties by entry), best first.
+pub(crate) fn keep_best(mut scored: Vec<Candidate>, candidates: usize) -> Vec<Candidate> {
+    if candidates < scored.len() {
+        scored.select_nth_unstable_by(candidates, by_rank);
+        scored.truncate(candidates);
+    }
+    scored.sort_by(by_rank);
+    scored
+}
+
+/// The first pass over every row.
+fn scan_all(
+    geometry: &Geometry,
+    rows: &[u8],
+    row_len: usize,
+    query: &Prepared,
+    weights: &[f32; 6],
+    candidates: usize,
+) -> Vec<Candidate> {
+    let scored: Vec<Candidate> = rows
+        .par_chunks_exact(row_len)
+        .enumerate()
+        .map(|(entry, row)| {
+            let parts = geometry.parts(query, row);
+            (weigh(&parts, weights), entry, parts)
+        })
+        .collect();
+    keep_best(scored, candidates)
+}
+
+fn search_rows(
+    catalog: &IndexCatalog,
+    objects: &IndexObjects,
+    bounded: Option<&RowBounds>,
     query: &Query<'_>,
     params: &SearchParams,
     mut fetch: impl FnMut(usize) -> Result<Vec<u8>, String>,
@@ -464,38 +537,45 @@ pub fn search(
     let mode = resolve_mode(query, params);
     let object_geometry = Geometry::new(&catalog.object_layout);
     let region_geometry = Geometry::new(&catalog.region_layout);
-    let query_row = object_geometry.prepare(&quantise(&query.descriptors.object));
+    let query_bytes = quantise(&query.descriptors.object);
+    let query_row = object_geometry.prepare(&query_bytes);
     let regions = QueryRegions::new(
         &region_geometry,
         &query_block(query.descriptors, query.regions)?,
         None,
     );
 
-    // First pass: the part distances of every row; candidates by their weighted sum (by the
-    // object weights when the mode gives the parts none).
+    // First pass: candidates by the weighted part distances (by the object weights when the
+    // mode gives the parts none). Bounds hold for finite weights that are not negative.
     let row_len = objects.row_len as usize;
-    let parts: Vec<[f32; 6]> = objects
-        .rows
-        .par_chunks_exact(row_len)
-        .map(|row| object_geometry.parts(&query_row, row))
-        .collect();
     let ranking_weights = ranking_weights(mode, weights);
-    let first: Vec<f32> = parts
-        .iter()
-        .map(|p| p.iter().zip(ranking_weights).map(|(d, w)| d * w).sum())
-        .collect();
-    let mut order: Vec<usize> = (0..first.len()).collect();
-    let candidates = params.candidates.max(params.k).min(order.len());
-    let by_first = |a: &usize, b: &usize| first[*a].total_cmp(&first[*b]).then(a.cmp(b));
-    if candidates < order.len() {
-        order.select_nth_unstable_by(candidates, by_first);
-        order.truncate(candidates);
-    }
-    order.sort_by(by_first);
+    let candidates = params.candidates.max(params.k).min(catalog.entries.len());
+    let weights_bound = ranking_weights.iter().all(|w| w.is_finite() && *w >= 0.0);
+    let order = match bounded {
+        Some(bounds) if (1..catalog.entries.len()).contains(&candidates) && weights_bound => {
+            bounds.check(catalog)?;
+            bounds.first_pass(
+                &object_geometry,
+                &objects.rows,
+                &query_bytes,
+                &query_row,
+                ranking_weights,
+                candidates,
+            )
+        }
+        _ => scan_all(
+            &object_geometry,
+            &objects.rows,
+            row_len,
+            &query_row,
+            ranking_weights,
+            candidates,
+        ),
+    };
 
     // Second pass: re-rank the candidates with their regions.
     let mut blocks = Vec::with_capacity(order.len());
-    for &entry in &order {
+    for &(_, entry, _) in &order {
         let info = &catalog.entries[entry];
         let block_error = |message: String| SearchError::Block {
             entry,
@@ -511,11 +591,11 @@ pub fn search(
     let mut hits: Vec<Hit> = order
         .par_iter()
         .zip(&blocks)
-        .map(|(&entry, block)| {
+        .map(|(&(_, entry, parts), block)| {
             let set = region_set(&region_geometry, weights, &regions, block);
             Hit {
                 entry,
-                distance: combine(mode, weights, &parts[entry], set),
+                distance: combine(mode, weights, &parts, set),
             }
         })
         .collect();

@@ -7,6 +7,8 @@
 //! - [`distance`]: per-part distances, the EGI compared under the four proper axis flips, the
 //!   weighted object distance and the region-set distance (an optimal one-to-one assignment of
 //!   query regions to object regions, weighted by area);
+//! - [`bounds`]: sketches of the object rows whose distances bound the first pass's from
+//!   below, so that [`search_bounded`] scores only the rows that can be candidates;
 //! - [`index`]: building and extending an index (its three artifact sections) and searching it,
 //!   reading region blocks only for the candidates;
 //! - [`metrics`]: the Princeton Shape Benchmark's NN, FT, ST, E and DCG;
@@ -19,6 +21,7 @@
 //! This crate depends on `morphoseg-mesh` only; it reads no files (a search asks its caller for
 //! the region blocks it needs) and prints nothing.
 
+pub mod bounds;
 pub mod distance;
 pub mod encode;
 pub mod evaluation;
@@ -27,5 +30,6 @@ pub mod index;
 pub mod metrics;
 pub mod sections;
 
+pub use bounds::RowBounds;
 pub use distance::Weights;
-pub use index::{Hit, IndexBuilder, Mode, Query, SearchError, search};
+pub use index::{Hit, IndexBuilder, Mode, Query, SearchError, search, search_bounded};

@@ -131,8 +131,10 @@ pub struct MergeArgs {
 #[command(after_long_help = "\
 Writes every object of INDEX into TABLE_objects (created with its HNSW indexes on first use,
 with TABLE_meta holding the index's parameters): the catalogue entry, the quantised row and
-region block, and two ranking vectors (the row's parts scaled by the square roots of the
-object and the regions mode's weights, compared by L2). Objects whose path is in the table
+region block, and two ranking vectors (the row's histogram parts, without the EGI, scaled by
+the square roots of the object and the regions mode's weights, compared by L2). The rows go in
+by one binary COPY; the HNSW indexes are built once, after the first push's rows (on 2 cores
+under a minute for 10⁵ objects, 13 minutes for 10⁶). Objects whose path is in the table
 already are skipped, so shards can be pushed one after another; an index of other parameters,
 layouts or weights is refused. One transaction: all or nothing. `query --db URL` then takes
 its candidates from the database and ranks them exactly as the file index does.
@@ -443,12 +445,21 @@ fn push(args: &PushArgs, global: Global) -> Result<()> {
     let started = Instant::now();
     let (catalog, objects, regions) = IndexReader::open(&args.index)?.into_builder()?.finish();
     let mut db = morphoseg_pgindex::Database::connect(&args.db, &args.table)?;
+    let line = progress::spinner(
+        format!(
+            "pushing {} (a first push also builds the HNSW indexes: 13 minutes for 10⁶ objects on 2 cores)",
+            plural(catalog.entries.len(), "object", "objects")
+        ),
+        global,
+    );
     let pushed = db.push(
         &catalog,
         &objects,
         &regions,
         &morphoseg_retrieval::index::SearchParams::default(),
-    )?;
+    );
+    line.finish_and_clear();
+    let pushed = pushed?;
     if args.json {
         let summary = serde_json::json!({
             "command": "index push",
