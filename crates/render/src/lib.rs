@@ -71,6 +71,27 @@ pub struct Image {
     pub rgb: Vec<u8>,
 }
 
+impl Image {
+    /// `images` side by side, left to right, top-aligned on a white ground as tall as the
+    /// tallest.
+    #[must_use]
+    pub fn side_by_side(images: &[Image]) -> Image {
+        let width: u32 = images.iter().map(|i| i.width).sum();
+        let height = images.iter().map(|i| i.height).max().unwrap_or(0);
+        let mut rgb = vec![255u8; 3 * width as usize * height as usize];
+        let mut left = 0usize;
+        for image in images {
+            let row = 3 * image.width as usize;
+            for (y, source) in image.rgb.chunks_exact(row.max(1)).enumerate() {
+                let start = 3 * (y * width as usize + left);
+                rgb[start..start + row].copy_from_slice(source);
+            }
+            left += image.width as usize;
+        }
+        Image { width, height, rgb }
+    }
+}
+
 /// Why nothing can be drawn.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum RenderError {

@@ -6,7 +6,7 @@
 
 use std::collections::BTreeSet;
 
-use morphoseg_render::{RenderOptions, region_colours, render, upright_axis};
+use morphoseg_render::{Image, RenderOptions, region_colours, render, upright_axis};
 use morphoseg_test_support::shapes;
 
 fn colours(rgb: &[u8]) -> BTreeSet<[u8; 3]> {
@@ -116,7 +116,7 @@ fn the_upright_axis_is_the_longest_side_unless_asked() {
 }
 
 /// Columns and rows holding a non-white pixel within the columns `tile`.
-fn extent(image: &morphoseg_render::Image, tile: std::ops::Range<usize>) -> (usize, usize) {
+fn extent(image: &Image, tile: std::ops::Range<usize>) -> (usize, usize) {
     let width = image.width as usize;
     let drawn = |x: usize, y: usize| image.rgb[3 * (y * width + x)..][..3] != [255, 255, 255];
     let columns = tile
@@ -127,4 +127,27 @@ fn extent(image: &morphoseg_render::Image, tile: std::ops::Range<usize>) -> (usi
         .filter(|&y| tile.clone().any(|x| drawn(x, y)))
         .count();
     (columns, rows)
+}
+
+#[test]
+fn images_side_by_side_keep_their_pixels_on_a_white_ground() {
+    let red = Image {
+        width: 2,
+        height: 1,
+        rgb: vec![255, 0, 0, 255, 0, 0],
+    };
+    let blue = Image {
+        width: 1,
+        height: 2,
+        rgb: vec![0, 0, 255, 0, 0, 254],
+    };
+    let both = Image::side_by_side(&[red, blue]);
+    assert_eq!((both.width, both.height), (3, 2));
+    #[rustfmt::skip]
+    let expected = vec![
+        255, 0, 0,     255, 0, 0,     0, 0, 255,
+        255, 255, 255, 255, 255, 255, 0, 0, 254,
+    ];
+    assert_eq!(both.rgb, expected);
+    assert_eq!(Image::side_by_side(&[]).rgb, Vec::<u8>::new());
 }

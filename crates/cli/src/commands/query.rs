@@ -80,10 +80,18 @@ pub struct Args {
     /// index was (see `morphoseg view`); one query only.
     #[arg(long, value_name = "PAGE.html")]
     html: Option<PathBuf>,
-    /// With --html: the axis the page's cameras keep up (auto: each mesh's longest side).
-    #[arg(long, value_enum, default_value_t, requires = "html")]
+    /// Write a picture of the query beside its first results (at most 5), segmented as the
+    /// index was, one view each, left to right; one query only.
+    #[arg(long, value_name = "PICTURE.png")]
+    png: Option<PathBuf>,
+    /// With --html or --png: the axis drawn upright (auto: each mesh's longest side).
+    #[arg(long, value_enum, default_value_t)]
     up: crate::commands::render::UpAxis,
 }
+
+/// Results a query picture shows beside the query, and the side of each one's square (px).
+const PICTURE_RESULTS: usize = 5;
+const PICTURE_TILE: u32 = 320;
 
 /// Results a query page shows beside the query: one browser WebGL context each, and browsers
 /// allow about 16.
@@ -129,19 +137,12 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
             args.queries.clone(),
         ),
     };
-    if let Some(page) = &args.html {
-        view::check_page_name(page)?;
-        if queries.len() != 1 {
-            anyhow::bail!(
-                "--html shows one query and its results, and {} queries were given",
-                queries.len()
-            );
-        }
-    }
+    check_shown(args, queries.len())?;
     let inputs: Vec<&Path> = queries.iter().map(PathBuf::as_path).collect();
     let mut staged = Staged::new(&inputs);
     staged.work_folder(args.work.as_deref());
     staged.file(args.html.as_deref())?;
+    staged.file(args.png.as_deref())?;
     let params = match &mut source {
         Source::File(reader) => reader.params()?,
         Source::Database(db) => morphoseg_pipeline::index::stored_params(&db.pipeline()?)?,
@@ -152,7 +153,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         let stages = crate::progress::Stages::new(path, global);
         let mut run = stages.open(path, &params, args.work.as_deref())?;
         let (descriptors, _) = describe_run(&mut run)?;
-        if args.html.is_some() {
+        if args.html.is_some() || args.png.is_some() {
             let result = Segmented::of(&mut run)?;
             query_shown = Some(Shown {
                 title: format!("query: {}", view::file_name(path)),
@@ -190,23 +191,89 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
                 .collect(),
         });
     }
-    if let (Some(page), Some(query)) = (&args.html, query_shown) {
-        let summaries = write_query_page(
-            &mut staged,
-            page,
-            query,
-            &all[0].results,
-            &params,
-            args,
-            global,
-        )?;
-        staged.finish()?;
-        // Standard output holds the results.
-        if !global.quiet {
-            crate::staged::eprint_line(&view::summary_line(page, &summaries));
-        }
+    if let Some(query) = query_shown {
+        write_shown(staged, query, &all[0].results, &params, args, global)?;
     }
     print_results(&all, args.json)
+}
+
+/// Refuses a page or a picture that cannot be written, before any work.
+fn check_shown(args: &Args, queries: usize) -> Result<()> {
+    if let Some(page) = &args.html {
+        view::check_page_name(page)?;
+    }
+    if let Some(picture) = &args.png
+        && !picture
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        anyhow::bail!("{}: --png writes a PNG file (.png)", picture.display());
+    }
+    for (option, given) in [
+        ("--html", args.html.is_some()),
+        ("--png", args.png.is_some()),
+    ] {
+        if given && queries != 1 {
+            anyhow::bail!(
+                "{option} shows one query and its results, and {queries} queries were given"
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Stages the page and the picture of `query` beside its first results, then the whole
+/// command's outputs, and says what was written on standard error (standard output holds the
+/// results).
+fn write_shown(
+    mut staged: Staged,
+    query: Shown,
+    results: &[Result1],
+    params: &PipelineParams,
+    args: &Args,
+    global: Global,
+) -> Result<()> {
+    let most = if args.html.is_some() {
+        PAGE_RESULTS
+    } else {
+        PICTURE_RESULTS
+    };
+    let shown = shown_results(query, results, most, params, args, global)?;
+    let mut lines = Vec::new();
+    if let Some(picture) = &args.png {
+        write_query_picture(
+            &mut staged,
+            picture,
+            &shown[..=PICTURE_RESULTS.min(shown.len() - 1)],
+            args,
+        )?;
+        lines.push(format!(
+            "wrote {} (the query and {})",
+            picture.display(),
+            super::plural(
+                shown.len().min(PICTURE_RESULTS + 1) - 1,
+                "result",
+                "results"
+            )
+        ));
+    }
+    if let Some(page) = &args.html {
+        let options = morphoseg_view::PageOptions {
+            title: String::new(),
+            max_faces: view::PAGE_MAX_FACES,
+            up: args.up.index(),
+        };
+        let summaries = view::write_view(&mut staged, page, &shown, options)?;
+        lines.push(view::summary_line(page, &summaries));
+    }
+    staged.finish()?;
+    // Standard output holds the results.
+    if !global.quiet {
+        for line in &lines {
+            crate::staged::eprint_line(line);
+        }
+    }
+    Ok(())
 }
 
 fn print_results(all: &[QueryResults], json: bool) -> Result<()> {
@@ -223,32 +290,49 @@ fn print_results(all: &[QueryResults], json: bool) -> Result<()> {
     Ok(())
 }
 
-/// Stages the page of `query` beside its first [`PAGE_RESULTS`] results, each segmented as the
-/// index was.
-fn write_query_page(
-    staged: &mut Staged,
-    page: &Path,
+/// `query` and its first `most` results, each segmented as the index was.
+fn shown_results(
     query: Shown,
     results: &[Result1],
+    most: usize,
     params: &PipelineParams,
     args: &Args,
     global: Global,
-) -> Result<Vec<morphoseg_view::PanelSummary>> {
+) -> Result<Vec<Shown>> {
     let mut shown = vec![query];
-    for r in results.iter().take(PAGE_RESULTS) {
+    for r in results.iter().take(most) {
         let path = Path::new(&r.path);
         let (mesh, labels) = view::segmented(path, params, args.work.as_deref(), global)
-            .with_context(|| format!("cannot show result {} on {}", r.rank, page.display()))?;
+            .with_context(|| format!("cannot show result {} ({})", r.rank, path.display()))?;
         shown.push(Shown {
             title: format!("{}. {} · {:.4}", r.rank, view::file_name(path), r.distance),
             mesh,
             labels,
         });
     }
-    let options = morphoseg_view::PageOptions {
-        title: String::new(),
-        max_faces: view::PAGE_MAX_FACES,
+    Ok(shown)
+}
+
+/// Stages a picture of `shown` side by side, one square view each.
+fn write_query_picture(
+    staged: &mut Staged,
+    picture: &Path,
+    shown: &[Shown],
+    args: &Args,
+) -> Result<()> {
+    let options = morphoseg_render::RenderOptions {
+        width: PICTURE_TILE,
+        height: PICTURE_TILE,
+        views: 1,
         up: args.up.index(),
     };
-    view::write_view(staged, page, &shown, options)
+    let tiles = shown
+        .iter()
+        .map(|s| {
+            morphoseg_render::render(&s.mesh.mesh, Some(&s.labels), &options)
+                .with_context(|| format!("cannot draw {} on {}", s.title, picture.display()))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let image = morphoseg_render::Image::side_by_side(&tiles);
+    staged.write(picture, |w| crate::commands::render::write_png(w, &image))
 }

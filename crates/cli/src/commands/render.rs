@@ -112,7 +112,8 @@ pub fn write_picture(
     staged.write(path, |w| write_png(w, &image))
 }
 
-fn write_png(w: &mut dyn std::io::Write, image: &Image) -> std::io::Result<()> {
+/// Writes `image` as an 8-bit RGB PNG.
+pub fn write_png(w: &mut dyn std::io::Write, image: &Image) -> std::io::Result<()> {
     let mut encoder = png::Encoder::new(w, image.width, image.height);
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(png::BitDepth::Eight);

@@ -500,3 +500,65 @@ fn a_query_page_shows_the_query_beside_its_results() {
     assert_eq!(two.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&two.stderr).contains("2 queries were given"));
 }
+
+#[test]
+fn a_query_picture_shows_the_query_beside_its_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let paths = meshes(dir.path());
+    let index = dir.path().join("shapes.idx");
+    let mut args = vec!["-q", "index", "build", "-o", s(&index)];
+    args.extend(paths.iter().map(|p| s(p)));
+    succeeded(&morphoseg(&args));
+    let picture = dir.path().join("query.png");
+    let out = morphoseg(&[
+        "query",
+        s(&index),
+        s(&paths[1]),
+        "-k",
+        "3",
+        "--png",
+        s(&picture),
+    ]);
+    succeeded(&out);
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains(&format!(
+            "wrote {} (the query and 3 results)",
+            picture.display()
+        )),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let decoder = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(&picture).unwrap(),
+    ));
+    let mut reader = decoder.read_info().unwrap();
+    let mut rgb = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut rgb).unwrap();
+    // Four square tiles: the query, then its results.
+    assert_eq!((info.width, info.height), (4 * 320, 320));
+    let tile = |t: usize| -> Vec<u8> {
+        rgb.chunks_exact(3 * 4 * 320)
+            .flat_map(|row| row[3 * 320 * t..3 * 320 * (t + 1)].to_vec())
+            .collect()
+    };
+    // The first result is the query's own mesh (distance 0), drawn the same.
+    assert_eq!(tile(0), tile(1));
+    assert!(tile(0).iter().any(|&b| b != 255), "an empty tile");
+    assert_ne!(tile(1), tile(2));
+
+    let wrong = dir.path().join("query.jpg");
+    let out = morphoseg(&["query", s(&index), s(&paths[1]), "--png", s(&wrong)]);
+    one_line_error(&out, "--png writes a PNG file");
+    let two = morphoseg(&[
+        "query",
+        s(&index),
+        s(&paths[0]),
+        s(&paths[1]),
+        "--png",
+        s(&picture),
+    ]);
+    one_line_error(
+        &two,
+        "--png shows one query and its results, and 2 queries were given",
+    );
+}
