@@ -24,6 +24,7 @@ use morphoseg_retrieval::encode::quantise;
 use morphoseg_retrieval::index::{SearchParams, ranking_weights, resolve_mode};
 use morphoseg_retrieval::sections::{IndexCatalog, IndexEntry, IndexObjects, IndexRegions};
 use morphoseg_retrieval::{Mode, Query, SearchError, search};
+use postgres::error::SqlState;
 use postgres::{Client, NoTls};
 
 /// Why the database could not be written or searched.
@@ -228,6 +229,50 @@ fn same_meta(table: &str, ours: &Meta, theirs: &Meta) -> Result<(), DbError> {
                 found,
             });
         }
+    }
+    Ok(())
+}
+
+/// The two HNSW indexes, built after the rows are in (faster than growing the graphs row by
+/// row) and with the graph in memory (pgvector's advice): the build's `maintenance_work_mem`
+/// is raised, for this transaction only, to what the graph needs (never lowered). A parallel
+/// build keeps that memory in shared memory, which a container may not have (Docker gives
+/// 64 MB): when it runs out, the build is made again without parallel workers.
+fn build_hnsw(
+    tx: &mut postgres::Transaction<'_>,
+    t: &str,
+    objects: usize,
+    dims: usize,
+) -> Result<(), DbError> {
+    // About 1.1 kB per object at 128 dimensions (the build overflowed 976 MB at 870,000
+    // objects): each vector, its neighbour lists and their bookkeeping; with a margin.
+    let graph_bytes = (objects as u64).saturating_mul(dims as u64 * 4 + 1024);
+    let wanted = (graph_bytes >> 20).min(MAX_BUILD_MEMORY_MB);
+    let current: i64 = tx
+        .query_one(
+            "SELECT pg_size_bytes(current_setting('maintenance_work_mem'))",
+            &[],
+        )?
+        .get(0);
+    if wanted > u64::try_from(current).unwrap_or(0) >> 20 {
+        tx.batch_execute(&format!("SET LOCAL maintenance_work_mem = '{wanted}MB'"))?;
+    }
+    let create = format!(
+        "CREATE INDEX {t}_objects_object ON {t}_objects USING hnsw (object vector_l2_ops);
+         CREATE INDEX {t}_objects_partial ON {t}_objects USING hnsw (partial vector_l2_ops);"
+    );
+    let mut attempt = tx.transaction()?;
+    match attempt.batch_execute(&create) {
+        Ok(()) => attempt.commit()?,
+        Err(e)
+            if e.code() == Some(&SqlState::DISK_FULL)
+                || e.code() == Some(&SqlState::OUT_OF_MEMORY) =>
+        {
+            attempt.rollback()?;
+            tx.batch_execute("SET LOCAL max_parallel_maintenance_workers = 0")?;
+            tx.batch_execute(&create)?;
+        }
+        Err(e) => return Err(e.into()),
     }
     Ok(())
 }
@@ -455,17 +500,7 @@ impl Database {
         copy.write_all(&buffer)?;
         copy.finish()?;
         if existing.is_none() {
-            // Built after the rows are in: faster than growing the graphs row by row, and
-            // much faster with the graph in memory (pgvector's advice), for this build only.
-            // About 1.1 kB per object at 128 dimensions (the build overflowed 976 MB at
-            // 870,000 objects): each vector, its neighbour lists and their bookkeeping.
-            let graph_bytes = (added as u64).saturating_mul(dims as u64 * 4 + 1024);
-            let megabytes = (graph_bytes >> 20).clamp(64, MAX_BUILD_MEMORY_MB);
-            tx.batch_execute(&format!("SET LOCAL maintenance_work_mem = '{megabytes}MB'"))?;
-            tx.batch_execute(&format!(
-                "CREATE INDEX {t}_objects_object ON {t}_objects USING hnsw (object vector_l2_ops);
-                 CREATE INDEX {t}_objects_partial ON {t}_objects USING hnsw (partial vector_l2_ops);"
-            ))?;
+            build_hnsw(&mut tx, &t, added, dims)?;
         }
         let objects: i64 = tx
             .query_one(&format!("SELECT COUNT(*) FROM {t}_objects"), &[])?

@@ -62,9 +62,9 @@ pub struct IndexReader {
     pub catalog: IndexCatalog,
     /// The object table.
     pub objects: IndexObjects,
-    /// The object rows' lower bounds, made by the first query: every later query of this
-    /// reader scores only the rows that can be candidates (a one-off query costs about what
-    /// the full scan would).
+    /// The object rows' lower bounds, made from `objects` by the first query (open a new
+    /// reader for other sections): every query of this reader then scores only the rows that
+    /// can be candidates (a one-off query costs about what the full scan would).
     bounds: Option<RowBounds>,
 }
 

@@ -45,7 +45,8 @@ impl RowBounds {
         Self { bound, short_rows }
     }
 
-    /// Refuses bounds made from another index.
+    /// Refuses bounds whose size does not fit the index (bounds of another index of as many
+    /// objects pass: they are the caller's to keep with their index).
     pub(crate) fn check(&self, catalog: &IndexCatalog) -> Result<(), SearchError> {
         let expected = HistogramBound::new(&catalog.object_layout).len * catalog.entries.len();
         if self.short_rows.len() != expected {

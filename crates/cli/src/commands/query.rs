@@ -37,9 +37,11 @@ one to one to each object's at the least area-weighted cost, so a part finds the
 from. Results are best first, ties in index order.
 
 With --db URL the candidates come from the database's HNSW indexes (`index push`: four times
---candidates per EGI flip) and are ranked by the same exact distances; the results equal the
-file index's whenever those rows include the file search's own candidates (95 of 95 rankings on
-the labelled subset; on large collections the HNSW recall decides).")]
+--candidates, at most 1,000, by the histogram parts without the EGI) and are ranked by the same
+exact distances; the results equal the file index's whenever those rows include the file
+search's own candidates (95 of 95 rankings on the labelled subset; on large collections the
+HNSW recall decides: 37 of 50 top-10 lists at 10^6 synthetic objects).")]
+#[command(group = clap::ArgGroup::new("shown").args(["html", "png"]).multiple(true))]
 pub struct Args {
     /// The index file (left out with --db: the first path is then a query).
     index: PathBuf,
@@ -85,7 +87,7 @@ pub struct Args {
     #[arg(long, value_name = "PICTURE.png")]
     png: Option<PathBuf>,
     /// With --html or --png: the axis drawn upright (auto: each mesh's longest side).
-    #[arg(long, value_enum, default_value_t)]
+    #[arg(long, value_enum, default_value_t, requires = "shown")]
     up: crate::commands::render::UpAxis,
 }
 
