@@ -22,7 +22,7 @@ use morphoseg_mesh::descriptors::{DescriptorLayout, Part};
 use rayon::prelude::*;
 
 use crate::distance::{Geometry, Prepared, sad};
-use crate::index::{Candidate, SearchError, keep_best, weigh};
+use crate::index::{Candidate, SearchError, keep_best, score, weigh};
 use crate::sections::{IndexCatalog, IndexObjects};
 
 /// Position of the EGI among the parts ([`Part::ALL`] order).
@@ -78,16 +78,13 @@ impl RowBounds {
             .par_chunks_exact(self.bound.len.max(1))
             .map(|stored| weigh(&self.bound.parts(&query_short, stored), weights))
             .collect();
-        let score = |entry: usize| {
-            let parts = geometry.parts(query, &rows[entry * row_len..(entry + 1) * row_len]);
-            (weigh(&parts, weights), entry, parts)
-        };
+        let row = |entry: usize| &rows[entry * row_len..(entry + 1) * row_len];
         let within = |low: f32, high: f32| {
             bounds
                 .par_iter()
                 .enumerate()
                 .filter(|(_, b)| b.total_cmp(&low).is_gt() && b.total_cmp(&high).is_le())
-                .map(|(entry, _)| score(entry))
+                .map(|(entry, _)| score(geometry, query, weights, entry, row(entry)))
                 .collect::<Vec<_>>()
         };
         let cutoff = at_least(&bounds, candidates);

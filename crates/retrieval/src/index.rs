@@ -479,6 +479,19 @@ pub(crate) fn weigh(parts: &[f32; 6], weights: &[f32; 6]) -> f32 {
 /// One first-pass candidate: its ranking distance, entry and part distances.
 pub(crate) type Candidate = (f32, usize, [f32; 6]);
 
+/// Row `entry` (its bytes `row`) as a candidate: its exact part distances and their weighted
+/// sum.
+pub(crate) fn score(
+    geometry: &Geometry,
+    query: &Prepared,
+    weights: &[f32; 6],
+    entry: usize,
+    row: &[u8],
+) -> Candidate {
+    let parts = geometry.parts(query, row);
+    (weigh(&parts, weights), entry, parts)
+}
+
 fn by_rank(a: &Candidate, b: &Candidate) -> std::cmp::Ordering {
     a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
 }
@@ -505,10 +518,7 @@ fn scan_all(
     let scored: Vec<Candidate> = rows
         .par_chunks_exact(row_len)
         .enumerate()
-        .map(|(entry, row)| {
-            let parts = geometry.parts(query, row);
-            (weigh(&parts, weights), entry, parts)
-        })
+        .map(|(entry, row)| score(geometry, query, weights, entry, row))
         .collect();
     keep_best(scored, candidates)
 }

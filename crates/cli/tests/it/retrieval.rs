@@ -443,14 +443,20 @@ fn merged_shards_are_the_index_of_one_build() {
     assert_eq!(std::fs::read(&first).unwrap(), before);
 }
 
-#[test]
-fn a_query_page_shows_the_query_beside_its_results() {
-    let dir = tempfile::tempdir().unwrap();
-    let paths = meshes(dir.path());
-    let index = dir.path().join("shapes.idx");
+/// [`meshes`] and `shapes.idx`, their index, in `dir`.
+fn indexed_meshes(dir: &Path) -> (Vec<PathBuf>, PathBuf) {
+    let paths = meshes(dir);
+    let index = dir.join("shapes.idx");
     let mut args = vec!["-q", "index", "build", "-o", s(&index)];
     args.extend(paths.iter().map(|p| s(p)));
     succeeded(&morphoseg(&args));
+    (paths, index)
+}
+
+#[test]
+fn a_query_page_shows_the_query_beside_its_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let (paths, index) = indexed_meshes(dir.path());
     let page = dir.path().join("query.html");
     let out = morphoseg(&[
         "query",
@@ -504,11 +510,7 @@ fn a_query_page_shows_the_query_beside_its_results() {
 #[test]
 fn a_query_picture_shows_the_query_beside_its_results() {
     let dir = tempfile::tempdir().unwrap();
-    let paths = meshes(dir.path());
-    let index = dir.path().join("shapes.idx");
-    let mut args = vec!["-q", "index", "build", "-o", s(&index)];
-    args.extend(paths.iter().map(|p| s(p)));
-    succeeded(&morphoseg(&args));
+    let (paths, index) = indexed_meshes(dir.path());
     let picture = dir.path().join("query.png");
     let out = morphoseg(&[
         "query",
