@@ -34,6 +34,10 @@ pub struct Weights {
     pub layout: f32,
     /// Cost of a query region left without a partner (the object has fewer regions).
     pub unmatched: f32,
+    /// How much a query region that touches the query's open boundary (the edge of a
+    /// fragment or scan) counts, over its area share: such a region is only part of what it
+    /// was, so its histograms and share match its whole less well.
+    pub cut: f32,
 }
 
 impl Default for Weights {
@@ -46,6 +50,7 @@ impl Default for Weights {
             area: 2.0,
             layout: 0.25,
             unmatched: 4.0,
+            cut: 1.0,
         }
     }
 }
@@ -182,7 +187,42 @@ impl QueryRegions {
     pub fn new(geometry: &Geometry, block: &Block, positions: Option<&[usize]>) -> Self {
         let chosen: Vec<usize> =
             positions.map_or_else(|| (0..block.regions.len()).collect(), <[usize]>::to_vec);
-        let weight = |p: usize| block.regions[p].area_fraction;
+        Self::weighed(geometry, block, &chosen, |_| 1.0)
+    }
+
+    /// All regions of `block`, those marked in `cut` (each only part of what it was: it
+    /// touches the edge of a fragment or scan) weighed `cut_weight` times their area share.
+    /// When that leaves no weight, area shares alone.
+    #[must_use]
+    pub fn with_cut(geometry: &Geometry, block: &Block, cut: &[bool], cut_weight: f32) -> Self {
+        let all: Vec<usize> = (0..block.regions.len()).collect();
+        let factor = |p: usize| {
+            if cut.get(p).copied().unwrap_or(false) {
+                cut_weight.max(0.0)
+            } else {
+                1.0
+            }
+        };
+        let kept: f32 = all
+            .iter()
+            .map(|&p| block.regions[p].area_fraction * factor(p))
+            .sum();
+        if kept > 0.0 {
+            Self::weighed(geometry, block, &all, factor)
+        } else {
+            Self::weighed(geometry, block, &all, |_| 1.0)
+        }
+    }
+
+    /// The regions at `chosen`, each weighed by its area share times `factor(position)`,
+    /// the weights normalised to sum 1 (equal when they sum to 0).
+    fn weighed(
+        geometry: &Geometry,
+        block: &Block,
+        chosen: &[usize],
+        factor: impl Fn(usize) -> f32,
+    ) -> Self {
+        let weight = |p: usize| block.regions[p].area_fraction * factor(p);
         let total: f32 = chosen.iter().map(|&p| weight(p)).sum();
         Self {
             regions: chosen
@@ -541,5 +581,47 @@ mod tests {
             &b,
         );
         assert!((d.query_to_object - 0.6).abs() < 1e-6, "{d:?}");
+    }
+
+    #[test]
+    fn a_cut_region_counts_its_weight_times_its_share() {
+        let geometry = Geometry::new(&LAYOUT);
+        let weights = Weights {
+            area: 0.0,
+            layout: 0.0,
+            unmatched: 3.0,
+            ..Weights::default()
+        };
+        let object = Block {
+            regions: vec![region(1.0, 10)],
+            adjacency: vec![],
+        };
+        // Region 0 matches the object's only region; region 1, the cut one, is left over and
+        // pays `unmatched` times its share.
+        let query = Block {
+            regions: vec![region(0.5, 10), region(0.5, 200)],
+            adjacency: vec![],
+        };
+        let cut = [false, true];
+        let distance = |cut_weight: f32| {
+            let regions = QueryRegions::with_cut(&geometry, &query, &cut, cut_weight);
+            region_set(&geometry, &weights, &regions, &object).query_to_object
+        };
+        // Shares 0.5 / 0.5; 2/3 / 1/3 at weight 0.5; 1 / 0 at weight 0.
+        assert!((distance(1.0) - 1.5).abs() < 1e-6, "{}", distance(1.0));
+        assert!((distance(0.5) - 1.0).abs() < 1e-6, "{}", distance(0.5));
+        assert!(distance(0.0).abs() < 1e-6, "{}", distance(0.0));
+        // Weight 1 is the plain area weighting.
+        let plain = QueryRegions::new(&geometry, &query, None);
+        assert_eq!(
+            region_set(&geometry, &weights, &plain, &object).query_to_object,
+            distance(1.0)
+        );
+        // Every region cut at weight 0 leaves no weight: the area shares count again.
+        let all_cut = QueryRegions::with_cut(&geometry, &query, &[true, true], 0.0);
+        assert_eq!(
+            region_set(&geometry, &weights, &all_cut, &object).query_to_object,
+            distance(1.0)
+        );
     }
 }

@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use crate::distance::{Geometry, QueryRegions, RegionSetDistance, region_set};
 use crate::encode::{Block, quantise};
-use crate::index::{SearchError, SearchParams, combine, query_block, resolve_mode};
+use crate::index::{SearchError, SearchParams, combine, query_parts, resolve_mode};
 use crate::metrics::{Scores, evaluate_subset};
 use crate::{Mode, Query, Weights};
 
@@ -20,14 +20,17 @@ struct Encoded {
     descriptors: Descriptors,
     row: Vec<u8>,
     block: Block,
+    /// Per region of `block`, whether it touches the open boundary.
+    cut: Vec<bool>,
 }
 
 impl Encoded {
     fn new(descriptors: Descriptors) -> Result<Self, SearchError> {
-        let block = query_block(&descriptors, None)?;
+        let (block, cut) = query_parts(&descriptors, None)?;
         Ok(Self {
             row: quantise(&descriptors.object),
             block,
+            cut,
             descriptors,
         })
     }
@@ -89,7 +92,7 @@ impl Distances {
         let n = models.len();
         let regions: Vec<QueryRegions> = queries
             .iter()
-            .map(|q| QueryRegions::new(region, &q.block, None))
+            .map(|q| QueryRegions::with_cut(region, &q.block, &q.cut, weights.cut))
             .collect();
         self.sets = (0..queries.len() * n)
             .into_par_iter()
@@ -112,14 +115,47 @@ impl Distances {
 }
 
 /// Scores of one configuration.
-#[derive(Clone, Copy, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize)]
 pub struct Row {
     /// Whole objects, leave-one-out (micro averages).
     pub whole: Scores,
-    /// Share of fragments whose source ranks first (`None` without fragments).
+    /// Share of fragments whose source ranks first, the mean over the fragment sets (each
+    /// set alike; `None` without fragments).
     pub source_first: Option<f64>,
-    /// Share of fragments whose first result other than the source has its class.
+    /// Share of fragments whose first result other than the source has its class, the mean
+    /// over the fragment sets.
     pub class_first: Option<f64>,
+    /// Per fragment set, in the collection's order.
+    pub sets: Vec<SetScores>,
+}
+
+/// The fragment scores of one set.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct SetScores {
+    /// The set's name.
+    pub name: String,
+    /// Fragments scored (those whose source is among the queries).
+    pub fragments: usize,
+    /// Share whose source ranks first.
+    pub source_first: f64,
+    /// Share whose first result other than the source has the source's class.
+    pub class_first: f64,
+}
+
+/// Fragments of one kind, each with the index of the model it was cut from.
+pub struct FragmentSet {
+    /// Its name in reports.
+    pub name: String,
+    /// The fragments' descriptors, each with its source model.
+    pub fragments: Vec<(usize, Descriptors)>,
+}
+
+/// A fragment set encoded, and its distances to the models.
+struct EncodedSet {
+    name: String,
+    sources: Vec<usize>,
+    encoded: Vec<Encoded>,
+    distances: Distances,
 }
 
 impl Row {
@@ -136,9 +172,9 @@ impl Row {
     }
 }
 
-/// Fragment scores: for each fragment query in `queries` (its source model's index), the
-/// share whose source ranks first among `database`, and the share whose first result other
-/// than the source has the source's class.
+/// Fragment scores: for each fragment query whose source model is in `queries`, the share
+/// whose source ranks first among `database`, the share whose first result other than the
+/// source has the source's class, and how many were scored.
 fn fragment_scores(
     matrix: &[f32],
     n: usize,
@@ -146,7 +182,7 @@ fn fragment_scores(
     classes: &[u32],
     queries: &[usize],
     database: &[usize],
-) -> (f64, f64) {
+) -> (f64, f64, usize) {
     let (mut source_first, mut class_first, mut count) = (0usize, 0usize, 0usize);
     for (f, &source) in sources.iter().enumerate() {
         if !queries.contains(&source) {
@@ -166,28 +202,32 @@ fn fragment_scores(
             usize::from(best(Some(source)).is_some_and(|m| classes[m] == classes[source]));
     }
     let share = |k: usize| k as f64 / count.max(1) as f64;
-    (share(source_first), share(class_first))
+    (share(source_first), share(class_first), count)
+}
+
+/// The mean of `value` over the sets that scored fragments; `None` when none did.
+fn mean_over_sets(sets: &[SetScores], value: impl Fn(&SetScores) -> f64) -> Option<f64> {
+    let scored: Vec<f64> = sets.iter().filter(|s| s.fragments > 0).map(value).collect();
+    (!scored.is_empty()).then(|| scored.iter().sum::<f64>() / scored.len() as f64)
 }
 
 /// A labelled collection's descriptors and their distances, ready to score.
 pub struct Collection {
     classes: Vec<u32>,
     whole: Distances,
-    fragments: Option<(Distances, Vec<usize>)>,
+    fragment_sets: Vec<EncodedSet>,
     encoded_models: Vec<Encoded>,
-    encoded_fragments: Vec<Encoded>,
-    object: Geometry,
     region: Geometry,
 }
 
 impl Collection {
-    /// Encodes every model (`classes[i]` is model `i`'s class) and fragment (with the index of
-    /// the model it was cut from) as the index stores them, and computes the distances for the
-    /// default weights. `described` must not be empty.
+    /// Encodes every model (`classes[i]` is model `i`'s class) and every set's fragments as
+    /// the index stores them, and computes the distances for the default weights.
+    /// `described` must not be empty.
     pub fn new(
         classes: Vec<u32>,
         described: Vec<Descriptors>,
-        fragments: Vec<(usize, Descriptors)>,
+        fragment_sets: Vec<FragmentSet>,
     ) -> Result<Self, SearchError> {
         let (object_layout, region_layout) =
             (described[0].object_layout, described[0].region_layout);
@@ -197,11 +237,6 @@ impl Collection {
             .into_iter()
             .map(Encoded::new)
             .collect::<Result<_, _>>()?;
-        let sources: Vec<usize> = fragments.iter().map(|(i, _)| *i).collect();
-        let encoded_fragments: Vec<Encoded> = fragments
-            .into_iter()
-            .map(|(_, d)| Encoded::new(d))
-            .collect::<Result<_, _>>()?;
         let defaults = Weights::default();
         let whole = Distances::new(
             &encoded_models,
@@ -210,23 +245,30 @@ impl Collection {
             &region,
             &defaults,
         );
-        let fragments = (!encoded_fragments.is_empty()).then(|| {
-            let d = Distances::new(
-                &encoded_fragments,
-                &encoded_models,
-                &object,
-                &region,
-                &defaults,
-            );
-            (d, sources)
-        });
+        let fragment_sets = fragment_sets
+            .into_iter()
+            .map(|set| {
+                let sources: Vec<usize> = set.fragments.iter().map(|(i, _)| *i).collect();
+                let encoded: Vec<Encoded> = set
+                    .fragments
+                    .into_iter()
+                    .map(|(_, d)| Encoded::new(d))
+                    .collect::<Result<_, _>>()?;
+                let distances =
+                    Distances::new(&encoded, &encoded_models, &object, &region, &defaults);
+                Ok(EncodedSet {
+                    name: set.name,
+                    sources,
+                    encoded,
+                    distances,
+                })
+            })
+            .collect::<Result<_, SearchError>>()?;
         Ok(Self {
             classes,
             whole,
-            fragments,
+            fragment_sets,
             encoded_models,
-            encoded_fragments,
-            object,
             region,
         })
     }
@@ -243,10 +285,10 @@ impl Collection {
         self.classes.is_empty()
     }
 
-    /// Fragments in the collection.
+    /// Fragments in the collection, all sets together.
     #[must_use]
     pub fn fragments(&self) -> usize {
-        self.encoded_fragments.len()
+        self.fragment_sets.iter().map(|s| s.encoded.len()).sum()
     }
 
     /// Per-class scores of whole objects with the default weights (all models query all).
@@ -270,54 +312,27 @@ impl Collection {
         let n = self.classes.len();
         let whole = self.whole.matrix(weights, None);
         let eval = evaluate_subset(&whole, &self.classes, queries, database);
-        let (source_first, class_first) = match &self.fragments {
-            Some((distances, sources)) => {
-                let matrix = distances.matrix(weights, fragment_mode);
-                let (s, c) = fragment_scores(&matrix, n, sources, &self.classes, queries, database);
-                (Some(s), Some(c))
-            }
-            None => (None, None),
-        };
+        let sets: Vec<SetScores> = self
+            .fragment_sets
+            .iter()
+            .map(|set| {
+                let matrix = set.distances.matrix(weights, fragment_mode);
+                let (source_first, class_first, fragments) =
+                    fragment_scores(&matrix, n, &set.sources, &self.classes, queries, database);
+                SetScores {
+                    name: set.name.clone(),
+                    fragments,
+                    source_first,
+                    class_first,
+                }
+            })
+            .collect();
         Row {
             whole: eval.micro,
-            source_first,
-            class_first,
+            source_first: mean_over_sets(&sets, |s| s.source_first),
+            class_first: mean_over_sets(&sets, |s| s.class_first),
+            sets,
         }
-    }
-
-    /// Source-first and class-first shares of other fragments (with the index of the model
-    /// each was cut from) queried against every model with `weights`, each in its own mode;
-    /// `None` without fragments.
-    pub fn score_fragments(
-        &self,
-        fragments: Vec<(usize, Descriptors)>,
-        weights: &Weights,
-    ) -> Result<Option<(f64, f64)>, SearchError> {
-        if fragments.is_empty() {
-            return Ok(None);
-        }
-        let sources: Vec<usize> = fragments.iter().map(|(i, _)| *i).collect();
-        let encoded: Vec<Encoded> = fragments
-            .into_iter()
-            .map(|(_, d)| Encoded::new(d))
-            .collect::<Result<_, _>>()?;
-        let distances = Distances::new(
-            &encoded,
-            &self.encoded_models,
-            &self.object,
-            &self.region,
-            weights,
-        );
-        let all: Vec<usize> = (0..self.len()).collect();
-        let matrix = distances.matrix(weights, None);
-        Ok(Some(fragment_scores(
-            &matrix,
-            self.len(),
-            &sources,
-            &self.classes,
-            &all,
-            &all,
-        )))
     }
 
     fn set_region_weights(&mut self, weights: &Weights) {
@@ -327,13 +342,9 @@ impl Collection {
             &self.region,
             weights,
         );
-        if let Some((distances, _)) = &mut self.fragments {
-            distances.update_sets(
-                &self.encoded_fragments,
-                &self.encoded_models,
-                &self.region,
-                weights,
-            );
+        for set in &mut self.fragment_sets {
+            set.distances
+                .update_sets(&set.encoded, &self.encoded_models, &self.region, weights);
         }
     }
 
@@ -348,7 +359,7 @@ impl Collection {
         let mut best_score = self.score(&best, None, queries, database).objective();
         for _round in 0..2 {
             for knob in 0..KNOBS {
-                let values: &[f32] = if knob == KNOBS - 1 {
+                let values: &[f32] = if knob == UNMATCHED_KNOB {
                     &UNMATCHED
                 } else {
                     &VALUES
@@ -388,14 +399,18 @@ fn starting_weights() -> Weights {
         area: 1.0,
         layout: 0.0,
         unmatched: 4.0,
+        cut: 1.0,
     }
 }
 
 /// Weights the fit can change.
-const KNOBS: usize = 22;
+const KNOBS: usize = 23;
+
+/// The knob of [`Weights::unmatched`], which tries its own values.
+const UNMATCHED_KNOB: usize = 21;
 
 /// The `knob`-th weight: object parts 0–5, partial-query parts 6–11, region parts 12–17,
-/// region-set weight 18, area 19, layout 20, unmatched 21.
+/// region-set weight 18, area 19, layout 20, unmatched 21, cut regions 22.
 fn knob_of(weights: &mut Weights, knob: usize) -> &mut f32 {
     match knob {
         0..6 => &mut weights.object[knob],
@@ -404,7 +419,8 @@ fn knob_of(weights: &mut Weights, knob: usize) -> &mut f32 {
         18 => &mut weights.region_set,
         19 => &mut weights.area,
         20 => &mut weights.layout,
-        _ => &mut weights.unmatched,
+        UNMATCHED_KNOB => &mut weights.unmatched,
+        _ => &mut weights.cut,
     }
 }
 
@@ -427,7 +443,8 @@ pub struct CrossValidation {
 }
 
 /// The weights the fit can change, in [`knob_of`]'s order: object parts 0–5, partial-query
-/// parts 6–11, region parts 12–17, region-set weight 18, area 19, layout 20, unmatched 21.
+/// parts 6–11, region parts 12–17, region-set weight 18, area 19, layout 20, unmatched 21,
+/// cut regions 22.
 #[must_use]
 pub fn weights_vector(weights: &Weights) -> Vec<f32> {
     let mut w = weights.clone();
@@ -502,7 +519,7 @@ pub fn cross_validate(collection: &mut Collection, classes: usize) -> CrossValid
         let weights = collection.fit(&train, &train);
         collection.set_region_weights(&weights);
         let row = collection.score(&weights, None, &test, &all);
-        held_out_rows.push((test.len(), row));
+        held_out_rows.push((test.len(), row.clone()));
         folds.push((weights_vector(&weights), row));
     }
     let total: usize = held_out_rows.iter().map(|(k, _)| k).sum();
@@ -513,7 +530,25 @@ pub fn cross_validate(collection: &mut Collection, classes: usize) -> CrossValid
             .sum::<f64>()
             / total.max(1) as f64
     };
-    let with_fragments = collection.fragments.is_some();
+    let sets: Vec<SetScores> = (0..collection.fragment_sets.len())
+        .map(|k| {
+            let scored = |r: &Row| r.sets[k].fragments as f64;
+            let count: f64 = held_out_rows.iter().map(|(_, r)| scored(r)).sum();
+            let pooled = |f: &dyn Fn(&SetScores) -> f64| {
+                held_out_rows
+                    .iter()
+                    .map(|(_, r)| scored(r) * f(&r.sets[k]))
+                    .sum::<f64>()
+                    / count.max(1.0)
+            };
+            SetScores {
+                name: collection.fragment_sets[k].name.clone(),
+                fragments: count as usize,
+                source_first: pooled(&|s| s.source_first),
+                class_first: pooled(&|s| s.class_first),
+            }
+        })
+        .collect();
     let held_out = Row {
         whole: Scores {
             nn: mean(&|r| r.whole.nn),
@@ -522,8 +557,9 @@ pub fn cross_validate(collection: &mut Collection, classes: usize) -> CrossValid
             e: mean(&|r| r.whole.e),
             dcg: mean(&|r| r.whole.dcg),
         },
-        source_first: with_fragments.then(|| mean(&|r| r.source_first.unwrap_or(0.0))),
-        class_first: with_fragments.then(|| mean(&|r| r.class_first.unwrap_or(0.0))),
+        source_first: mean_over_sets(&sets, |s| s.source_first),
+        class_first: mean_over_sets(&sets, |s| s.class_first),
+        sets,
     };
     let weights = collection.fit(&all, &all);
     collection.set_region_weights(&weights);
@@ -536,3 +572,6 @@ pub fn cross_validate(collection: &mut Collection, classes: usize) -> CrossValid
         in_sample_weights: weights_vector(&weights),
     }
 }
+
+#[cfg(test)]
+mod tests;

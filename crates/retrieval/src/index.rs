@@ -345,13 +345,46 @@ pub fn resolve_mode(query: &Query<'_>, params: &SearchParams) -> Mode {
     }
 }
 
-/// The query's regions as a block: those with the labels asked for (all by default), at most
-/// [`MAX_REGIONS`], largest first.
-pub fn query_block(
+/// The query's regions with the labels asked for (all by default), at most [`MAX_REGIONS`],
+/// largest first, ready to be matched: a region with an edge on the query's open boundary
+/// (the edge of a fragment or scan) weighs [`Weights::cut`] times its area share.
+pub fn query_regions(
+    geometry: &Geometry,
     descriptors: &Descriptors,
     labels: Option<&[u32]>,
-) -> Result<Block, SearchError> {
-    let chosen: Vec<&RegionDescriptor> = match labels {
+    weights: &Weights,
+) -> Result<QueryRegions, SearchError> {
+    let (block, cut) = query_parts(descriptors, labels)?;
+    Ok(QueryRegions::with_cut(geometry, &block, &cut, weights.cut))
+}
+
+/// The regions of [`query_regions`] as a block, and for each whether it touches the query's
+/// open boundary.
+pub(crate) fn query_parts(
+    descriptors: &Descriptors,
+    labels: Option<&[u32]>,
+) -> Result<(Block, Vec<bool>), SearchError> {
+    let chosen = chosen_regions(descriptors, labels)?;
+    let cut = chosen.iter().map(|r| r.boundary_edges > 0).collect();
+    Ok((block_of(descriptors, &chosen), cut))
+}
+
+fn block_of(descriptors: &Descriptors, chosen: &[&RegionDescriptor]) -> Block {
+    Block {
+        regions: chosen
+            .iter()
+            .map(|r| EncodedRegion::of(r, &descriptors.frame))
+            .collect(),
+        adjacency: Vec::new(),
+    }
+}
+
+/// The regions with `labels` (all when `None`), largest first, at most [`MAX_REGIONS`].
+fn chosen_regions<'a>(
+    descriptors: &'a Descriptors,
+    labels: Option<&[u32]>,
+) -> Result<Vec<&'a RegionDescriptor>, SearchError> {
+    let mut chosen: Vec<&RegionDescriptor> = match labels {
         None => descriptors.regions.iter().collect(),
         Some(labels) => labels
             .iter()
@@ -367,7 +400,6 @@ pub fn query_block(
             })
             .collect::<Result<_, _>>()?,
     };
-    let mut chosen = chosen;
     chosen.sort_by(|a, b| {
         b.area_fraction
             .total_cmp(&a.area_fraction)
@@ -375,13 +407,7 @@ pub fn query_block(
     });
     chosen.dedup_by_key(|r| r.label);
     chosen.truncate(MAX_REGIONS);
-    Ok(Block {
-        regions: chosen
-            .iter()
-            .map(|r| EncodedRegion::of(r, &descriptors.frame))
-            .collect(),
-        adjacency: Vec::new(),
-    })
+    Ok(chosen)
 }
 
 fn describe_labels(descriptors: &Descriptors) -> String {
@@ -549,11 +575,7 @@ fn search_rows(
     let region_geometry = Geometry::new(&catalog.region_layout);
     let query_bytes = quantise(&query.descriptors.object);
     let query_row = object_geometry.prepare(&query_bytes);
-    let regions = QueryRegions::new(
-        &region_geometry,
-        &query_block(query.descriptors, query.regions)?,
-        None,
-    );
+    let regions = query_regions(&region_geometry, query.descriptors, query.regions, weights)?;
 
     // First pass: candidates by the weighted part distances (by the object weights when the
     // mode gives the parts none). Bounds hold for finite weights that are not negative.
@@ -616,4 +638,46 @@ fn search_rows(
     });
     hits.truncate(params.k);
     Ok(hits)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use morphoseg_mesh::descriptors::Frame;
+
+    fn region(label: u32, area_fraction: f64, boundary_edges: u32) -> RegionDescriptor {
+        RegionDescriptor {
+            label,
+            area_fraction,
+            boundary_edges,
+            frame: Frame {
+                scale: 1.0,
+                ..Frame::default()
+            },
+            shape: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn query_regions_are_largest_first_and_know_which_are_cut() {
+        let descriptors = Descriptors {
+            frame: Frame {
+                scale: 1.0,
+                ..Frame::default()
+            },
+            regions: vec![region(0, 0.2, 3), region(1, 0.5, 0), region(2, 0.3, 1)],
+            ..Descriptors::default()
+        };
+        let (block, cut) = query_parts(&descriptors, None).unwrap();
+        let areas: Vec<f32> = block.regions.iter().map(|r| r.area_fraction).collect();
+        assert_eq!(areas, [0.5, 0.3, 0.2]);
+        assert_eq!(cut, [false, true, true]);
+        let (block, cut) = query_parts(&descriptors, Some(&[0, 1])).unwrap();
+        assert_eq!(block.regions.len(), 2);
+        assert_eq!(cut, [false, true]);
+        assert!(matches!(
+            query_parts(&descriptors, Some(&[7])),
+            Err(SearchError::UnknownRegion { label: 7, .. })
+        ));
+    }
 }

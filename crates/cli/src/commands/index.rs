@@ -59,10 +59,11 @@ pub fn retrieval_default(arg: clap::Arg) -> clap::Arg {
 Every mesh goes through the segment pipeline (with the segment options given here, cached in
 --work when given) and the descriptor stage; the index stores the options, and `index add` and
 `query` process their meshes with them. Two defaults differ from `segment`'s: --sharp and
---part-merge are 0, the segmentation the retrieval weights were fitted on (with the
-sharp-crease term, fragments find their source first 83 % of the time on the shared labelled
-subset instead of 87 %; with the thickness contrast, --merge-thickness 2, the cross-validated
-DCG drops from 0.876 to 0.853). A mesh that fails is reported and skipped; the index
+--part-merge are 0, the segmentation the retrieval weights were fitted on (with segment's
+--part-merge 2 --sharp 0.5 and the weights refit, fragments of four kinds find their source
+first 79 % of the time on the shared labelled subset instead of 84 %, cross-validated; with
+the thickness contrast, --merge-thickness 2, the cross-validated DCG drops from 0.876 to
+0.853). A mesh that fails is reported and skipped; the index
 holds the others and the exit code is 1. The index is written only when the command has
 finished, so an interrupted or failed build never leaves a partial file under its name.")]
 pub struct BuildArgs {

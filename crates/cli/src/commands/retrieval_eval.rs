@@ -10,7 +10,7 @@ use morphoseg_mesh::Mesh;
 use morphoseg_mesh::descriptors::Descriptors;
 use morphoseg_retrieval::Weights;
 use morphoseg_retrieval::evaluation::{
-    Collection, CrossValidation, Row, cross_validate, descriptor_rows,
+    Collection, CrossValidation, FragmentSet, Row, cross_validate, descriptor_rows,
 };
 use morphoseg_retrieval::fragments::{self, FragmentKind};
 use morphoseg_retrieval::metrics::Scores;
@@ -27,6 +27,9 @@ use std::sync::Arc;
 use crate::commands::index::retrieval_default;
 use crate::progress;
 
+/// The name of the fragment set made of each model's largest human segments.
+const HUMAN_SEGMENTS: &str = "human segments";
+
 /// Arguments of `morphoseg retrieval-eval`.
 #[derive(Debug, clap::Args)]
 #[command(mut_args(retrieval_default))]
@@ -41,17 +44,16 @@ Whole objects: every model queries all the others (leave-one-out); NN, first and
 E-measure and DCG as the Princeton Shape Benchmark defines them (micro averages; classes of
 two models or fewer pose no query).
 
-Fragments: each model's largest human segments by area, until they cover half of its area and
-at most all segments but one, are cut out and queried like any query mesh (in memory; cached
-in --work by their content).
-`source first`: the model it was cut from ranks first; `class first`: with the source left
-out, the first result has the query's class. The distance weights are fitted on these.
-
-Fragments by kind, scored with the default weights: a region set (the largest regions of the
-model's own segmentation, covering 30–70 % of its area), a planar break (the faces on one side
-of a random plane, 30–70 % of the area) and a partial scan (the faces seen from one random
-direction). Each is drawn from --fragment-seed and the model's row in LABELS, so the same table
-and seed give the same fragments.
+Fragments, four sets: each model's largest human segments by area, until they cover half of
+its area and at most all segments but one; a region set (the largest regions of the model's
+own segmentation, covering 30–70 % of its area); a planar break (the faces on one side of a
+random plane, 30–70 % of the area); a partial scan (the faces seen from one random direction).
+Each is cut out and queried like any query mesh (in memory; cached in --work by their
+content); the region sets, breaks and scans are drawn from --fragment-seed and the model's row
+in LABELS, so the same table and seed give the same fragments. `source first`: the model it
+was cut from ranks first; `class first`: with the source left out, the first result has the
+query's class. The table's fragment columns are the means over the four sets (each set
+alike), which the weights are fitted on; the sets' own scores follow it.
 
 --cross-validate fits the weights of the distances on 4 of 5 folds (the k-th model of every
 class in fold k) and scores the fifth with them, for each fold; the in-sample row fits on all.")]
@@ -155,7 +157,7 @@ fn read_labels(path: &Path, data: &Path) -> Result<(Vec<Model>, Vec<String>)> {
 /// The part of a model that its largest human segments make up: segments by decreasing
 /// area (ties by label) until they cover half of the area, at most all segments but one.
 /// `None` for a model of a single segment.
-fn fragment(mesh_path: &Path, segmentation: &Path) -> Result<Option<Mesh>> {
+fn fragment(mesh_path: &Path, segmentation: &Path) -> Result<Option<(Mesh, f64)>> {
     let loaded = morphoseg_io::read_mesh(mesh_path)?;
     let labels = morphoseg_io::read_seg(segmentation, Some(loaded.polygon_count))?;
     let mesh = &loaded.mesh;
@@ -186,7 +188,7 @@ fn fragment(mesh_path: &Path, segmentation: &Path) -> Result<Option<Mesh>> {
             .collect(),
         area_share: covered / total,
     };
-    Ok(Some(part.mesh(mesh)))
+    Ok(Some((part.mesh(mesh), part.area_share)))
 }
 
 /// A fragment's descriptors: `part` through the pipeline in memory like any query (cached in
@@ -224,7 +226,7 @@ struct Report {
 /// The scores of one kind of fragment (default weights).
 #[derive(Serialize)]
 struct KindRow {
-    kind: &'static str,
+    kind: String,
     fragments: usize,
     mean_area_share: Option<f64>,
     source_first: Option<f64>,
@@ -245,29 +247,47 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     let described = describe_models(&models, args, global)?;
     let (descriptors, segmented): (Vec<Descriptors>, Vec<Option<Segmented>>) =
         described.into_iter().unzip();
-    let fragments = if args.no_fragments {
-        Vec::new()
-    } else {
-        describe_fragments(&models, args, global)?
-    };
-    let classes = models.iter().map(|m| m.class).collect();
-    let mut collection = Collection::new(classes, descriptors, fragments)?;
-    let rows = descriptor_rows(&collection);
-    let mut fragment_kinds = Vec::new();
+    let mut sets = Vec::new();
+    let mut area_shares = Vec::new();
     if !args.no_fragments {
+        let (fragments, mean_area_share) = describe_fragments(&models, args, global)?;
+        area_shares.push((HUMAN_SEGMENTS, mean_area_share));
+        sets.push(FragmentSet {
+            name: HUMAN_SEGMENTS.into(),
+            fragments,
+        });
         for kind in FragmentKind::ALL {
-            let (cut, mean_area_share) = describe_kind(&models, &segmented, kind, args, global)?;
-            let fragments = cut.len();
-            let scores = collection.score_fragments(cut, &Weights::default())?;
-            fragment_kinds.push(KindRow {
-                kind: kind.name(),
+            let (fragments, mean_area_share) =
+                describe_kind(&models, &segmented, kind, args, global)?;
+            area_shares.push((kind.name(), mean_area_share));
+            sets.push(FragmentSet {
+                name: kind.name().into(),
                 fragments,
-                mean_area_share: (fragments > 0).then_some(mean_area_share),
-                source_first: scores.map(|s| s.0),
-                class_first: scores.map(|s| s.1),
             });
         }
     }
+    let classes = models.iter().map(|m| m.class).collect();
+    let mut collection = Collection::new(classes, descriptors, sets)?;
+    let rows = descriptor_rows(&collection);
+    let all: Vec<usize> = (0..collection.len()).collect();
+    let defaults = collection.score(&Weights::default(), None, &all, &all);
+    let fragment_kinds = defaults
+        .sets
+        .iter()
+        .map(|set| {
+            let mean_area_share = area_shares
+                .iter()
+                .find(|(name, _)| *name == set.name)
+                .map(|(_, share)| *share);
+            KindRow {
+                kind: set.name.clone(),
+                fragments: set.fragments,
+                mean_area_share: mean_area_share.filter(|_| set.fragments > 0),
+                source_first: (set.fragments > 0).then_some(set.source_first),
+                class_first: (set.fragments > 0).then_some(set.class_first),
+            }
+        })
+        .collect();
     let per_class: Vec<(String, Scores)> = collection
         .per_class()
         .into_iter()
@@ -361,24 +381,19 @@ fn describe_kind(
         })
         .collect();
     bar.finish_and_clear();
-    let cut: Vec<(usize, Descriptors, f64)> = results
-        .into_iter()
-        .filter_map(Result::transpose)
-        .collect::<Result<_>>()?;
-    let mean = cut.iter().map(|(_, _, a)| a).sum::<f64>() / cut.len().max(1) as f64;
-    Ok((cut.into_iter().map(|(i, d, _)| (i, d)).collect(), mean))
+    with_mean_share(results)
 }
 
 /// Every model's fragment of its largest human segments, described ([`describe_part`]), with
-/// the model it came from.
+/// the model it came from; and the mean share of the area they keep.
 fn describe_fragments(
     models: &[Model],
     args: &Args,
     global: Global,
-) -> Result<Vec<(usize, Descriptors)>> {
+) -> Result<(Vec<(usize, Descriptors)>, f64)> {
     let warn = |message: &str| global.warn(message);
     let bar = progress::bar(models.len() as u64, "fragments", global);
-    let results: Vec<Result<Option<(usize, Descriptors)>>> = models
+    let results: Vec<Result<Option<(usize, Descriptors, f64)>>> = models
         .par_iter()
         .enumerate()
         .map(|(i, m)| {
@@ -386,18 +401,31 @@ fn describe_fragments(
                 let Some(seg) = &m.segmentation else {
                     return Ok(None);
                 };
-                let Some(part) = fragment(&m.mesh, seg)? else {
+                let Some((part, area_share)) = fragment(&m.mesh, seg)? else {
                     return Ok(None);
                 };
                 let name = PathBuf::from(format!("{}.fragment", m.id));
-                Ok(Some((i, describe_part(&name, part, args, &warn)?)))
+                let descriptors = describe_part(&name, part, args, &warn)?;
+                Ok(Some((i, descriptors, area_share)))
             })();
             bar.inc(1);
             result
         })
         .collect();
     bar.finish_and_clear();
-    results.into_iter().filter_map(Result::transpose).collect()
+    with_mean_share(results)
+}
+
+/// The described fragments (errors first), and the mean share of the area they keep.
+fn with_mean_share(
+    results: Vec<Result<Option<(usize, Descriptors, f64)>>>,
+) -> Result<(Vec<(usize, Descriptors)>, f64)> {
+    let cut: Vec<(usize, Descriptors, f64)> = results
+        .into_iter()
+        .filter_map(Result::transpose)
+        .collect::<Result<_>>()?;
+    let mean = cut.iter().map(|(_, _, a)| a).sum::<f64>() / cut.len().max(1) as f64;
+    Ok((cut.into_iter().map(|(i, d, _)| (i, d)).collect(), mean))
 }
 
 fn print_report(report: &Report) -> Result<()> {
@@ -439,6 +467,17 @@ fn print_report(report: &Report) -> Result<()> {
     if let Some(cv) = &report.cross_validation {
         line("fitted, in-sample", &cv.in_sample)?;
         line("fitted, 5-fold held out", &cv.held_out)?;
+        for (name, row) in [("in-sample", &cv.in_sample), ("held out", &cv.held_out)] {
+            for set in &row.sets {
+                crate::outln!(
+                    "  {name}, {:<26} {:>4} fragments {:>12} {:>12}",
+                    set.name,
+                    set.fragments,
+                    percent(Some(set.source_first)),
+                    percent(Some(set.class_first))
+                )?;
+            }
+        }
         let list = |weights: &[f32]| {
             weights
                 .iter()
@@ -447,7 +486,7 @@ fn print_report(report: &Report) -> Result<()> {
                 .join(" ")
         };
         crate::outln!(
-            "in-sample weights (object 6, partial 6, region 6, region set, area, layout, unmatched): {}",
+            "in-sample weights (object 6, partial 6, region 6, region set, area, layout, unmatched, cut): {}",
             list(&cv.in_sample_weights)
         )?;
         for (k, (weights, _)) in cv.folds.iter().enumerate() {

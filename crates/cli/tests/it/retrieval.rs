@@ -292,7 +292,6 @@ fn retrieval_eval_scores_a_small_labelled_collection() {
     let report = eval(&[]);
     assert_eq!(report["models"], 9);
     assert_eq!(report["classes"], 3);
-    assert_eq!(report["fragments"], 9);
     let rows = report["rows"].as_array().unwrap();
     let names: Vec<&str> = rows.iter().map(|r| r[0].as_str().unwrap()).collect();
     assert!(
@@ -315,11 +314,23 @@ fn retrieval_eval_scores_a_small_labelled_collection() {
         combined[1]["whole"]["nn"].as_f64().unwrap() >= 0.6,
         "{combined}"
     );
-    // The three kinds of fragment, each cut from every model that has one: a planar break
-    // and a scan from every model, keeping 30-70 % and some of the area.
+    // The human segments and the three kinds of fragment, each cut from every model that has
+    // one: human segments, a planar break and a scan from every model, keeping 30-70 % and
+    // some of the area.
     let kinds = report["fragment_kinds"].as_array().unwrap();
     let kind_names: Vec<&str> = kinds.iter().map(|k| k["kind"].as_str().unwrap()).collect();
-    assert_eq!(kind_names, ["region set", "planar break", "partial scan"]);
+    assert_eq!(
+        kind_names,
+        [
+            "human segments",
+            "region set",
+            "planar break",
+            "partial scan"
+        ]
+    );
+    let counted: u64 = kinds.iter().map(|k| k["fragments"].as_u64().unwrap()).sum();
+    assert_eq!(report["fragments"], counted);
+    assert_eq!(kinds[0]["fragments"], 9);
     for k in kinds {
         let share = k["mean_area_share"].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&share), "{k}");
@@ -327,15 +338,15 @@ fn retrieval_eval_scores_a_small_labelled_collection() {
             assert!((0.0..=1.0).contains(&k[key].as_f64().unwrap()), "{k}");
         }
     }
-    assert_eq!(kinds[1]["fragments"], 9);
-    assert!((0.3..=0.71).contains(&kinds[1]["mean_area_share"].as_f64().unwrap()));
     assert_eq!(kinds[2]["fragments"], 9);
+    assert!((0.3..=0.71).contains(&kinds[2]["mean_area_share"].as_f64().unwrap()));
+    assert_eq!(kinds[3]["fragments"], 9);
     // The same seed gives the same fragments, another seed others.
     assert_eq!(eval(&[])["fragment_kinds"], report["fragment_kinds"]);
     let other = eval(&["--fragment-seed", "2"]);
     assert_ne!(
-        other["fragment_kinds"][1]["mean_area_share"],
-        report["fragment_kinds"][1]["mean_area_share"]
+        other["fragment_kinds"][2]["mean_area_share"],
+        report["fragment_kinds"][2]["mean_area_share"]
     );
 }
 

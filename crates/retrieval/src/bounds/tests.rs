@@ -156,7 +156,8 @@ impl Coarse {
                 .map(|label| RegionDescriptor {
                     label,
                     area_fraction: f64::from(self.next()) + 0.1,
-                    boundary_edges: 0,
+                    // An open query's odd regions touch its boundary (the cut weight applies).
+                    boundary_edges: u32::from(open) * (label % 2),
                     frame: Frame {
                         centroid: [f64::from(self.next()), 0.0, 0.0],
                         scale: 0.5,

@@ -1,0 +1,125 @@
+//! Fragment scores on hand-checked distance matrices, and a collection's sets.
+
+use morphoseg_mesh::descriptors::{DescriptorLayout, Frame, RegionDescriptor};
+
+use super::*;
+
+#[test]
+fn fragment_scores_count_the_source_first_and_the_class_of_the_next() {
+    // Models 0 and 1 are of class 0, model 2 of class 1; fragments cut from 0 and from 2.
+    let classes = [0, 0, 1];
+    let sources = [0, 2];
+    #[rustfmt::skip]
+    let matrix = [
+        0.1, 0.2, 0.3, // source first; then model 1, of its class
+        0.1, 0.5, 0.3, // model 0 first; then model 0 again, of another class
+    ];
+    let all = [0, 1, 2];
+    assert_eq!(
+        fragment_scores(&matrix, 3, &sources, &classes, &all, &all),
+        (0.5, 0.5, 2)
+    );
+    // Only the fragments whose source is a query count.
+    assert_eq!(
+        fragment_scores(&matrix, 3, &sources, &classes, &[0, 1], &all),
+        (1.0, 1.0, 1)
+    );
+    // Against models 1 and 2 only: model 1 ranks before source 0 (of its class); source 2
+    // ranks first, and then model 1, of another class.
+    assert_eq!(
+        fragment_scores(&matrix, 3, &sources, &classes, &all, &[1, 2]),
+        (0.5, 0.5, 2)
+    );
+}
+
+#[test]
+fn the_mean_over_sets_leaves_out_sets_without_fragments() {
+    let set = |fragments, source_first| SetScores {
+        name: String::new(),
+        fragments,
+        source_first,
+        class_first: 0.0,
+    };
+    let sets = [set(10, 0.9), set(0, 0.0), set(3, 0.6)];
+    let mean = mean_over_sets(&sets, |s| s.source_first).unwrap();
+    assert!((mean - 0.75).abs() < 1e-12, "{mean}");
+    assert_eq!(mean_over_sets(&[set(0, 0.0)], |s| s.source_first), None);
+}
+
+const LAYOUT: DescriptorLayout = DescriptorLayout {
+    alpha: 4,
+    beta: 4,
+    rho: 4,
+    egi_level: 0,
+    shape_index: 4,
+    d2: 4,
+};
+
+/// A described object whose histograms are all `1` in bin `peak % bins`, with two regions.
+fn object(peak: usize) -> Descriptors {
+    let histograms = |shift: usize| {
+        let mut values = vec![0.0f32; LAYOUT.len()];
+        for part in morphoseg_mesh::descriptors::Part::ALL {
+            let range = LAYOUT.range(part);
+            values[range.start + (peak + shift) % range.len()] = 1.0;
+        }
+        values
+    };
+    let frame = Frame {
+        scale: 1.0,
+        ..Frame::default()
+    };
+    Descriptors {
+        object_layout: LAYOUT,
+        region_layout: LAYOUT,
+        frame,
+        object: histograms(0),
+        area: 1.0,
+        regions: (0..2)
+            .map(|label| RegionDescriptor {
+                label,
+                area_fraction: 0.5,
+                frame,
+                shape: histograms(label as usize + 1),
+                ..RegionDescriptor::default()
+            })
+            .collect(),
+        ..Descriptors::default()
+    }
+}
+
+#[test]
+fn a_collection_scores_each_fragment_set_and_their_mean() {
+    let models: Vec<Descriptors> = (0..4).map(object).collect();
+    let sets = vec![
+        FragmentSet {
+            name: "copies".into(),
+            fragments: vec![(0, object(0)), (2, object(2))],
+        },
+        FragmentSet {
+            name: "misplaced".into(),
+            // Each is a copy of another model than its source.
+            fragments: vec![(1, object(3)), (3, object(1)), (0, object(2))],
+        },
+        FragmentSet {
+            name: "empty".into(),
+            fragments: Vec::new(),
+        },
+    ];
+    let collection = Collection::new(vec![0, 0, 1, 1], models, sets).unwrap();
+    assert_eq!(collection.fragments(), 5);
+    let all = [0, 1, 2, 3];
+    let row = collection.score(&Weights::default(), None, &all, &all);
+    let names: Vec<&str> = row.sets.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(names, ["copies", "misplaced", "empty"]);
+    let counts: Vec<usize> = row.sets.iter().map(|s| s.fragments).collect();
+    assert_eq!(counts, [2, 3, 0]);
+    assert_eq!(row.sets[0].source_first, 1.0);
+    assert_eq!(row.sets[1].source_first, 0.0);
+    // The mean over the two sets with fragments, each set alike.
+    assert_eq!(row.source_first, Some(0.5));
+    // Only fragments of the queries count: model 0's in both sets.
+    let row = collection.score(&Weights::default(), None, &[0], &all);
+    let counts: Vec<usize> = row.sets.iter().map(|s| s.fragments).collect();
+    assert_eq!(counts, [1, 1, 0]);
+}
