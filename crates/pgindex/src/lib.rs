@@ -431,8 +431,8 @@ impl Database {
         if let Some(theirs) = &existing {
             same_meta(&t, &ours, theirs)?;
         }
-        let dims = catalog.object_layout.len() - catalog.object_layout.egi_cells();
         let geometry = Geometry::new(&catalog.object_layout);
+        let dims = geometry.ranking_len();
         let object_weights = ranking_weights(Mode::Object, &params.weights);
         let partial_weights = ranking_weights(Mode::Regions, &params.weights);
         let mut tx = self.client.transaction()?;

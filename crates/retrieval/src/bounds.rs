@@ -21,12 +21,9 @@ use std::ops::Range;
 use morphoseg_mesh::descriptors::{DescriptorLayout, Part};
 use rayon::prelude::*;
 
-use crate::distance::{Geometry, Prepared, sad};
-use crate::index::{Candidate, SearchError, keep_best, score, weigh};
+use crate::distance::{Geometry, Prepared, sad, weigh};
+use crate::index::{Candidate, SearchError, keep_best, score};
 use crate::sections::{IndexCatalog, IndexObjects};
-
-/// Position of the EGI among the parts ([`Part::ALL`] order).
-const EGI: usize = 3;
 
 /// An index's object rows without their EGI bytes, made once per index (one parallel pass
 /// over the rows) for [`crate::index::search_bounded`].
@@ -152,14 +149,14 @@ impl HistogramBound {
         let mut next = 0;
         let ranges = Part::ALL.map(|part| {
             let start = next;
-            if part != Part::ALL[EGI] {
+            if part != Part::Egi {
                 next += layout.range(part).len();
             }
             start..next
         });
         Self {
             ranges,
-            egi: layout.range(Part::ALL[EGI]),
+            egi: layout.range(Part::Egi),
             len: next,
         }
     }

@@ -58,6 +58,12 @@ impl Default for Weights {
 /// Position of the EGI among the parts ([`Part::ALL`] order).
 const EGI: usize = 3;
 
+/// The weighted sum of part distances: the object distance, the first pass's ranking, and
+/// (the same operations in the same order) its lower bounds in [`crate::bounds`].
+pub(crate) fn weigh(parts: &[f32; 6], weights: &[f32; 6]) -> f32 {
+    parts.iter().zip(weights).map(|(d, w)| d * w).sum()
+}
+
 /// Where each part lies in a layout's bytes, and how the EGI cells move under each flip.
 #[derive(Clone, Debug)]
 pub struct Geometry {
@@ -129,8 +135,7 @@ impl Geometry {
     /// The weighted distance.
     #[must_use]
     pub fn weighted(&self, weights: &[f32; 6], query: &Prepared, stored: &[u8]) -> f32 {
-        let parts = self.parts(query, stored);
-        parts.iter().zip(weights).map(|(d, w)| d * w).sum()
+        weigh(&self.parts(query, stored), weights)
     }
 }
 
@@ -144,7 +149,7 @@ impl Geometry {
     /// searches), more than half the bytes, and a small share of the distance.
     #[must_use]
     pub fn ranking_vector(&self, bytes: &[u8], weights: &[f32; 6]) -> Vec<f32> {
-        let mut vector = Vec::with_capacity(self.len - self.ranges[EGI].len());
+        let mut vector = Vec::with_capacity(self.ranking_len());
         for (p, (range, w)) in self.ranges.iter().zip(weights).enumerate() {
             if p != EGI {
                 let scale = w.max(0.0).sqrt() / 255.0;
@@ -152,6 +157,12 @@ impl Geometry {
             }
         }
         vector
+    }
+
+    /// The dimensions of a [`Geometry::ranking_vector`]: the bins of every part but the EGI.
+    #[must_use]
+    pub fn ranking_len(&self) -> usize {
+        self.len - self.ranges[EGI].len()
     }
 }
 

@@ -12,7 +12,9 @@ use morphoseg_mesh::descriptors::{DescriptorLayout, Descriptors, RegionDescripto
 use rayon::prelude::*;
 
 use crate::bounds::RowBounds;
-use crate::distance::{Geometry, Prepared, QueryRegions, RegionSetDistance, Weights, region_set};
+use crate::distance::{
+    Geometry, Prepared, QueryRegions, RegionSetDistance, Weights, region_set, weigh,
+};
 use crate::encode::{Block, EncodedRegion, MAX_REGIONS, quantise};
 
 /// Why an index could not be built, extended or searched.
@@ -454,11 +456,7 @@ pub fn ranking_weights(mode: Mode, weights: &Weights) -> &[f32; 6] {
 /// with its whole, such as the shape-index histogram).
 #[must_use]
 pub fn combine(mode: Mode, weights: &Weights, parts: &[f32; 6], set: RegionSetDistance) -> f32 {
-    let object: f32 = parts
-        .iter()
-        .zip(part_weights(mode, weights))
-        .map(|(d, w)| d * w)
-        .sum();
+    let object = weigh(parts, part_weights(mode, weights));
     match mode {
         Mode::Regions => object + set.query_to_object,
         Mode::Object | Mode::Auto => {
@@ -494,12 +492,6 @@ pub fn search_bounded(
     fetch: impl FnMut(usize) -> Result<Vec<u8>, String>,
 ) -> Result<Vec<Hit>, SearchError> {
     search_rows(catalog, objects, Some(bounds), query, params, fetch)
-}
-
-/// The weighted sum of part distances, the first pass's ranking (and its bounds': the same
-/// operations in the same order keep a bound below the distance).
-pub(crate) fn weigh(parts: &[f32; 6], weights: &[f32; 6]) -> f32 {
-    parts.iter().zip(weights).map(|(d, w)| d * w).sum()
 }
 
 /// One first-pass candidate: its ranking distance, entry and part distances.

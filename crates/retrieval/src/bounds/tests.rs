@@ -7,7 +7,7 @@ use super::*;
 use crate::distance::Geometry;
 use crate::index::{SearchParams, search, search_bounded};
 use crate::sections::IndexObjects;
-use crate::{IndexBuilder, Mode, Query};
+use crate::{IndexBuilder, Mode, Query, Weights};
 
 const LAYOUT: DescriptorLayout = DescriptorLayout {
     alpha: 5,
@@ -200,7 +200,10 @@ proptest! {
             Ok(regions.blocks[start..start + info.block_len as usize].to_vec())
         };
         let bounds = RowBounds::new(&index_objects, &LAYOUT);
-        let params = SearchParams { k, candidates, ..SearchParams::default() };
+        // Cut regions of an open query weigh half: the second pass's regions differ from
+        // their area shares too.
+        let weights = Weights { cut: 0.5, ..Weights::default() };
+        let params = SearchParams { k, candidates, weights, ..SearchParams::default() };
         for q in 0..4 {
             // An indexed object as the first query: distance 0, tied with its repeats.
             let descriptors = if q == 0 { distinct[0].clone() } else { random.object(3, open) };
