@@ -79,8 +79,7 @@ pub enum ArtifactKind {
     Mesh = 1,
     /// Per-vertex curvature ([`CurvatureArtifact`]).
     Curvature = 2,
-    /// The weighted dual graph of a mesh ([`DualGraph`]).
-    Graph = 3,
+    // 3 was the dual graph with its adjacency stored; retired (see `RETIRED_KINDS`).
     // 4 was the component tree with its filtered map (format version 1); retired.
     /// Per-face region labels ([`SegmentationArtifact`]).
     Segmentation = 5,
@@ -98,7 +97,16 @@ pub enum ArtifactKind {
     IndexRegions = 11,
     /// Local thickness per face ([`Thickness`]).
     Thickness = 12,
+    /// The weighted dual graph of a mesh, its edge list alone ([`DualGraph`]).
+    Graph = 13,
 }
+
+/// Kinds older builds wrote, with what they held: a file with one is named as stale, not as
+/// damaged.
+const RETIRED_KINDS: [(u32, &str); 2] = [
+    (3, "a dual graph with its adjacency stored"),
+    (4, "a component tree with its filtered map"),
+];
 
 impl ArtifactKind {
     const ALL: [Self; 11] = [
@@ -550,8 +558,14 @@ pub fn decode_header(bytes: &[u8]) -> Result<ArtifactHeader, ArtifactError> {
     for i in 0..count {
         let o = HEADER_LEN + i * SECTION_ENTRY_LEN;
         let raw_kind = u32_at(o);
-        let kind = ArtifactKind::from_u32(raw_kind)
-            .ok_or_else(|| ArtifactError::BadTable(format!("unknown section kind {raw_kind}")))?;
+        let kind = ArtifactKind::from_u32(raw_kind).ok_or_else(|| {
+            ArtifactError::BadTable(match RETIRED_KINDS.iter().find(|r| r.0 == raw_kind) {
+                Some((_, held)) => format!(
+                    "section kind {raw_kind} ({held}) is from an older build; re-run the stage that wrote it"
+                ),
+                None => format!("unknown section kind {raw_kind}"),
+            })
+        })?;
         let stage = u32_at(o + 4);
         if sections.iter().any(|s| (s.kind, s.stage) == (kind, stage)) {
             return Err(ArtifactError::BadTable(format!(

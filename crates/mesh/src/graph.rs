@@ -3,6 +3,8 @@
 //! Used for the dual graph of a mesh and by every stage after it (component tree, watershed),
 //! which only ever see this type and so never know how the graph was built.
 
+use std::sync::OnceLock;
+
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -11,10 +13,10 @@ use crate::{InvariantError, check_len};
 /// An undirected graph with `vertex_count` vertices and a weight per edge.
 ///
 /// Edge `e` joins `edges[e][0]` and `edges[e][1]` with weight `weights[e]`; edge ids are the
-/// order of construction. Parallel edges are allowed, self-loops are not. The adjacency of
-/// vertex `v` is `adjacency[offsets[v]..offsets[v + 1]]`, sorted by edge id, each entry a
-/// `(neighbour, edge id)` pair.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+/// order of construction. Parallel edges are allowed, self-loops are not. The adjacency of a
+/// vertex ([`EdgeWeightedGraph::neighbours`]) is built on first use: the component tree and
+/// the cut from it read the edge list alone, so the default pipeline never pays for it.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 #[cfg_attr(feature = "wincode", derive(wincode::SchemaWrite, wincode::SchemaRead))]
 pub struct EdgeWeightedGraph {
     /// Number of vertices (#V).
@@ -23,10 +25,50 @@ pub struct EdgeWeightedGraph {
     pub edges: Vec<[u32; 2]>,
     /// #E edge weights, finite.
     pub weights: Vec<f64>,
-    /// #V + 1 offsets into `adjacency`.
-    pub offsets: Vec<u32>,
-    /// 2·#E `(neighbour, edge id)` pairs, grouped by vertex.
-    pub adjacency: Vec<[u32; 2]>,
+    /// The adjacency in compressed sparse row form, once built (never stored).
+    #[serde(skip)]
+    #[cfg_attr(feature = "wincode", wincode(skip))]
+    adjacency: OnceLock<Adjacency>,
+}
+
+/// Per vertex its `(neighbour, edge id)` pairs, by increasing edge id: `entries[offsets[v]..
+/// offsets[v + 1]]`.
+#[derive(Clone, Debug, Default)]
+struct Adjacency {
+    offsets: Vec<u32>,
+    entries: Vec<[u32; 2]>,
+}
+
+impl Adjacency {
+    /// A counting sort of the edge ends by vertex; each vertex's entries stay in edge id order.
+    fn of(vertex_count: u32, edges: &[[u32; 2]]) -> Self {
+        let mut offsets = vec![0u32; vertex_count as usize + 1];
+        for &[u, v] in edges {
+            offsets[u as usize + 1] += 1;
+            offsets[v as usize + 1] += 1;
+        }
+        for i in 0..vertex_count as usize {
+            offsets[i + 1] += offsets[i];
+        }
+        let mut cursor = offsets.clone();
+        let mut entries = vec![[0u32; 2]; edges.len() * 2];
+        for (e, &[u, v]) in edges.iter().enumerate() {
+            for (from, to) in [(u, v), (v, u)] {
+                entries[cursor[from as usize] as usize] = [to, e as u32];
+                cursor[from as usize] += 1;
+            }
+        }
+        Self { offsets, entries }
+    }
+}
+
+/// Graphs are equal when their vertices, edges and weights are: the adjacency follows from them.
+impl PartialEq for EdgeWeightedGraph {
+    fn eq(&self, other: &Self) -> bool {
+        self.vertex_count == other.vertex_count
+            && self.edges == other.edges
+            && self.weights == other.weights
+    }
 }
 
 /// Why an edge list cannot become a graph.
@@ -113,28 +155,11 @@ impl EdgeWeightedGraph {
                 GraphError::NonFiniteWeight { edge, weight }
             });
         }
-        let mut offsets = vec![0u32; vertex_count as usize + 1];
-        for &[u, v] in &edges {
-            offsets[u as usize + 1] += 1;
-            offsets[v as usize + 1] += 1;
-        }
-        for i in 0..vertex_count as usize {
-            offsets[i + 1] += offsets[i];
-        }
-        let mut cursor = offsets.clone();
-        let mut adjacency = vec![[0u32; 2]; edges.len() * 2];
-        for (e, &[u, v]) in edges.iter().enumerate() {
-            adjacency[cursor[u as usize] as usize] = [v, e as u32];
-            cursor[u as usize] += 1;
-            adjacency[cursor[v as usize] as usize] = [u, e as u32];
-            cursor[v as usize] += 1;
-        }
         Ok(Self {
             vertex_count,
             edges,
             weights,
-            offsets,
-            adjacency,
+            adjacency: OnceLock::new(),
         })
     }
 
@@ -144,23 +169,33 @@ impl EdgeWeightedGraph {
         self.edges.len()
     }
 
-    /// `(neighbour, edge id)` pairs of vertex `v`, by increasing edge id.
+    /// `(neighbour, edge id)` pairs of vertex `v`, by increasing edge id (the whole adjacency
+    /// is built on the first call).
+    ///
+    /// # Panics
+    /// If `v` is not a vertex.
     #[must_use]
     pub fn neighbours(&self, v: u32) -> &[[u32; 2]] {
-        let (lo, hi) = (self.offsets[v as usize], self.offsets[v as usize + 1]);
-        &self.adjacency[lo as usize..hi as usize]
+        let adjacency = self
+            .adjacency
+            .get_or_init(|| Adjacency::of(self.vertex_count, &self.edges));
+        let (lo, hi) = (
+            adjacency.offsets[v as usize],
+            adjacency.offsets[v as usize + 1],
+        );
+        &adjacency.entries[lo as usize..hi as usize]
     }
 
-    /// Checks every documented invariant (array lengths, ranges, finiteness, CSR consistency)
-    /// in one linear pass, without rebuilding anything.
+    /// Checks every documented invariant (array lengths, ranges, finiteness) in one linear
+    /// pass: what a decoded graph must hold before anyone uses it (its adjacency is never
+    /// decoded, only built from the edges).
     pub fn validate(&self) -> Result<(), InvariantError> {
-        let bad = |what: String| Err(InvariantError::Other(what));
-        let (v, e) = (self.vertex_count as usize, self.edges.len());
+        let e = self.edges.len();
         if self.weights.len() != e {
-            return bad(format!("{e} edges but {} weights", self.weights.len()));
-        }
-        if self.offsets.len() != v + 1 || self.adjacency.len() != 2 * e {
-            return bad("CSR arrays do not match the vertex and edge counts".into());
+            return Err(InvariantError::Other(format!(
+                "{e} edges but {} weights",
+                self.weights.len()
+            )));
         }
         if let Some(edge) = self
             .edges
@@ -170,43 +205,9 @@ impl EdgeWeightedGraph {
                 a >= self.vertex_count || b >= self.vertex_count || a == b || !w.is_finite()
             })
         {
-            return bad(format!(
+            return Err(InvariantError::Other(format!(
                 "edge {edge} has a bad endpoint or a non-finite weight"
-            ));
-        }
-        if self.offsets[0] != 0
-            || self.offsets[v] as usize != 2 * e
-            || self.offsets.windows(2).any(|w| w[0] > w[1])
-        {
-            return bad("CSR offsets are not a monotone prefix sum".into());
-        }
-        // Every adjacency entry names an edge of its vertex, entries of a vertex ascend by edge
-        // id, and (by the counts) every edge appears once at each end.
-        for x in 0..v {
-            let entries = self.neighbours(x as u32);
-            let mut previous = None;
-            for &[y, edge] in entries {
-                let Some(&[a, b]) = self.edges.get(edge as usize) else {
-                    return bad(format!(
-                        "vertex {x}: adjacency names edge {edge}, which does not exist"
-                    ));
-                };
-                let ok = (a as usize == x && b == y) || (b as usize == x && a == y);
-                if !ok || previous.is_some_and(|p| p > edge) {
-                    return bad(format!(
-                        "vertex {x}: adjacency entry ({y}, {edge}) does not match the edge list"
-                    ));
-                }
-                previous = Some(edge);
-            }
-        }
-        let mut degree = vec![0u32; v];
-        for &[a, b] in &self.edges {
-            degree[a as usize] += 1;
-            degree[b as usize] += 1;
-        }
-        if (0..v).any(|x| self.offsets[x + 1] - self.offsets[x] != degree[x]) {
-            return bad("CSR degrees do not match the edge list".into());
+            )));
         }
         Ok(())
     }
@@ -314,20 +315,34 @@ mod tests {
     #[test]
     fn path_graph_adjacency() {
         let g = EdgeWeightedGraph::from_edges(3, vec![[0, 1], [2, 1]], vec![1.0, 2.0]).unwrap();
+        let fresh = g.clone();
         assert_eq!(g.neighbours(0), &[[1, 0]]);
         assert_eq!(g.neighbours(1), &[[0, 0], [2, 1]]);
         assert_eq!(g.neighbours(2), &[[1, 1]]);
         g.validate().unwrap();
-        // A tampered adjacency or offset table is caught.
+        // Building the adjacency changes nothing a graph is compared by, and a clone keeps it.
+        assert_eq!(g, fresh);
+        assert_eq!(g.clone().neighbours(1), &[[0, 0], [2, 1]]);
+        // Tampered edges or weights are caught.
         let mut bad = g.clone();
-        bad.adjacency[0] = [2, 0];
+        bad.edges[0] = [1, 1];
         assert!(bad.validate().is_err());
         let mut bad = g.clone();
-        bad.offsets[1] = 2;
+        bad.edges[1] = [2, 3];
         assert!(bad.validate().is_err());
         let mut bad = g;
-        bad.adjacency.swap(1, 2);
+        bad.weights.pop();
         assert!(bad.validate().is_err());
+    }
+
+    #[test]
+    fn parallel_edges_keep_their_id_order_at_each_end() {
+        let g =
+            EdgeWeightedGraph::from_edges(3, vec![[1, 0], [0, 2], [0, 1], [2, 1]], vec![0.0; 4])
+                .unwrap();
+        assert_eq!(g.neighbours(0), &[[1, 0], [2, 1], [1, 2]]);
+        assert_eq!(g.neighbours(1), &[[0, 0], [0, 2], [2, 3]]);
+        assert_eq!(g.neighbours(2), &[[0, 1], [1, 3]]);
     }
 
     #[test]

@@ -94,17 +94,34 @@ impl Segmentation {
     /// Renumbers arbitrary labels to `0..k` by first occurrence.
     #[must_use]
     pub fn from_labels(labels: &[u32]) -> Self {
-        let mut map = rustc_hash::FxHashMap::default();
-        let labels: Vec<u32> = labels
-            .iter()
-            .map(|&l| {
-                let next = map.len() as u32;
-                *map.entry(l).or_insert(next)
-            })
-            .collect();
+        const UNSEEN: u32 = u32::MAX;
+        let largest = labels.iter().copied().max().unwrap_or(0) as usize;
+        let mut next = 0u32;
+        let mut number = |slot: &mut u32| {
+            if *slot == UNSEEN {
+                *slot = next;
+                next += 1;
+            }
+            *slot
+        };
+        // A table when the labels are few enough (a cut's are below its regions plus its
+        // faces), a hash map otherwise.
+        let renumbered: Vec<u32> = if largest <= 2 * labels.len() + 1024 {
+            let mut table = vec![UNSEEN; largest + 1];
+            labels
+                .iter()
+                .map(|&l| number(&mut table[l as usize]))
+                .collect()
+        } else {
+            let mut map = rustc_hash::FxHashMap::default();
+            labels
+                .iter()
+                .map(|&l| number(map.entry(l).or_insert(UNSEEN)))
+                .collect()
+        };
         Self {
-            region_count: map.len() as u32,
-            labels,
+            region_count: next,
+            labels: renumbered,
         }
     }
 
@@ -142,6 +159,11 @@ mod tests {
         assert_eq!(s.labels, vec![0, 0, 1, 2, 1]);
         assert_eq!(s.region_count, 3);
         s.validate().unwrap();
+        // Labels far above the count take the hash map, with the same numbering.
+        let sparse = Segmentation::from_labels(&[u32::MAX, 5, u32::MAX, 0, 4_000_000]);
+        assert_eq!(sparse.labels, vec![0, 1, 0, 2, 3]);
+        assert_eq!(sparse.region_count, 4);
+        assert_eq!(Segmentation::from_labels(&[]).region_count, 0);
         let bad = Segmentation {
             labels: vec![1, 0],
             region_count: 2,

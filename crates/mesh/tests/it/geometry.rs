@@ -45,6 +45,15 @@ fn the_size_of_a_mesh_is_that_of_its_referenced_vertices() {
     assert_eq!(stray.bounding_box(), tet.bounding_box());
     assert_eq!(stray.diagonal().to_bits(), tet.diagonal().to_bits());
     assert_eq!(stray.unit_scale(), tet.unit_scale());
+    // A stray among many vertices (past the first word of the marking's bit set).
+    let sphere = morphoseg_mesh::sphere::icosphere(2);
+    let mut inside = sphere.clone();
+    inside.positions.insert(70, [-1e6, 3e5, 0.0]);
+    for v in inside.faces.iter_mut().flatten() {
+        *v += u32::from(*v >= 70);
+    }
+    assert_eq!(inside.bounding_box(), sphere.bounding_box());
+    assert_eq!(inside.unit_scale(), sphere.unit_scale());
     // Without faces, every vertex counts.
     let points = Mesh {
         positions: stray.positions.clone(),
