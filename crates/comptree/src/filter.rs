@@ -8,6 +8,7 @@
 use morphoseg_mesh::graph::{EdgeWeightedGraph, sortable_bits};
 use morphoseg_mesh::tree::ComponentTree;
 use morphoseg_mesh::tree::Hierarchy;
+use rayon::prelude::*;
 
 use crate::attributes::{Ranking, ranked_extinction_values};
 use crate::bpt::{BinaryPartitionTree, NO_EDGE};
@@ -199,62 +200,79 @@ pub fn cut(
     let tree = &hierarchy.tree;
     let n = tree.len();
     let leaves = tree.leaf_count as usize;
-    // Minimum id of each kept-minimum node, then of every node below one.
-    let mut minimum = vec![NONE; n];
+    // Per node `[nearest surviving node, kept minimum it lies in]`, side by side so that the
+    // top-down pass reads its parent's pair with one cache miss. Minima first, then whether
+    // each node survives (a kept minimum lies below it).
+    let mut node: Vec<[u32; 2]> = (0..n as u32).map(|x| [x, NONE]).collect();
     for (id, &m) in hierarchy.minima[..kept].iter().enumerate() {
-        minimum[m as usize] = id as u32;
+        node[m as usize][1] = id as u32;
     }
-    let mut surviving: Vec<bool> = minimum.iter().map(|&m| m != NONE).collect();
-    for node in 0..n.saturating_sub(1) {
-        if surviving[node] {
-            surviving[tree.parents[node] as usize] = true;
+    let mut surviving: Vec<bool> = node.iter().map(|&[_, m]| m != NONE).collect();
+    for x in 0..n.saturating_sub(1) {
+        if surviving[x] {
+            surviving[tree.parents[x] as usize] = true;
         }
     }
-    // The nearest surviving node of each node (itself when it survives), and the minimum a
-    // node below a kept minimum belongs to: both top-down.
-    let mut lifted: Vec<u32> = (0..n as u32).collect();
-    for node in (0..n.saturating_sub(1)).rev() {
-        let parent = tree.parents[node] as usize;
-        if !surviving[node] {
-            lifted[node] = lifted[parent];
+    for x in (0..n.saturating_sub(1)).rev() {
+        let [lifted, minimum] = node[tree.parents[x] as usize];
+        let own = &mut node[x];
+        if !surviving[x] {
+            own[0] = lifted;
         }
-        if minimum[node] == NONE {
-            minimum[node] = minimum[parent];
+        if own[1] == NONE {
+            own[1] = minimum;
         }
     }
+    drop(surviving);
     // Forest edges bucketed by the node of their level (a counting sort: each bucket stays in
-    // edge id order).
+    // edge id order), their endpoints copied in that order so the flood reads them in turn.
     let mut start = vec![0u32; n + 1];
-    for &node in &hierarchy.forest_nodes {
-        start[lifted[node as usize] as usize + 1] += 1;
+    for &x in &hierarchy.forest_nodes {
+        start[node[x as usize][0] as usize + 1] += 1;
     }
     for i in 0..n {
         start[i + 1] += start[i];
     }
-    let mut order = vec![0u32; hierarchy.forest_nodes.len()];
-    for (e, &node) in hierarchy.forest_nodes.iter().enumerate() {
-        let slot = &mut start[lifted[node as usize] as usize];
-        order[*slot as usize] = e as u32;
+    let mut ordered = vec![[0u32; 2]; hierarchy.forest_nodes.len()];
+    for (&x, &ends) in hierarchy.forest_nodes.iter().zip(&hierarchy.forest_edges) {
+        let slot = &mut start[node[x as usize][0] as usize];
+        ordered[*slot as usize] = ends;
         *slot += 1;
     }
     drop(start);
-    let mut sets = morphoseg_mesh::union_find::UnionFind::new(leaves);
-    let mut label: Vec<u32> = minimum[..leaves].to_vec();
-    for &e in &order {
-        let [a, b] = hierarchy.forest_edges[e as usize];
-        let (ra, rb) = (sets.find(a), sets.find(b));
+    // Union-find over the leaves, each entry `[parent, label of the set when a root]`: one
+    // cache line per lookup. The lower root survives a union (which one does not change the
+    // labels), and path halving keeps the trees flat.
+    let mut sets: Vec<[u32; 2]> = node[..leaves]
+        .iter()
+        .enumerate()
+        .map(|(x, &[_, minimum])| [x as u32, minimum])
+        .collect();
+    drop(node);
+    for &[a, b] in &ordered {
+        let (ra, rb) = (find(&mut sets, a), find(&mut sets, b));
         if ra == rb {
             continue;
         }
-        let (la, lb) = (label[ra as usize], label[rb as usize]);
+        let (la, lb) = (sets[ra as usize][1], sets[rb as usize][1]);
         if la != NONE && lb != NONE && la != lb {
             continue; // a cut edge: both sides already drain to different minima
         }
-        let root = sets.link(ra, rb);
-        label[root as usize] = if la == NONE { lb } else { la };
+        let (root, child) = if ra < rb { (ra, rb) } else { (rb, ra) };
+        sets[child as usize][0] = root;
+        sets[root as usize][1] = if la == NONE { lb } else { la };
+    }
+    drop(ordered);
+    // A parent always has the lower index, so one pass in index order points every leaf at
+    // its root; the labels are then read in parallel.
+    for x in 0..leaves {
+        let parent = sets[x][0] as usize;
+        sets[x][0] = sets[parent][0];
     }
     let labels: Vec<u32> = (0..leaves as u32)
-        .map(|x| match label[sets.find(x) as usize] {
+        .into_par_iter()
+        .with_min_len(1 << 14)
+        .map(|x| match sets[sets[x as usize][0] as usize][1] {
             NONE => kept as u32 + x,
             region => region,
         })
@@ -263,4 +281,15 @@ pub fn cut(
         morphoseg_mesh::tree::Segmentation::from_labels(&labels),
         kept as u32,
     )
+}
+
+/// Root of `x` in a union-find of `[parent, label]` entries, halving the path on the way.
+#[inline]
+fn find(sets: &mut [[u32; 2]], mut x: u32) -> u32 {
+    while sets[x as usize][0] != x {
+        let grandparent = sets[sets[x as usize][0] as usize][0];
+        sets[x as usize][0] = grandparent;
+        x = grandparent;
+    }
+    x
 }

@@ -26,29 +26,36 @@ pub struct NonManifoldEdges {
 /// The face sides of `mesh` on the edges where faces of different `face_labels` (one per face)
 /// may meet, as `[lower vertex, higher vertex, side id]` (side `3f + i` runs from corner `i` of
 /// face `f` to the next), sorted: the sides whose two ends are each touched by faces of more
-/// than one label. Every edge whose faces carry more than one label has all its sides here, in
+/// than one label (or by a face labelled `u32::MAX − 1` or above, such as an unlabelled face's
+/// `u32::MAX`: candidates the caller checks). Every edge whose faces carry more than one label has all its sides here, in
 /// the order [`EdgeTable`] lists them (edges by vertex pair, sides by id), so sums over these
 /// edges equal the table's to the bit. One pass over the faces and a sort of the few sides
 /// near a boundary, instead of a table of every edge.
 #[must_use]
 pub fn sides_where_labels_meet(mesh: &Mesh, face_labels: &[u32]) -> Vec<[u32; 3]> {
-    let mut vertex_label: Vec<Option<u32>> = vec![None; mesh.positions.len()];
-    let mut mixed = vec![false; mesh.positions.len()];
+    // Per vertex the one label its faces carry, or MIXED: one word per vertex, so the
+    // scattered writes touch half the memory a label and a flag would.
+    const UNSEEN: u32 = u32::MAX;
+    const MIXED: u32 = u32::MAX - 1;
+    let mut vertex_label = vec![UNSEEN; mesh.positions.len()];
     for (&face, &label) in mesh.faces.iter().zip(face_labels) {
         for v in face {
-            match vertex_label[v as usize] {
-                None => vertex_label[v as usize] = Some(label),
-                Some(seen) if seen != label => mixed[v as usize] = true,
-                Some(_) => {}
+            let seen = &mut vertex_label[v as usize];
+            if label >= MIXED {
+                *seen = MIXED; // a label the markers use: a candidate, checked by the caller
+            } else if *seen == UNSEEN {
+                *seen = label;
+            } else if *seen != label {
+                *seen = MIXED;
             }
         }
     }
-    drop(vertex_label);
+    let mixed = |v: u32| vertex_label[v as usize] == MIXED;
     let mut sides: Vec<[u32; 3]> = Vec::new();
     for (f, face) in mesh.faces.iter().enumerate().take(face_labels.len()) {
         for i in 0..3 {
             let (u, v) = (face[i], face[(i + 1) % 3]);
-            if u != v && mixed[u as usize] && mixed[v as usize] {
+            if u != v && mixed(u) && mixed(v) {
                 sides.push([u.min(v), u.max(v), (3 * f + i) as u32]);
             }
         }
