@@ -27,7 +27,7 @@ pub struct BinaryPartitionTree {
 
 /// Root of `x`, halving the path on the way.
 #[inline]
-fn find(link: &mut [[u32; 2]], mut x: u32) -> u32 {
+fn find(link: &mut [[u32; 3]], mut x: u32) -> u32 {
     while link[x as usize][0] != x {
         let grandparent = link[link[x as usize][0] as usize][0];
         link[x as usize][0] = grandparent;
@@ -48,10 +48,9 @@ pub fn binary_partition_tree(graph: &EdgeWeightedGraph) -> BinaryPartitionTree {
         .with_min_len(1 << 14)
         .map(|&e| graph.edges[e as usize])
         .collect();
-    // Union-find links with, beside each root's link, the tree node standing for its set: one
-    // cache line per lookup. Union by size, path halving.
-    let mut link: Vec<[u32; 2]> = (0..v as u32).map(|x| [x, x]).collect();
-    let mut size: Vec<u32> = vec![1; v];
+    // Union-find links with, beside each root's link, the tree node standing for its set and
+    // the set's size: one cache line per lookup and per union. Union by size, path halving.
+    let mut link: Vec<[u32; 3]> = (0..v as u32).map(|x| [x, x, 1]).collect();
     let mut parents: Vec<u32> = Vec::with_capacity(2 * v);
     parents.extend(0..v as u32);
     let mut altitudes = vec![0.0; v];
@@ -72,13 +71,13 @@ pub fn binary_partition_tree(graph: &EdgeWeightedGraph) -> BinaryPartitionTree {
         parents.push(node);
         altitudes.push(graph.weights[e as usize]);
         building_edge.push(e);
-        let (big, small) = if size[ra as usize] >= size[rb as usize] {
+        let (big, small) = if link[ra as usize][2] >= link[rb as usize][2] {
             (ra, rb)
         } else {
             (rb, ra)
         };
         link[small as usize][0] = big;
-        size[big as usize] += size[small as usize];
+        link[big as usize][2] += link[small as usize][2];
         link[big as usize][1] = node;
     }
     let components = (v - building_edge.len()) as u32;

@@ -72,7 +72,8 @@ pub(crate) fn rank_minima(
         .filter(|&(_, &e)| e != NO_EDGE)
         .map(|(i, &e)| (e, node_of_bpt[leaves + i]))
         .collect();
-    forest.sort_unstable();
+    // Edge ids are unique: any sort gives this one order.
+    forest.par_sort_unstable();
     let hierarchy = Hierarchy {
         minima: ranked.iter().map(|&(_, m, _)| m).collect(),
         extinction: ranked
