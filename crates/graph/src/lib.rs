@@ -17,7 +17,7 @@ use crate::maps::{CurvatureMap, characteristic_length_of_area};
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::checked_number;
 use morphoseg_mesh::curvature::CurvatureField;
-use morphoseg_mesh::geometry::FaceFrame;
+use morphoseg_mesh::geometry::dihedral_fold;
 use morphoseg_mesh::graph::DualGraph;
 use morphoseg_mesh::graph::EdgeWeightedGraph;
 use morphoseg_mesh::params::StageParams;
@@ -183,25 +183,11 @@ pub fn dual_graph(
     // areas and the length go back to the input's units.
     let (unit_mesh, scale) = mesh.normalised();
     let mesh = &*unit_mesh;
-    let (dihedral, sharp) = (params.dihedral.get(), params.sharp.get());
-    let folds = dihedral != 0.0 || sharp != 0.0;
-    // Each face's area, and its normal and centroid when a fold term reads them: one pass over
-    // the faces, so the pass over the edges reads two frames instead of four triangles.
-    let frames: Vec<FaceFrame> = (0..mesh.faces.len())
+    let unit_areas: Vec<f64> = (0..mesh.faces.len())
         .into_par_iter()
         .with_min_len(1 << 12)
-        .map(|f| {
-            if folds {
-                FaceFrame::of(mesh, f)
-            } else {
-                FaceFrame {
-                    area: mesh.face_area(f),
-                    ..FaceFrame::default()
-                }
-            }
-        })
+        .map(|f| mesh.face_area(f))
         .collect();
-    let unit_areas: Vec<f64> = frames.iter().map(|frame| frame.area).collect();
     // Summed in face order: the same value as `characteristic_length(mesh)`, one pass less.
     let length = characteristic_length_of_area(unit_areas.iter().sum()) / scale;
     let face_areas: Vec<f64> = unit_areas.iter().map(|a| a / (scale * scale)).collect();
@@ -213,6 +199,7 @@ pub fn dual_graph(
     } else {
         (&field.kmax, &field.kmin)
     };
+    let (dihedral, sharp) = (params.dihedral.get(), params.sharp.get());
     let weights: Vec<f64> = interior
         .par_iter()
         .with_min_len(1 << 12)
@@ -223,10 +210,9 @@ pub fn dual_graph(
             let k1 = 0.5 * length * (kmax[a] + kmax[b]);
             let k2 = 0.5 * length * (kmin[a] + kmin[b]);
             let mut w = map.apply(k1, k2);
-            if folds {
+            if dihedral != 0.0 || sharp != 0.0 {
                 let sides = table.sides(e);
-                let fold =
-                    frames[(sides[0] / 3) as usize].fold_to(&frames[(sides[1] / 3) as usize]);
+                let fold = dihedral_fold(mesh, sides[0] / 3, sides[1] / 3);
                 if dihedral != 0.0 {
                     w += dihedral * if fold > 0.0 { fold } else { 0.0 };
                 }

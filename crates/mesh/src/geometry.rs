@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 
 use crate::Mesh;
-use crate::mesh::{cross, dot, norm, normalize, sub, triangle_centroid};
+use crate::mesh::{cross, dot, normalize, sub};
 
 /// The key two vertices share exactly when their positions are bit-identical, with `-0.0` and
 /// `+0.0` alike: what "the same position" means for STL loading and the exact weld.
@@ -29,44 +29,20 @@ pub const SHARP_FOLD: f64 = 1.0 - 0.866_025_403_784_438_6;
 /// lies above the plane of `f`, along its normal), negative at a ridge, 0 when degenerate.
 #[must_use]
 pub fn dihedral_fold(mesh: &Mesh, f: u32, g: u32) -> f64 {
-    FaceFrame::of(mesh, f as usize).fold_to(&FaceFrame::of(mesh, g as usize))
-}
-
-/// What the fold between two faces reads of each: its area, unit normal (0 when degenerate)
-/// and centroid, from one cross product. A pass over every edge takes them from a table of
-/// frames built once, instead of fetching four triangles per edge.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct FaceFrame {
-    /// Half the norm of the edge cross product ([`Mesh::face_area`], to the bit).
-    pub area: f64,
-    /// The unit normal.
-    pub normal: [f64; 3],
-    /// The mean of the corners.
-    pub centroid: [f64; 3],
-}
-
-impl FaceFrame {
-    /// The frame of face `face`.
-    #[must_use]
-    pub fn of(mesh: &Mesh, face: usize) -> Self {
-        let t = mesh.triangle(face);
-        let edge_cross = cross(sub(t[1], t[0]), sub(t[2], t[0]));
-        Self {
-            area: 0.5 * norm(edge_cross),
-            normal: normalize(edge_cross),
-            centroid: triangle_centroid(t),
-        }
-    }
-
-    /// The fold from this face to the adjacent face `other` ([`dihedral_fold`]).
-    #[must_use]
-    pub fn fold_to(&self, other: &Self) -> f64 {
-        let fold = (1.0 - dot(self.normal, other.normal)).max(0.0);
-        if dot(sub(other.centroid, self.centroid), self.normal) > 0.0 {
-            fold
-        } else {
-            -fold
-        }
+    let normal = |face: u32| {
+        let t = mesh.triangle(face as usize);
+        normalize(cross(sub(t[1], t[0]), sub(t[2], t[0])))
+    };
+    let centroid = |face: u32| {
+        let t = mesh.triangle(face as usize);
+        std::array::from_fn::<f64, 3, _>(|i| (t[0][i] + t[1][i] + t[2][i]) / 3.0)
+    };
+    let (nf, ng) = (normal(f), normal(g));
+    let fold = (1.0 - dot(nf, ng)).max(0.0);
+    if dot(sub(centroid(g), centroid(f)), nf) > 0.0 {
+        fold
+    } else {
+        -fold
     }
 }
 

@@ -115,20 +115,17 @@ impl Mesh {
 
     /// The positions of the vertices that faces use (every vertex of a mesh without faces): a
     /// stray unreferenced vertex far away must not set the mesh's size.
-    /// Marked in a bit set, an eighth of a byte per vertex, so that the marking's scattered
-    /// writes stay in cache (a million vertices: 128 KB).
     fn referenced_positions(&self) -> impl Iterator<Item = &[f64; 3]> {
-        let fill = if self.faces.is_empty() { u64::MAX } else { 0 };
-        let mut used = vec![fill; self.positions.len().div_ceil(64)];
+        let mut used = vec![self.faces.is_empty(); self.positions.len()];
         for &v in self.faces.iter().flatten() {
-            if let Some(word) = used.get_mut(v as usize / 64) {
-                *word |= 1 << (v % 64);
+            if let Some(u) = used.get_mut(v as usize) {
+                *u = true;
             }
         }
         self.positions
             .iter()
-            .enumerate()
-            .filter_map(move |(i, p)| (used[i / 64] >> (i % 64) & 1 == 1).then_some(p))
+            .zip(used)
+            .filter_map(|(p, u)| u.then_some(p))
     }
 
     /// The power of two that brings the largest absolute coordinate of a referenced vertex
