@@ -25,9 +25,10 @@ pub struct BinaryPartitionTree {
     pub components: u32,
 }
 
-/// Root of `x`, halving the path on the way.
+/// Root of `x` in a union-find whose entries hold the parent first (and what the caller keeps
+/// beside it), halving the path on the way.
 #[inline]
-fn find(link: &mut [[u32; 3]], mut x: u32) -> u32 {
+pub(crate) fn find<const N: usize>(link: &mut [[u32; N]], mut x: u32) -> u32 {
     while link[x as usize][0] != x {
         let grandparent = link[link[x as usize][0] as usize][0];
         link[x as usize][0] = grandparent;

@@ -11,7 +11,7 @@ use morphoseg_mesh::tree::Hierarchy;
 use rayon::prelude::*;
 
 use crate::attributes::{Ranking, ranked_extinction_values};
-use crate::bpt::{BinaryPartitionTree, NO_EDGE};
+use crate::bpt::{BinaryPartitionTree, NO_EDGE, find};
 use crate::{Selection, TreeParams};
 
 /// A component tree with its ranked minima and the filtered map.
@@ -282,15 +282,4 @@ pub fn cut(
         morphoseg_mesh::tree::Segmentation::from_labels(&labels),
         kept as u32,
     )
-}
-
-/// Root of `x` in a union-find of `[parent, label]` entries, halving the path on the way.
-#[inline]
-fn find(sets: &mut [[u32; 2]], mut x: u32) -> u32 {
-    while sets[x as usize][0] != x {
-        let grandparent = sets[sets[x as usize][0] as usize][0];
-        sets[x as usize][0] = grandparent;
-        x = grandparent;
-    }
-    x
 }

@@ -27,9 +27,9 @@ pub struct NonManifoldEdges {
 /// may meet, as `[lower vertex, higher vertex, side id]` (side `3f + i` runs from corner `i` of
 /// face `f` to the next), sorted: the sides whose two ends are each touched by faces of more
 /// than one label (or by a face labelled `u32::MAX − 1` or above, such as an unlabelled face's
-/// `u32::MAX`: candidates the caller checks). Every edge whose faces carry more than one label has all its sides here, in
-/// the order [`EdgeTable`] lists them (edges by vertex pair, sides by id), so sums over these
-/// edges equal the table's to the bit. One pass over the faces and a sort of the few sides
+/// `u32::MAX`: candidates the caller checks). Every edge whose faces carry more than one label
+/// has all its sides here, in the order [`EdgeTable`] lists them (edges by vertex pair, sides
+/// by id), so sums over these edges equal the table's to the bit. One pass over the faces and a sort of the few sides
 /// near a boundary, instead of a table of every edge.
 #[must_use]
 pub fn sides_where_labels_meet(mesh: &Mesh, face_labels: &[u32]) -> Vec<[u32; 3]> {
