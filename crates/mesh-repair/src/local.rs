@@ -312,6 +312,7 @@ fn orient(positions: &[[f64; 3]], faces: &mut [[u32; 3]]) -> usize {
         faces: faces.to_vec(),
     };
     let table = EdgeTable::new(&mesh);
+    let face_edges = table.face_edges();
     let n = faces.len();
     let mut flip = vec![false; n];
     let mut seen = vec![false; n];
@@ -331,7 +332,7 @@ fn orient(positions: &[[f64; 3]], faces: &mut [[u32; 3]]) -> usize {
             component[f] = id;
             members.push(f as u32);
             for k in 0..3 {
-                let e = table.face_edges[f][k];
+                let e = face_edges[f][k];
                 if e == NO_EDGE {
                     continue;
                 }

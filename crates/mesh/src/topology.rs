@@ -3,6 +3,8 @@
 //! Everything here is O(F) plus small per-vertex sorts (no global sort of edges), and works on the
 //! file's own indices: two vertices at the same position are two vertices.
 
+use std::sync::OnceLock;
+
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -73,7 +75,7 @@ pub fn sides_by_edge(sides: &[[u32; 3]]) -> impl Iterator<Item = &[[u32; 3]]> {
 ///
 /// A *side* is the directed pair `(faces[f][s], faces[f][(s + 1) % 3])` for `s` in 0..3; side id
 /// `3f + s`. Every side with two distinct vertices belongs to exactly one edge.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug)]
 pub struct EdgeTable {
     /// #E edges `[a, b]` with `a < b`, sorted lexicographically.
     pub edges: Vec<[u32; 2]>,
@@ -82,78 +84,49 @@ pub struct EdgeTable {
     /// The sides of each edge (side id `3f + s`), ascending; 1 side = boundary edge,
     /// 2 = manifold, 3 or more = non-manifold. A degenerate face can use an edge twice.
     pub edge_sides: Vec<u32>,
-    /// #F × 3: edge id of each side, or [`NO_EDGE`] when both corners are the same vertex.
-    pub face_edges: Vec<[u32; 3]>,
+    /// #F.
+    face_count: usize,
+    /// [`EdgeTable::face_edges`], built on first use: the dual graph and most checks read the
+    /// edges and their sides alone.
+    face_edges: OnceLock<Vec<[u32; 3]>>,
 }
 
+/// Tables are equal when their edges and sides are; the face edges follow from those.
+impl PartialEq for EdgeTable {
+    fn eq(&self, other: &Self) -> bool {
+        self.face_count == other.face_count
+            && self.edges == other.edges
+            && self.offsets == other.offsets
+            && self.edge_sides == other.edge_sides
+    }
+}
+
+impl Eq for EdgeTable {}
+
 impl EdgeTable {
-    /// Builds the table in O(F): sides grouped by their lower vertex with a counting sort, then
-    /// each small group sorted by (higher vertex, side id).
+    /// Builds the table in O(F): sides grouped by their lower vertex with a counting sort (one
+    /// per range of faces, in parallel), then each vertex's small group gathered from the
+    /// ranges and sorted by (higher vertex, side id), in parallel over chunks of vertices. The
+    /// groups' order is the keys', so the table is the same at any thread count.
     ///
     /// The mesh must be valid ([`Mesh::validate`]).
     #[must_use]
     pub fn new(mesh: &Mesh) -> Self {
-        let vertex_count = mesh.positions.len();
-        let side = |id: usize| -> [u32; 2] {
-            let face = mesh.faces[id / 3];
-            [face[id % 3], face[(id + 1) % 3]]
-        };
-        let side_count = mesh.faces.len() * 3;
-        let mut bucket_start = vec![0u32; vertex_count + 1];
-        for id in 0..side_count {
-            let [u, v] = side(id);
-            if u != v {
-                bucket_start[u.min(v) as usize + 1] += 1;
-            }
-        }
-        for i in 0..vertex_count {
-            bucket_start[i + 1] += bucket_start[i];
-        }
-        // Each slot holds `higher vertex << 32 | side id`, so that sorting a bucket's keys
-        // orders it by the higher vertex and then by side id, touching no face data.
-        let mut cursor = bucket_start.clone();
-        let mut keys = vec![0u64; bucket_start[vertex_count] as usize];
-        for id in 0..side_count {
-            let [u, v] = side(id);
-            if u != v {
-                let slot = &mut cursor[u.min(v) as usize];
-                keys[*slot as usize] = (u64::from(u.max(v)) << 32) | id as u64;
-                *slot += 1;
-            }
-        }
-        drop(cursor);
-        let mut edges = Vec::with_capacity(keys.len() / 2 + 1);
-        let mut offsets = Vec::with_capacity(keys.len() / 2 + 2);
-        let mut face_edges = vec![[NO_EDGE; 3]; mesh.faces.len()];
-        offsets.push(0u32);
-        for a in 0..vertex_count {
-            let base = bucket_start[a] as usize;
-            let bucket = &mut keys[base..bucket_start[a + 1] as usize];
-            insertion_sort(bucket);
-            let mut i = 0;
-            while i < bucket.len() {
-                let b = bucket[i] >> 32;
-                let mut j = i + 1;
-                while j < bucket.len() && bucket[j] >> 32 == b {
-                    j += 1;
+        table_of_groups(&sides_by_lower_vertex(mesh), mesh.faces.len())
+    }
+
+    /// #F × 3: the edge id of each side, or [`NO_EDGE`] when both corners are the same vertex.
+    #[must_use]
+    pub fn face_edges(&self) -> &[[u32; 3]] {
+        self.face_edges.get_or_init(|| {
+            let mut face_edges = vec![[NO_EDGE; 3]; self.face_count];
+            for e in 0..self.len() {
+                for &side in self.sides(e) {
+                    face_edges[side as usize / 3][side as usize % 3] = e as u32;
                 }
-                let edge_id = edges.len() as u32;
-                edges.push([a as u32, b as u32]);
-                for &key in &bucket[i..j] {
-                    let id = (key & 0xFFFF_FFFF) as usize;
-                    face_edges[id / 3][id % 3] = edge_id;
-                }
-                offsets.push((base + j) as u32);
-                i = j;
             }
-        }
-        let sides_by_lower: Vec<u32> = keys.iter().map(|&k| k as u32).collect();
-        Self {
-            edges,
-            offsets,
-            edge_sides: sides_by_lower,
-            face_edges,
-        }
+            face_edges
+        })
     }
 
     /// Number of edges (#E).
@@ -205,7 +178,7 @@ impl EdgeTable {
     /// component of each face, numbered by first face, and their count.
     #[must_use]
     pub fn face_components(&self) -> (Vec<u32>, usize) {
-        let faces = self.face_edges.len();
+        let faces = self.face_count;
         let mut sets = UnionFind::new(faces);
         for e in 0..self.len() {
             for pair in self.sides(e).windows(2) {
@@ -262,6 +235,182 @@ pub struct TopologyReport {
 
 /// Sorts the few sides around one vertex (typically 3 to 6) without the call overhead of a
 /// general sort; falls back to it for unusually large fans.
+/// Faces per range of [`ByVertex`], at least: below this one range does.
+const FACE_RANGE: usize = 1 << 15;
+
+/// Vertices per task of a pass over [`ByVertex`]'s groups.
+const VERTEX_CHUNK: usize = 1 << 12;
+
+/// Items that the faces of a mesh give its vertices (a side to its lower vertex, a link edge
+/// to its corner, …), grouped by vertex: one counting sort per range of faces, in parallel,
+/// and each vertex's group read from the ranges in turn, so in face order whatever the thread
+/// count. The scattered writes of a counting sort are what costs on a mesh whose neighbours
+/// sit far apart in memory, and the ranges share them out between the cores.
+pub struct ByVertex<T> {
+    /// Per range: where each vertex's items start in `items`.
+    start: Vec<Vec<u32>>,
+    items: Vec<Vec<T>>,
+}
+
+impl<T: Copy + Default + Send + Sync> ByVertex<T> {
+    /// The items `give(f, face)` names for each face, up to three, each with its vertex
+    /// (below `vertex_count`, as in a valid mesh).
+    pub fn new(
+        faces: &[[u32; 3]],
+        vertex_count: usize,
+        give: impl Fn(usize, [u32; 3]) -> [Option<(u32, T)>; 3] + Sync,
+    ) -> Self {
+        let ranges = rayon::current_num_threads()
+            .min(faces.len() / FACE_RANGE)
+            .max(1);
+        let per_range = faces.len().div_ceil(ranges).max(1);
+        let (start, items) = faces
+            .par_chunks(per_range)
+            .enumerate()
+            .map(|(r, range)| {
+                let first = r * per_range;
+                let mut start = vec![0u32; vertex_count + 1];
+                for (f, &face) in range.iter().enumerate() {
+                    for (v, _) in give(first + f, face).into_iter().flatten() {
+                        start[v as usize + 1] += 1;
+                    }
+                }
+                for v in 0..vertex_count {
+                    start[v + 1] += start[v];
+                }
+                let mut cursor = start.clone();
+                let mut items = vec![T::default(); start[vertex_count] as usize];
+                for (f, &face) in range.iter().enumerate() {
+                    for (v, item) in give(first + f, face).into_iter().flatten() {
+                        let slot = &mut cursor[v as usize];
+                        items[*slot as usize] = item;
+                        *slot += 1;
+                    }
+                }
+                (start, items)
+            })
+            .unzip();
+        Self { start, items }
+    }
+
+    /// Number of vertices (0 for a mesh without faces).
+    #[must_use]
+    pub fn vertex_count(&self) -> usize {
+        self.start.first().map_or(0, |start| start.len() - 1)
+    }
+
+    /// How many items the vertices before `v` have.
+    #[must_use]
+    pub fn before(&self, v: usize) -> u32 {
+        self.start.iter().map(|start| start[v]).sum()
+    }
+
+    /// Replaces `group`'s contents with vertex `v`'s items, in face order.
+    pub fn group(&self, v: usize, group: &mut Vec<T>) {
+        group.clear();
+        for (start, items) in self.start.iter().zip(&self.items) {
+            group.extend_from_slice(&items[start[v] as usize..start[v + 1] as usize]);
+        }
+    }
+
+    /// The vertices of each task of a parallel pass over the groups, in order.
+    #[must_use]
+    pub fn chunks(&self) -> Vec<std::ops::Range<usize>> {
+        let n = self.vertex_count();
+        (0..n)
+            .step_by(VERTEX_CHUNK)
+            .map(|low| low..(low + VERTEX_CHUNK).min(n))
+            .collect()
+    }
+}
+
+/// The sides of a mesh grouped by their lower vertex, each as `higher vertex << 32 | side id`,
+/// so that sorting a group orders it by the higher vertex and then by side id, touching no
+/// face data. Sides whose two corners are one vertex are left out.
+fn sides_by_lower_vertex(mesh: &Mesh) -> ByVertex<u64> {
+    ByVertex::new(&mesh.faces, mesh.positions.len(), |f, face| {
+        std::array::from_fn(|s| {
+            let (u, v) = (face[s], face[(s + 1) % 3]);
+            (u != v).then(|| (u.min(v), (u64::from(u.max(v)) << 32) | (3 * f + s) as u64))
+        })
+    })
+}
+
+/// Sorts each vertex's group of sides and reads the edges off it, in parallel over chunks of
+/// vertices, twice: once to count each chunk's edges, then again to write the chunk's edges,
+/// offsets and sides straight into its share of the table (sorting the small groups again
+/// costs less than a second copy of the table would in time and peak memory).
+fn table_of_groups(groups: &ByVertex<u64>, face_count: usize) -> EdgeTable {
+    let chunks = groups.chunks();
+    let edge_counts: Vec<usize> = chunks
+        .par_iter()
+        .map(|chunk| {
+            let mut count = 0;
+            each_edge(groups, chunk.clone(), |_, _| count += 1);
+            count
+        })
+        .collect();
+    let edge_count = edge_counts.iter().sum::<usize>();
+    let mut edges = vec![[0u32; 2]; edge_count];
+    let mut offsets = vec![0u32; edge_count + 1];
+    let mut edge_sides = vec![0u32; groups.before(groups.vertex_count()) as usize];
+    // Each chunk's share of the three arrays.
+    let mut shares = Vec::with_capacity(chunks.len());
+    let (mut edges_left, mut ends_left, mut sides_left) = (
+        edges.as_mut_slice(),
+        &mut offsets[1..],
+        edge_sides.as_mut_slice(),
+    );
+    for (chunk, &count) in chunks.iter().zip(&edge_counts) {
+        let sides = (groups.before(chunk.end) - groups.before(chunk.start)) as usize;
+        let (e, rest_e) = edges_left.split_at_mut(count);
+        let (o, rest_o) = ends_left.split_at_mut(count);
+        let (s, rest_s) = sides_left.split_at_mut(sides);
+        shares.push((chunk.clone(), e, o, s));
+        (edges_left, ends_left, sides_left) = (rest_e, rest_o, rest_s);
+    }
+    shares
+        .into_par_iter()
+        .for_each(|(chunk, edges, ends, sides)| {
+            let mut end = groups.before(chunk.start);
+            let (mut e, mut s) = (0, 0);
+            each_edge(groups, chunk, |a, run| {
+                edges[e] = [a as u32, (run[0] >> 32) as u32];
+                for (slot, &key) in sides[s..s + run.len()].iter_mut().zip(run) {
+                    *slot = key as u32;
+                }
+                s += run.len();
+                end += run.len() as u32;
+                ends[e] = end;
+                e += 1;
+            });
+        });
+    EdgeTable {
+        edges,
+        offsets,
+        edge_sides,
+        face_count,
+        face_edges: OnceLock::new(),
+    }
+}
+
+/// Calls `edge(a, sides)` for each edge `[a, b]` of the vertices `chunk`, in order, with the
+/// sorted keys of its sides.
+fn each_edge(
+    groups: &ByVertex<u64>,
+    chunk: std::ops::Range<usize>,
+    mut edge: impl FnMut(usize, &[u64]),
+) {
+    let mut group = Vec::new();
+    for a in chunk {
+        groups.group(a, &mut group);
+        insertion_sort(&mut group);
+        for run in group.chunk_by(|x, y| x >> 32 == y >> 32) {
+            edge(a, run);
+        }
+    }
+}
+
 fn insertion_sort(keys: &mut [u64]) {
     if keys.len() > 32 {
         keys.sort_unstable();

@@ -37,7 +37,7 @@ fn edge_table_of_two_triangles() {
     let table = EdgeTable::new(&mesh);
     assert_eq!(table.edges, vec![[0, 1], [0, 2], [1, 2], [1, 3], [2, 3]]);
     assert_eq!(table.sides(2), &[1, 3]); // side 1 of face 0 and side 0 of face 1
-    assert_eq!(table.face_edges, vec![[0, 2, 1], [2, 3, 4]]);
+    assert_eq!(table.face_edges(), [[0, 2, 1], [2, 3, 4]]);
 }
 
 #[test]
@@ -90,7 +90,7 @@ fn degenerate_duplicate_and_unreferenced() {
     assert_eq!(r.duplicate_faces, 1);
     assert_eq!(r.unreferenced_vertices, 1);
     let table = EdgeTable::new(&mesh);
-    assert_eq!(table.face_edges[1][0], NO_EDGE, "side 0-0 has no edge");
+    assert_eq!(table.face_edges()[1][0], NO_EDGE, "side 0-0 has no edge");
 }
 
 #[test]
@@ -134,7 +134,7 @@ proptest! {
             (0..table.len()).map(|e| ((table.edges[e][0], table.edges[e][1]), table.sides(e).len())).collect();
         let plain: Vec<((u32, u32), usize)> = uses.iter().map(|(&k, &v)| (k, v)).collect();
         prop_assert_eq!(ours, plain);
-        for (f, edges) in table.face_edges.iter().enumerate() {
+        for (f, edges) in table.face_edges().iter().enumerate() {
             for (s, &edge) in edges.iter().enumerate() {
                 let (a, b) = (mesh.faces[f][s], mesh.faces[f][(s + 1) % 3]);
                 if a == b {
@@ -148,4 +148,43 @@ proptest! {
         prop_assert_eq!(r.boundary_edges, uses.values().filter(|&&u| u == 1).count());
         prop_assert_eq!(r.nonmanifold_edges, uses.values().filter(|&&u| u >= 3).count());
     }
+}
+
+/// The parallel build on a mesh large enough for several ranges of faces and chunks of
+/// vertices (81,920 faces numbered as by subdivision), against a plain map from each edge to
+/// its sides, and the same table at one thread and at four.
+#[test]
+fn edge_table_in_ranges_and_chunks_matches_a_plain_map() {
+    let mesh = shapes::benchmark_icosphere(6);
+    let mut plain = std::collections::BTreeMap::<[u32; 2], Vec<u32>>::new();
+    for (f, face) in mesh.faces.iter().enumerate() {
+        for s in 0..3 {
+            let (a, b) = (face[s], face[(s + 1) % 3]);
+            plain
+                .entry([a.min(b), a.max(b)])
+                .or_default()
+                .push((3 * f + s) as u32);
+        }
+    }
+    let on = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| EdgeTable::new(&mesh))
+    };
+    let table = on(4);
+    assert_eq!(table.edges, plain.keys().copied().collect::<Vec<_>>());
+    for (e, sides) in plain.values().enumerate() {
+        assert_eq!(table.sides(e), &sides[..], "edge {e}");
+    }
+    for (f, edges) in table.face_edges().iter().enumerate() {
+        for (s, &e) in edges.iter().enumerate() {
+            assert!(table.sides(e as usize).contains(&((3 * f + s) as u32)));
+        }
+    }
+    let single = on(1);
+    assert_eq!(single, table);
+    assert_eq!(single.offsets, table.offsets);
+    assert_eq!(single.edge_sides, table.edge_sides);
 }
