@@ -2,11 +2,12 @@
 //! lets a clean mesh pay next to nothing for `--repair auto`.
 
 use morphoseg_mesh::Mesh;
-use morphoseg_mesh::geometry::{face_areas_and_volumes, sum_by_component, weld_key};
-use morphoseg_mesh::topology::{DEGENERATE_AREA_FRACTION, EdgeTable, analyze_with};
+use morphoseg_mesh::geometry::{component_areas_and_volumes, weld_key};
+use morphoseg_mesh::topology::{ByVertex, DEGENERATE_AREA_FRACTION, EdgeTable, analyze_with};
 use morphoseg_mesh::union_find::UnionFind;
 use rayon::prelude::*;
-use rustc_hash::FxHashSet;
+use rustc_hash::{FxBuildHasher, FxHashSet};
+use std::hash::BuildHasher;
 
 /// Below this share of `area^1.5` a closed component's volume is too near 0 for its sign to be
 /// trusted here (the local repair's own sum decides it).
@@ -26,14 +27,9 @@ pub(crate) fn clean_components(mesh: &Mesh, fill_holes: bool) -> Option<usize> {
     if mesh.validate().is_err() || mesh.faces.is_empty() {
         return None;
     }
-    let (areas, volumes) = face_areas_and_volumes(mesh);
     let (components, distinct) = rayon::join(
-        || closed_manifold_components(mesh, &areas).or_else(|| table_components(mesh, fill_holes)),
-        || {
-            let mut seen = FxHashSet::default();
-            seen.reserve(mesh.positions.len());
-            mesh.positions.iter().all(|&p| seen.insert(weld_key(p)))
-        },
+        || closed_manifold_components(mesh).or_else(|| table_components(mesh, fill_holes)),
+        || positions_distinct(&mesh.positions),
     );
     let Components {
         labels,
@@ -43,17 +39,38 @@ pub(crate) fn clean_components(mesh: &Mesh, fill_holes: bool) -> Option<usize> {
     if !distinct {
         return None;
     }
-    let area = sum_by_component(&labels, areas, count);
-    let volumes = sum_by_component(&labels, volumes, count);
+    let label = |f: usize| if labels.is_empty() { 0 } else { labels[f] };
+    let sums = component_areas_and_volumes(mesh, label, count);
+    // A face with a repeated corner has area 0, so this also rules those out.
+    let threshold = DEGENERATE_AREA_FRACTION * mesh.diagonal_squared();
     let outward = (0..count)
         .filter(|&c| closed[c])
-        .all(|c| volumes[c] > VOLUME_MARGIN * area[c].powf(1.5));
-    outward.then_some(count)
+        .all(|c| sums.volumes[c] > VOLUME_MARGIN * sums.areas[c].powf(1.5));
+    (sums.smallest_face > threshold && outward).then_some(count)
+}
+
+/// Whether no two vertices share a position (as the weld compares them: `-0` is `0`). The
+/// positions' hashes are sorted and compared in parallel; only when two hashes are equal (two
+/// equal positions, or a collision) does a set of the positions themselves decide.
+fn positions_distinct(positions: &[[f64; 3]]) -> bool {
+    let mut hashes: Vec<u64> = positions
+        .par_iter()
+        .map(|&p| FxBuildHasher.hash_one(weld_key(p)))
+        .collect();
+    hashes.par_sort_unstable();
+    if hashes.par_windows(2).all(|w| w[0] != w[1]) {
+        return true;
+    }
+    drop(hashes);
+    let mut seen = FxHashSet::default();
+    seen.reserve(positions.len());
+    positions.iter().all(|&p| seen.insert(weld_key(p)))
 }
 
 /// The edge-connected components of a mesh shown free of topological defects, and which of
 /// them are closed.
 struct Components {
+    /// Each face's component; may be empty when there is one.
     labels: Vec<u32>,
     count: usize,
     closed: Vec<bool>,
@@ -93,39 +110,26 @@ fn table_components(mesh: &Mesh, fill_holes: bool) -> Option<Components> {
 /// one link edge of `u`, its reverse `v → u` once when `v` ends one, and the cycle is the single
 /// fan. A cycle of at least three also rules out a face repeated with either winding.
 /// Everything is local to one vertex, so the check runs in parallel over the vertices, on
-/// memory grouped by vertex. `Some` when it passes (and no face is degenerate: `areas` are the
-/// face areas); `None` leaves the decision to [`table_components`].
-fn closed_manifold_components(mesh: &Mesh, areas: &[f64]) -> Option<Components> {
+/// memory grouped by vertex. `Some` when it passes; `None` leaves the decision to
+/// [`table_components`]. Degenerate faces are [`clean_components`]' to rule out.
+fn closed_manifold_components(mesh: &Mesh) -> Option<Components> {
     let faces = &mesh.faces;
     let vertex_count = mesh.positions.len();
-    // A face with a repeated corner has area 0, so this also rules those out.
-    let threshold = DEGENERATE_AREA_FRACTION * mesh.diagonal_squared();
-    if !areas.par_iter().all(|&area| area > threshold) {
-        return None;
-    }
 
-    // The link edges of each vertex, grouped by a counting sort, as `(tail << 32) | head`.
-    let mut start = vec![0u32; vertex_count + 1];
-    for face in faces {
-        for &v in face {
-            start[v as usize + 1] += 1;
-        }
-    }
-    for v in 0..vertex_count {
-        start[v + 1] += start[v];
-    }
-    let mut cursor = start.clone();
-    let mut link = vec![0u64; faces.len() * 3];
-    for &[a, b, c] in faces {
-        for (u, v, w) in [(a, b, c), (b, c, a), (c, a, b)] {
-            let slot = &mut cursor[u as usize];
-            link[*slot as usize] = (u64::from(v) << 32) | u64::from(w);
-            *slot += 1;
-        }
-    }
-    drop(cursor);
-    let one_cycle = |u: usize| is_one_cycle(&link[start[u] as usize..start[u + 1] as usize]);
-    if !(0..vertex_count).into_par_iter().all(one_cycle) {
+    // The link edges of each vertex, `(tail << 32) | head`.
+    let links = ByVertex::new(faces, vertex_count, |_, [a, b, c]| {
+        [(a, b, c), (b, c, a), (c, a, b)]
+            .map(|(u, v, w)| Some((u, (u64::from(v) << 32) | u64::from(w))))
+    });
+    let one_cycles = links.chunks().into_par_iter().all(|vertices| {
+        let mut link = Vec::new();
+        vertices.into_iter().all(|u| {
+            links.group(u, &mut link);
+            is_one_cycle(&link)
+        })
+    });
+    drop(links);
+    if !one_cycles {
         return None;
     }
 
@@ -137,7 +141,7 @@ fn closed_manifold_components(mesh: &Mesh, areas: &[f64]) -> Option<Components> 
     }
     let (vertex_labels, count) = sets.labels();
     let labels = if count == 1 {
-        vec![0; faces.len()]
+        Vec::new()
     } else {
         faces
             .par_iter()
@@ -218,6 +222,7 @@ mod tests {
     use super::{clean_components, closed_manifold_components, table_components};
     use crate::local::{LocalLengths, repair};
     use morphoseg_mesh::Mesh;
+    use morphoseg_mesh::topology::DEGENERATE_AREA_FRACTION;
 
     /// What the full local repair does with `mesh`: nothing?
     fn repair_changes_nothing(mesh: &Mesh) -> bool {
@@ -225,10 +230,14 @@ mod tests {
             .is_ok_and(|r| r.provenance.is_identity() && r.mesh == *mesh)
     }
 
-    /// The fast closed-mesh check, with the face areas it needs.
+    /// The fast closed-mesh check, with the degenerate faces ruled out as
+    /// [`clean_components`] rules them out (the edge table counts them as defects).
     fn fast(mesh: &Mesh) -> Option<usize> {
-        let areas: Vec<f64> = (0..mesh.faces.len()).map(|f| mesh.face_area(f)).collect();
-        closed_manifold_components(mesh, &areas).map(|c| c.count)
+        let threshold = DEGENERATE_AREA_FRACTION * mesh.diagonal_squared();
+        let nondegenerate = (0..mesh.faces.len()).all(|f| mesh.face_area(f) > threshold);
+        closed_manifold_components(mesh)
+            .filter(|_| nondegenerate)
+            .map(|c| c.count)
     }
 
     #[test]
@@ -281,6 +290,37 @@ mod tests {
         pinched.faces[10][0] = 1; // apex 1 on a face of apex 0's fan: a repeated side
         assert_eq!(fast(&pinched), None);
         assert_eq!(table_components(&open, false).map(|c| c.count), Some(1));
+    }
+
+    /// Past one range of faces (81,920, numbered as by subdivision, checked at four threads):
+    /// clean, two copies make two components, and one face flipped deep in the second range
+    /// or one vertex's fan pinched is seen.
+    #[test]
+    fn large_meshes_are_checked_across_ranges() {
+        let sphere = shapes::benchmark_icosphere(6);
+        let mut two = sphere.clone();
+        let base = sphere.positions.len() as u32;
+        two.positions
+            .extend(sphere.positions.iter().map(|p| [p[0] + 5.0, p[1], p[2]]));
+        two.faces
+            .extend(sphere.faces.iter().map(|f| f.map(|v| v + base)));
+        let mut flipped = sphere.clone();
+        flipped.faces[60_000].swap(1, 2);
+        let mut pinched = sphere.clone();
+        let far = pinched.faces[70_000][0];
+        pinched.faces[100][0] = far;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(4)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            assert_eq!(fast(&sphere), Some(1));
+            assert_eq!(clean_components(&sphere, false), Some(1));
+            assert_eq!(clean_components(&two, false), Some(2));
+            assert_eq!(fast(&flipped), None);
+            assert_eq!(fast(&pinched), None);
+            assert_eq!(clean_components(&pinched, false), None);
+        });
     }
 
     #[test]

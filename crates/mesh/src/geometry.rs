@@ -69,14 +69,63 @@ pub fn component_volumes(mesh: &Mesh, labels: &[u32], count: usize) -> Vec<f64> 
     sum_by_component(labels, per_face, count)
 }
 
-/// Each face's area and its share of [`component_volumes`], in one parallel pass over the faces.
+/// Faces per chunk of [`component_areas_and_volumes`]'s partial sums (at least): fixed, so the
+/// sums do not depend on the thread count.
+const SUM_CHUNK: usize = 1 << 14;
+
+/// The area and signed volume of each component, and the smallest face area.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ComponentSums {
+    /// Each component's area.
+    pub areas: Vec<f64>,
+    /// Each component's signed volume (as [`component_volumes`]).
+    pub volumes: Vec<f64>,
+    /// The smallest area of a face (infinite without faces).
+    pub smallest_face: f64,
+}
+
+/// Each component's area and signed volume, `label(f)` giving face `f`'s component (of
+/// `count`), and the smallest face area: one parallel pass over the faces that stores nothing
+/// per face. Chunks of a fixed length are summed in face order, then the chunks in order: the
+/// same at any thread count.
 #[must_use]
-pub fn face_areas_and_volumes(mesh: &Mesh) -> (Vec<f64>, Vec<f64>) {
+pub fn component_areas_and_volumes(
+    mesh: &Mesh,
+    label: impl Fn(usize) -> u32 + Sync,
+    count: usize,
+) -> ComponentSums {
     let origin = volume_origin(mesh);
-    (0..mesh.faces.len())
+    // At least 16 faces per component in a chunk: the partial sums take no more memory than
+    // the faces they sum.
+    let chunk = SUM_CHUNK.max(16 * count);
+    let partials: Vec<(Vec<[f64; 2]>, f64)> = (0..mesh.faces.len().div_ceil(chunk))
         .into_par_iter()
-        .map(|f| (mesh.face_area(f), tetrahedron_volume(mesh, f, origin)))
-        .unzip()
+        .map(|c| {
+            let mut sums = vec![[0.0; 2]; count];
+            let mut smallest = f64::INFINITY;
+            for f in c * chunk..((c + 1) * chunk).min(mesh.faces.len()) {
+                let area = mesh.face_area(f);
+                smallest = smallest.min(area);
+                let sum = &mut sums[label(f) as usize];
+                sum[0] += area;
+                sum[1] += tetrahedron_volume(mesh, f, origin);
+            }
+            (sums, smallest)
+        })
+        .collect();
+    let mut totals = ComponentSums {
+        areas: vec![0.0; count],
+        volumes: vec![0.0; count],
+        smallest_face: f64::INFINITY,
+    };
+    for (sums, smallest) in partials {
+        totals.smallest_face = totals.smallest_face.min(smallest);
+        for (c, [area, volume]) in sums.into_iter().enumerate() {
+            totals.areas[c] += area;
+            totals.volumes[c] += volume;
+        }
+    }
+    totals
 }
 
 /// Per-face values summed by component (`labels`, of `count`) in face order, so the sums do

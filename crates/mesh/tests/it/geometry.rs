@@ -1,7 +1,9 @@
 //! The geometry kernel on shapes with known answers.
 
 use morphoseg_mesh::Mesh;
-use morphoseg_mesh::geometry::{ClusteredProxy, component_volumes, signed_volume, weld_key};
+use morphoseg_mesh::geometry::{
+    ClusteredProxy, component_areas_and_volumes, component_volumes, signed_volume, weld_key,
+};
 use morphoseg_mesh::topology::EdgeTable;
 use morphoseg_test_support::shapes;
 
@@ -24,6 +26,52 @@ fn volumes_are_signed_by_the_winding_and_split_by_component() {
     for volume in component_volumes(&two, &labels, count) {
         assert!((volume - 1.0 / 6.0).abs() < 1e-9, "{volume}");
     }
+}
+
+/// The chunked parallel sums against plain per-face sums: two components interleaved face by
+/// face over more faces than one chunk holds, and the same answer at one thread and at four.
+#[test]
+fn component_sums_in_chunks_match_the_plain_sums() {
+    let mut mesh = shapes::icosphere(6);
+    mesh.faces.swap(3, 4); // one face away from the rest, so the minimum is not the first
+    let label = |f: usize| u32::from(f.is_multiple_of(3));
+    let mut plain = ([0.0f64; 2], [0.0f64; 2], f64::INFINITY);
+    let origin = mesh.positions[0];
+    for f in 0..mesh.faces.len() {
+        let area = mesh.face_area(f);
+        let [a, b, c] = mesh
+            .triangle(f)
+            .map(|p: [f64; 3]| [0, 1, 2].map(|k: usize| p[k] - origin[k]));
+        let volume = (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+            + a[2] * (b[0] * c[1] - b[1] * c[0]))
+            / 6.0;
+        plain.0[label(f) as usize] += area;
+        plain.1[label(f) as usize] += volume;
+        plain.2 = plain.2.min(area);
+    }
+    let sums = component_areas_and_volumes(&mesh, label, 2);
+    for c in 0..2 {
+        assert!(
+            (sums.areas[c] - plain.0[c]).abs() < 1e-12 * plain.0[c],
+            "{c}"
+        );
+        assert!(
+            (sums.volumes[c] - plain.1[c]).abs() < 1e-12 * plain.1[c].abs(),
+            "{c}"
+        );
+    }
+    assert_eq!(sums.smallest_face, plain.2);
+    let total: f64 = sums.volumes.iter().sum();
+    assert!((total - signed_volume(&mesh)).abs() < 1e-12, "{total}");
+    let on = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| component_areas_and_volumes(&mesh, label, 2))
+    };
+    assert_eq!(on(1), on(4), "bit for bit at any thread count");
+    assert_eq!(on(1), sums);
 }
 
 #[test]
