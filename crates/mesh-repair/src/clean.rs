@@ -292,6 +292,24 @@ mod tests {
         assert_eq!(table_components(&open, false).map(|c| c.count), Some(1));
     }
 
+    /// A closed mesh whose links are all single cycles but with one face squashed flat (a
+    /// corner moved to the midpoint of the opposite side): the link check passes and the area
+    /// test must still say "not clean".
+    #[test]
+    fn a_flat_face_with_distinct_corners_is_not_clean() {
+        let mut mesh = shapes::icosphere(3);
+        let [a, b, c] = mesh.faces[10];
+        let (pa, pb) = (mesh.positions[a as usize], mesh.positions[b as usize]);
+        mesh.positions[c as usize] = std::array::from_fn(|k| 0.5 * (pa[k] + pb[k]));
+        assert_eq!(
+            closed_manifold_components(&mesh).map(|c| c.count),
+            Some(1),
+            "the links still pass"
+        );
+        assert_eq!(clean_components(&mesh, false), None);
+        assert!(!repair_changes_nothing(&mesh));
+    }
+
     /// Past one range of faces (81,920, numbered as by subdivision, checked at four threads):
     /// clean, two copies make two components, and one face flipped deep in the second range
     /// or one vertex's fan pinched is seen.

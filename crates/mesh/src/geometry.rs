@@ -80,7 +80,8 @@ pub struct ComponentSums {
     pub areas: Vec<f64>,
     /// Each component's signed volume (as [`component_volumes`]).
     pub volumes: Vec<f64>,
-    /// The smallest area of a face (infinite without faces).
+    /// The smallest area of a face (infinite without faces; a NaN area, which finite
+    /// positions cannot give, would be passed over).
     pub smallest_face: f64,
 }
 

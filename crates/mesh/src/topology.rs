@@ -1,6 +1,7 @@
 //! Topology of a triangle mesh: the undirected edge table and the defect counts of `morphoseg info`.
 //!
-//! Everything here is O(F) plus small per-vertex sorts (no global sort of edges), and works on the
+//! Everything here is O(F + V) plus small per-vertex sorts (no global sort of edges; the
+//! parallel counting sorts of [`ByVertex`] take O(V) per range of faces), and works on the
 //! file's own indices: two vertices at the same position are two vertices.
 
 use std::sync::OnceLock;
@@ -233,8 +234,6 @@ pub struct TopologyReport {
     pub bbox_max: Option<[f64; 3]>,
 }
 
-/// Sorts the few sides around one vertex (typically 3 to 6) without the call overhead of a
-/// general sort; falls back to it for unusually large fans.
 /// Faces per range of [`ByVertex`], at least: below this one range does.
 const FACE_RANGE: usize = 1 << 15;
 
@@ -245,9 +244,12 @@ const VERTEX_CHUNK: usize = 1 << 12;
 /// to its corner, …), grouped by vertex: one counting sort per range of faces, in parallel,
 /// and each vertex's group read from the ranges in turn, so in face order whatever the thread
 /// count. The scattered writes of a counting sort are what costs on a mesh whose neighbours
-/// sit far apart in memory, and the ranges share them out between the cores.
+/// sit far apart in memory, and the ranges share them out between the cores. Each range keeps
+/// a start per vertex, so there are at most `4F / V` ranges: their starts never take more than
+/// four entries per face (a mesh of few faces and many stray vertices gets one range).
 pub struct ByVertex<T> {
-    /// Per range: where each vertex's items start in `items`.
+    vertex_count: usize,
+    /// Per range (at least one): where each vertex's items start in `items`.
     start: Vec<Vec<u32>>,
     items: Vec<Vec<T>>,
 }
@@ -255,6 +257,7 @@ pub struct ByVertex<T> {
 impl<T: Copy + Default + Send + Sync> ByVertex<T> {
     /// The items `give(f, face)` names for each face, up to three, each with its vertex
     /// (below `vertex_count`, as in a valid mesh).
+    #[must_use]
     pub fn new(
         faces: &[[u32; 3]],
         vertex_count: usize,
@@ -262,9 +265,10 @@ impl<T: Copy + Default + Send + Sync> ByVertex<T> {
     ) -> Self {
         let ranges = rayon::current_num_threads()
             .min(faces.len() / FACE_RANGE)
+            .min(4 * faces.len() / vertex_count.max(1))
             .max(1);
         let per_range = faces.len().div_ceil(ranges).max(1);
-        let (start, items) = faces
+        let (mut start, mut items): (Vec<Vec<u32>>, Vec<Vec<T>>) = faces
             .par_chunks(per_range)
             .enumerate()
             .map(|(r, range)| {
@@ -290,13 +294,21 @@ impl<T: Copy + Default + Send + Sync> ByVertex<T> {
                 (start, items)
             })
             .unzip();
-        Self { start, items }
+        if faces.is_empty() {
+            start.push(vec![0; vertex_count + 1]);
+            items.push(Vec::new());
+        }
+        Self {
+            vertex_count,
+            start,
+            items,
+        }
     }
 
-    /// Number of vertices (0 for a mesh without faces).
+    /// Number of vertices.
     #[must_use]
     pub fn vertex_count(&self) -> usize {
-        self.start.first().map_or(0, |start| start.len() - 1)
+        self.vertex_count
     }
 
     /// How many items the vertices before `v` have.
@@ -354,7 +366,7 @@ fn table_of_groups(groups: &ByVertex<u64>, face_count: usize) -> EdgeTable {
     let mut edges = vec![[0u32; 2]; edge_count];
     let mut offsets = vec![0u32; edge_count + 1];
     let mut edge_sides = vec![0u32; groups.before(groups.vertex_count()) as usize];
-    // Each chunk's share of the three arrays.
+    // Each chunk's share of the three arrays; the shares cover them exactly, in chunk order.
     let mut shares = Vec::with_capacity(chunks.len());
     let (mut edges_left, mut ends_left, mut sides_left) = (
         edges.as_mut_slice(),
@@ -411,6 +423,8 @@ fn each_edge(
     }
 }
 
+/// Sorts the few sides around one vertex (typically 3 to 6) without the call overhead of a
+/// general sort; falls back to it for unusually large fans.
 fn insertion_sort(keys: &mut [u64]) {
     if keys.len() > 32 {
         keys.sort_unstable();

@@ -151,15 +151,26 @@ proptest! {
 }
 
 /// The parallel build on a mesh large enough for several ranges of faces and chunks of
-/// vertices (81,920 faces numbered as by subdivision), against a plain map from each edge to
-/// its sides, and the same table at one thread and at four.
+/// vertices (81,920 faces numbered as by subdivision, with a face repeated in the second range
+/// — three sides on each of its edges —, a face with a repeated corner and stray vertices),
+/// against a plain map from each edge to its sides, and the same table at one thread and at
+/// four.
 #[test]
 fn edge_table_in_ranges_and_chunks_matches_a_plain_map() {
-    let mesh = shapes::benchmark_icosphere(6);
+    let mut mesh = shapes::benchmark_icosphere(6);
+    let repeated = mesh.faces[100];
+    mesh.faces.insert(60_000, repeated);
+    let [a, b, _] = mesh.faces[5];
+    mesh.faces.insert(70_000, [a, a, b]);
+    let stray = mesh.positions.len();
+    mesh.positions.extend([[9.0, 9.0, 9.0]; 10]);
     let mut plain = std::collections::BTreeMap::<[u32; 2], Vec<u32>>::new();
     for (f, face) in mesh.faces.iter().enumerate() {
         for s in 0..3 {
             let (a, b) = (face[s], face[(s + 1) % 3]);
+            if a == b {
+                continue;
+            }
             plain
                 .entry([a.min(b), a.max(b)])
                 .or_default()
@@ -180,9 +191,14 @@ fn edge_table_in_ranges_and_chunks_matches_a_plain_map() {
     }
     for (f, edges) in table.face_edges().iter().enumerate() {
         for (s, &e) in edges.iter().enumerate() {
-            assert!(table.sides(e as usize).contains(&((3 * f + s) as u32)));
+            if e == NO_EDGE {
+                assert_eq!((f, s), (70_000, 0), "only the repeated corner's side");
+            } else {
+                assert!(table.sides(e as usize).contains(&((3 * f + s) as u32)));
+            }
         }
     }
+    assert!(table.edges.iter().all(|e| (e[1] as usize) < stray));
     let single = on(1);
     assert_eq!(single, table);
     assert_eq!(single.offsets, table.offsets);
