@@ -384,15 +384,16 @@ fn table_of_groups(groups: &ByVertex<u64>, face_count: usize) -> EdgeTable {
     shares
         .into_par_iter()
         .for_each(|(chunk, edges, ends, sides)| {
-            let mut end = groups.before(chunk.start);
-            let (mut e, mut s) = (0, 0);
+            // `end` counts the sides written so far, in the whole table.
+            let base = groups.before(chunk.start);
+            let (mut end, mut e) = (base, 0);
             each_edge(groups, chunk, |a, run| {
-                edges[e] = [a as u32, (run[0] >> 32) as u32];
+                let s = (end - base) as usize;
                 for (slot, &key) in sides[s..s + run.len()].iter_mut().zip(run) {
                     *slot = key as u32;
                 }
-                s += run.len();
                 end += run.len() as u32;
+                edges[e] = [a as u32, (run[0] >> 32) as u32];
                 ends[e] = end;
                 e += 1;
             });
