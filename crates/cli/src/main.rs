@@ -15,6 +15,12 @@ use std::process::ExitCode;
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
+/// The stages allocate and free arrays of tens of megabytes in turn; glibc's malloc hands each
+/// back to the kernel and faults fresh zeroed pages in for the next (a sixth of a cached re-run
+/// at 1.31M faces), where mimalloc keeps and reuses them.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Segment triangle meshes into regions with mathematical morphology.
 ///
 /// Reads OBJ, PLY (ASCII and binary), OFF and STL, keeping the file's vertex and face order.
