@@ -61,6 +61,50 @@ pub fn signed_volume(mesh: &Mesh) -> f64 {
     shares.iter().sum()
 }
 
+/// Each face's area, with their sum and the signed volume the faces enclose.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FaceAreas {
+    /// #F: each face's area.
+    pub per_face: Vec<f64>,
+    /// The surface area, summed as [`component_areas_and_volumes`] sums one component's.
+    pub total: f64,
+    /// The signed volume (as [`signed_volume`], up to rounding).
+    pub volume: f64,
+}
+
+impl FaceAreas {
+    /// The areas and volume of `mesh`, in one parallel pass over chunks of a fixed length
+    /// summed in order: the same at any thread count.
+    #[must_use]
+    pub fn new(mesh: &Mesh) -> Self {
+        let origin = volume_origin(mesh);
+        let mut per_face = vec![0.0; mesh.faces.len()];
+        let sums: Vec<[f64; 2]> = per_face
+            .par_chunks_mut(SUM_CHUNK)
+            .enumerate()
+            .map(|(chunk, areas)| {
+                let mut sum = [0.0; 2];
+                for (f, area) in (chunk * SUM_CHUNK..).zip(areas) {
+                    *area = mesh.face_area(f);
+                    sum[0] += *area;
+                    sum[1] += tetrahedron_volume(mesh, f, origin);
+                }
+                sum
+            })
+            .collect();
+        let (mut total, mut volume) = (0.0, 0.0);
+        for [area, v] in sums {
+            total += area;
+            volume += v;
+        }
+        Self {
+            per_face,
+            total,
+            volume,
+        }
+    }
+}
+
 /// The signed volume of each component: `labels` gives each face's component (of `count`).
 #[must_use]
 pub fn component_volumes(mesh: &Mesh, labels: &[u32], count: usize) -> Vec<f64> {
@@ -175,11 +219,14 @@ impl ClusteredProxy {
     /// A proxy of about `faces` faces.
     #[must_use]
     pub fn new(mesh: &Mesh, faces: usize) -> Self {
-        let area: f64 = (0..mesh.faces.len())
-            .into_par_iter()
-            .with_min_len(1 << 14)
-            .map(|f| mesh.face_area(f))
-            .sum();
+        let area = component_areas_and_volumes(mesh, |_| 0, 1).areas[0];
+        Self::of_area(mesh, faces, area)
+    }
+
+    /// A proxy of about `faces` faces of `mesh`, whose surface area (the sum of its face
+    /// areas, which sizes the grid) the caller already has.
+    #[must_use]
+    pub fn of_area(mesh: &Mesh, faces: usize, area: f64) -> Self {
         // A closed surface meets about 1.5 · area / h² cells of a grid of cell h (the mean of
         // |nx| + |ny| + |nz| over directions), and has twice as many faces as vertices.
         let cell = (3.0 * area / faces.max(1) as f64)

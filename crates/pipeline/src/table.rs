@@ -613,6 +613,7 @@ fn parts(
                 &over.labels,
                 over.region_count as usize,
                 params.part_samples.get() as usize,
+                adjacency.areas.total,
             )
         })
         .flatten();

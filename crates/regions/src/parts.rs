@@ -19,7 +19,7 @@ mod tests;
 
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::checked_number;
-use morphoseg_mesh::geometry::{SHARP_FOLD, dihedral_fold, signed_volume};
+use morphoseg_mesh::geometry::{FaceAreas, SHARP_FOLD, dihedral_fold};
 use morphoseg_mesh::mesh::{norm, sub};
 use morphoseg_mesh::params::StageParams;
 use morphoseg_mesh::topology::{EdgeTable, sides_by_edge, sides_where_labels_meet};
@@ -159,8 +159,9 @@ impl StageParams for PartParams {
 /// re-reads no full-size intermediate).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FaceAdjacency {
-    /// #F: each face's area.
-    pub face_areas: Vec<f64>,
+    /// Each face's area, their sum and the volume they enclose (whose sign says which side is
+    /// out).
+    pub areas: FaceAreas,
     /// #E: the two faces of each interior mesh edge (the dual graph's edges, in its order;
     /// only those between regions from [`FaceAdjacency::between_regions`]).
     pub faces: Vec<[u32; 2]>,
@@ -188,7 +189,7 @@ impl FaceAdjacency {
             })
             .unzip();
         Ok(Self {
-            face_areas: face_areas(mesh),
+            areas: FaceAreas::new(mesh),
             faces,
             mesh_edges,
         })
@@ -234,20 +235,11 @@ impl FaceAdjacency {
             });
         }
         Ok(Self {
-            face_areas: face_areas(mesh),
+            areas: FaceAreas::new(mesh),
             faces,
             mesh_edges,
         })
     }
-}
-
-/// Each face's area.
-fn face_areas(mesh: &Mesh) -> Vec<f64> {
-    (0..mesh.faces.len())
-        .into_par_iter()
-        .with_min_len(1 << 12)
-        .map(|f| mesh.face_area(f))
-        .collect()
 }
 
 /// What the merge reads of each dual edge's mesh edge: its length, and its concavity
@@ -269,7 +261,11 @@ impl EdgeCues {
     /// The cues of `adjacency`'s edges on `mesh` (the mesh it was built on).
     #[must_use]
     pub fn new(mesh: &Mesh, adjacency: &FaceAdjacency) -> Self {
-        let outward = if signed_volume(mesh) < 0.0 { -1.0 } else { 1.0 };
+        let outward = if adjacency.areas.volume < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
         let position = |v: u32| mesh.positions[v as usize];
         let (length, folds): (Vec<f64>, Vec<(f64, f64)>) = adjacency
             .faces
@@ -338,7 +334,7 @@ fn check_inputs(
     cues: &EdgeCues,
     labels: &[u32],
 ) -> Result<(), MergeError> {
-    let faces = adjacency.face_areas.len();
+    let faces = adjacency.areas.per_face.len();
     if labels.len() != faces {
         return Err(MergeError::LengthMismatch {
             labels: labels.len(),
@@ -388,7 +384,7 @@ pub fn merge_parts(
     over.validate()?;
     let k = over.region_count as usize;
     let mut area = vec![0.0; k];
-    for (&label, &a) in labels.iter().zip(&adjacency.face_areas) {
+    for (&label, &a) in labels.iter().zip(&adjacency.areas.per_face) {
         area[label as usize] += a;
     }
     let total: f64 = area.iter().sum();

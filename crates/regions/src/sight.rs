@@ -10,6 +10,8 @@
 //! regions is the sum of their regions' entries — updatable as regions merge.
 
 use morphoseg_mesh::Mesh;
+#[cfg(doc)]
+use morphoseg_mesh::geometry::FaceAreas;
 use morphoseg_mesh::geometry::{ClusteredProxy, signed_volume};
 use morphoseg_mesh::locality::spatial_order;
 use morphoseg_mesh::mesh::{add, cross, normalize, scale, sub, triangle_centroid};
@@ -47,15 +49,22 @@ impl Sight {
     /// give, with `samples` points per region (at most [`MAX_SAMPLES`] in all); `None` when
     /// there are more than [`MAX_REGIONS`] regions or nothing to sample. A mesh of more than
     /// [`PROXY_FACES`] faces is sampled and tested on its proxy, each proxy face in the region
-    /// of the face it was made from (a region the proxy loses has no samples, and no cue).
+    /// of the face it was made from (a region the proxy loses has no samples, and no cue);
+    /// `area`, the mesh's surface area as [`FaceAreas`] sums it, sizes the proxy's grid.
     #[must_use]
-    pub fn new(mesh: &Mesh, labels: &[u32], regions: usize, samples: usize) -> Option<Self> {
+    pub fn new(
+        mesh: &Mesh,
+        labels: &[u32],
+        regions: usize,
+        samples: usize,
+        area: f64,
+    ) -> Option<Self> {
         if regions > MAX_REGIONS || samples == 0 || labels.len() != mesh.faces.len() {
             return None;
         }
         let samples = samples.min((MAX_SAMPLES / regions.max(1)).max(1));
         if mesh.faces.len() > PROXY_FACES {
-            let proxy = ClusteredProxy::new(mesh, PROXY_FACES);
+            let proxy = ClusteredProxy::of_area(mesh, PROXY_FACES, area);
             let labels: Vec<u32> = proxy.origin.iter().map(|&f| labels[f as usize]).collect();
             return Self::tested_on(&proxy.mesh, &labels, regions, samples);
         }

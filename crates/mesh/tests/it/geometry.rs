@@ -2,7 +2,8 @@
 
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::geometry::{
-    ClusteredProxy, component_areas_and_volumes, component_volumes, signed_volume, weld_key,
+    ClusteredProxy, FaceAreas, component_areas_and_volumes, component_volumes, signed_volume,
+    weld_key,
 };
 use morphoseg_mesh::topology::EdgeTable;
 use morphoseg_test_support::shapes;
@@ -72,6 +73,21 @@ fn component_sums_in_chunks_match_the_plain_sums() {
     };
     assert_eq!(on(1), on(4), "bit for bit at any thread count");
     assert_eq!(on(1), sums);
+    // Each face's area with the whole mesh's sums: the areas exactly the plain ones, the total
+    // summed as one component's, the volume the signed volume up to rounding.
+    let areas = FaceAreas::new(&mesh);
+    assert!((0..mesh.faces.len()).all(|f| areas.per_face[f] == mesh.face_area(f)));
+    let one = component_areas_and_volumes(&mesh, |_| 0, 1);
+    assert_eq!(areas.total.to_bits(), one.areas[0].to_bits());
+    assert!((areas.volume - signed_volume(&mesh)).abs() < 1e-12);
+    let on = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| FaceAreas::new(&mesh))
+    };
+    assert_eq!(on(1), on(4));
 }
 
 #[test]
@@ -137,4 +153,7 @@ fn a_proxy_keeps_the_winding_and_knows_each_face_s_source() {
     }
     let ratio = signed_volume(&proxy.mesh) / signed_volume(&sphere);
     assert!((0.9..=1.01).contains(&ratio), "{ratio}");
+    // Given the area as FaceAreas sums it, the same proxy.
+    let area = FaceAreas::new(&sphere).total;
+    assert_eq!(ClusteredProxy::of_area(&sphere, 2_000, area), proxy);
 }

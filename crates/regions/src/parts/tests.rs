@@ -114,7 +114,11 @@ fn strip(concavity: &[f64]) -> (FaceAdjacency, EdgeCues) {
     let n = concavity.len() as u32 + 1;
     let m = concavity.len();
     let graph = FaceAdjacency {
-        face_areas: vec![1.0; n as usize],
+        areas: FaceAreas {
+            per_face: vec![1.0; n as usize],
+            total: f64::from(n),
+            volume: 0.0,
+        },
         faces: (0..n - 1).map(|i| [i, i + 1]).collect(),
         mesh_edges: (0..m as u32).map(|e| [e, e + 1]).collect(),
     };
@@ -178,7 +182,7 @@ fn the_size_term_merges_a_speck_across_a_deeper_crease_first() {
 #[test]
 fn separate_components_stay_apart_and_lengths_are_checked() {
     let (mut graph, cues) = strip(&[0.0]);
-    graph.face_areas = vec![1.0; 3];
+    graph.areas.per_face = vec![1.0; 3];
     let over = Segmentation::from_labels(&[0, 1, 2]);
     let out = merge_parts(&graph, &cues, None, &over, 1, &params(0.5)).unwrap();
     assert_eq!(out.labels, [0, 0, 1]);
@@ -261,7 +265,7 @@ fn lines_of_sight_see_across_a_convex_solid_and_not_round_a_corner() {
         let halves: Vec<u32> = (0..mesh.faces.len())
             .map(|f| u32::from(mesh.triangle(f).iter().map(|p| p[0]).sum::<f64>() > 0.0))
             .collect();
-        let sight = Sight::new(&mesh, &halves, 2, 8).unwrap();
+        let sight = Sight::new(&mesh, &halves, 2, 8, FaceAreas::new(&mesh).total).unwrap();
         assert_eq!(sight.blocked_share(0, 1), 0.0);
         assert_eq!(sight.blocked_share(1, 0), 0.0);
     }
@@ -269,7 +273,7 @@ fn lines_of_sight_see_across_a_convex_solid_and_not_round_a_corner() {
     // all of the corner block between them.
     for mesh in [l_prism(), flipped(&l_prism())] {
         let arms = l_prism_arms(&mesh);
-        let sight = Sight::new(&mesh, &arms, 3, 16).unwrap();
+        let sight = Sight::new(&mesh, &arms, 3, 16, FaceAreas::new(&mesh).total).unwrap();
         let across = sight.blocked_share(0, 1);
         assert!(across > 0.1 && across < 0.9, "{across}");
         assert_eq!(across, sight.blocked_share(1, 0));
@@ -278,15 +282,24 @@ fn lines_of_sight_see_across_a_convex_solid_and_not_round_a_corner() {
     }
     // More regions than the tables are kept for, or no samples: no cue.
     let arms = l_prism_arms(&l_prism());
-    assert!(Sight::new(&l_prism(), &arms, 3, 0).is_none());
-    assert!(Sight::new(&l_prism(), &arms, crate::sight::MAX_REGIONS + 1, 8).is_none());
+    assert!(Sight::new(&l_prism(), &arms, 3, 0, FaceAreas::new(&l_prism()).total).is_none());
+    assert!(
+        Sight::new(
+            &l_prism(),
+            &arms,
+            crate::sight::MAX_REGIONS + 1,
+            8,
+            FaceAreas::new(&l_prism()).total
+        )
+        .is_none()
+    );
 }
 
 #[test]
 fn folding_a_region_adds_its_pairs_to_the_survivor() {
     let mesh = l_prism();
     let arms = l_prism_arms(&mesh);
-    let sight = Sight::new(&mesh, &arms, 3, 16).unwrap();
+    let sight = Sight::new(&mesh, &arms, 3, 16, FaceAreas::new(&mesh).total).unwrap();
     let mut folded = sight.clone();
     folded.fold(2, 1);
     // The union of the corner block and the y arm against the x arm: the pairs of both,
@@ -333,7 +346,13 @@ fn blocked_lines_of_sight_keep_the_arms_apart() {
     assert_eq!(label_of(&plain.labels, 0), label_of(&plain.labels, 1));
     let mut with_sight = params(0.0);
     with_sight.part_sight = 10.0.try_into().unwrap();
-    let mut sight = Sight::new(&mesh, &over.labels, over.region_count as usize, 16);
+    let mut sight = Sight::new(
+        &mesh,
+        &over.labels,
+        over.region_count as usize,
+        16,
+        FaceAreas::new(&mesh).total,
+    );
     let out = merge_parts(&graph, &cues, sight.as_mut(), &over, 2, &with_sight).unwrap();
     assert_ne!(
         label_of(&out.labels, 0),
@@ -376,7 +395,7 @@ proptest! {
             .unzip();
         prop_assert_eq!(&boundary.faces, &faces);
         prop_assert_eq!(&boundary.mesh_edges, &mesh_edges);
-        prop_assert_eq!(&boundary.face_areas, &all.face_areas);
+        prop_assert_eq!(&boundary.areas, &all.areas);
         let merge = |adjacency: &FaceAdjacency| {
             let cues = EdgeCues::new(&mesh, adjacency);
             merge_parts(adjacency, &cues, None, &over, regions, &params(0.25)).unwrap()
