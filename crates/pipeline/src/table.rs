@@ -26,13 +26,14 @@ use morphoseg_graph::GraphParams;
 use morphoseg_io::LoadParams;
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::descriptors::Descriptors;
+use morphoseg_mesh::geometry::FaceAreas;
 use morphoseg_mesh::graph::DualGraph;
 use morphoseg_mesh::mesh::power_of_two;
 use morphoseg_mesh::params::StageParams;
 use morphoseg_mesh::thickness::Thickness;
 use morphoseg_mesh::tree::Hierarchy;
 use morphoseg_mesh_repair::RepairParams;
-use morphoseg_regions::{EdgeCues, FaceAdjacency, MergeParams, PartParams, Sight};
+use morphoseg_regions::{EdgeCues, FaceAdjacency, MergeParams, PartParams, Sight, SightSurface};
 use morphoseg_thickness::ThicknessParams;
 
 use crate::error::{Error, Result};
@@ -600,23 +601,31 @@ fn parts(
     )?;
     of_one_mesh(source, "segmentation", faces, cut.segmentation.labels.len())?;
     let asked = cut.segmentation.region_count;
-    let over = Selection::Regions(params.over_segmentation(asked));
-    let (over, _) = morphoseg_comptree::cut(hierarchy, over);
+    let over = params.over_segmentation(asked);
     let computed = computed_on(&mesh.mesh);
+    let with_sight = params.part_sight.get() > 0.0;
+    // The over-segmentation is cut on one thread while the areas and the surface the lines of
+    // sight are tested on (neither depends on the regions) are made beside it.
+    let ((over, _), (areas, surface)) = rayon::join(
+        || morphoseg_comptree::cut(hierarchy, Selection::Regions(over)),
+        || {
+            let areas = FaceAreas::new(&computed);
+            let surface = with_sight.then(|| SightSurface::new(&computed, areas.total));
+            (areas, surface)
+        },
+    );
     let failed = |e| Error::stage(source.path, "parts", e);
-    let adjacency = FaceAdjacency::between_regions(&computed, &over.labels).map_err(failed)?;
+    let adjacency =
+        FaceAdjacency::between_regions(&computed, &over.labels, areas).map_err(failed)?;
     let cues = EdgeCues::new(&computed, &adjacency);
-    let mut sight = (params.part_sight.get() > 0.0)
-        .then(|| {
-            Sight::new(
-                &computed,
-                &over.labels,
-                over.region_count as usize,
-                params.part_samples.get() as usize,
-                adjacency.areas.total,
-            )
-        })
-        .flatten();
+    let mut sight = surface.and_then(|surface| {
+        Sight::new(
+            &surface,
+            &over.labels,
+            over.region_count as usize,
+            params.part_samples.get() as usize,
+        )
+    });
     let segmentation =
         morphoseg_regions::merge_parts(&adjacency, &cues, sight.as_mut(), &over, asked, params)
             .map_err(failed)?;

@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 pub mod parts;
 pub mod sight;
 pub use parts::{EdgeCues, FaceAdjacency, PartParams, merge_parts};
-pub use sight::Sight;
+pub use sight::{Sight, SightSurface};
 
 checked_number! {
     /// An area as a fraction of the surface's.

@@ -201,13 +201,28 @@ impl FaceAdjacency {
     /// a table of every edge; so only the edges there are checked: one of more than two sides
     /// among them is an error (counted among them only), one elsewhere is not seen. The
     /// pipeline reaches this on meshes the dual graph already accepted as edge-manifold.
-    pub fn between_regions(mesh: &Mesh, labels: &[u32]) -> Result<Self, MergeError> {
+    /// `areas` are the mesh's ([`FaceAreas::new`]; taken, not computed, so that a caller can
+    /// have them made while it cuts the labels).
+    pub fn between_regions(
+        mesh: &Mesh,
+        labels: &[u32],
+        areas: FaceAreas,
+    ) -> Result<Self, MergeError> {
         mesh.validate()?;
         if labels.len() != mesh.faces.len() {
             return Err(MergeError::LengthMismatch {
                 labels: labels.len(),
                 vertices: mesh.faces.len(),
             });
+        }
+        if areas.per_face.len() != mesh.faces.len() {
+            return Err(MergeError::Invalid(morphoseg_mesh::InvariantError::Other(
+                format!(
+                    "{} face areas for {} faces",
+                    areas.per_face.len(),
+                    mesh.faces.len()
+                ),
+            )));
         }
         let sides = sides_where_labels_meet(mesh, labels);
         let (mut faces, mut mesh_edges) = (Vec::new(), Vec::new());
@@ -235,7 +250,7 @@ impl FaceAdjacency {
             });
         }
         Ok(Self {
-            areas: FaceAreas::new(mesh),
+            areas,
             faces,
             mesh_edges,
         })

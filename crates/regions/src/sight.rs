@@ -44,31 +44,70 @@ pub struct Sight {
     tested: Vec<f64>,
 }
 
+/// What the lines of sight are tested against: a mesh of at most [`PROXY_FACES`] faces itself,
+/// a larger one's vertex-clustered proxy. It does not depend on the regions, so it can be made
+/// while they are being cut.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SightSurface<'a> {
+    /// The mesh itself.
+    Mesh(&'a Mesh),
+    /// The proxy of a mesh of `faces` faces; each proxy face lies in the region of the face it
+    /// was made from (a region the proxy loses has no samples, and no cue).
+    Proxy {
+        /// The mesh's face count.
+        faces: usize,
+        /// Its proxy.
+        proxy: ClusteredProxy,
+    },
+}
+
+impl<'a> SightSurface<'a> {
+    /// The surface for `mesh`, whose surface area as [`FaceAreas`] sums it is `area` (it
+    /// sizes a proxy's grid).
+    #[must_use]
+    pub fn new(mesh: &'a Mesh, area: f64) -> Self {
+        if mesh.faces.len() > PROXY_FACES {
+            Self::Proxy {
+                faces: mesh.faces.len(),
+                proxy: ClusteredProxy::of_area(mesh, PROXY_FACES, area),
+            }
+        } else {
+            Self::Mesh(mesh)
+        }
+    }
+
+    /// The face count of the mesh it stands for.
+    fn mesh_faces(&self) -> usize {
+        match self {
+            Self::Mesh(mesh) => mesh.faces.len(),
+            Self::Proxy { faces, .. } => *faces,
+        }
+    }
+}
+
 impl Sight {
-    /// The lines of sight between the `regions` regions that `labels` (one per face of `mesh`)
-    /// give, with `samples` points per region (at most [`MAX_SAMPLES`] in all); `None` when
-    /// there are more than [`MAX_REGIONS`] regions or nothing to sample. A mesh of more than
-    /// [`PROXY_FACES`] faces is sampled and tested on its proxy, each proxy face in the region
-    /// of the face it was made from (a region the proxy loses has no samples, and no cue);
-    /// `area`, the mesh's surface area as [`FaceAreas`] sums it, sizes the proxy's grid.
+    /// The lines of sight between the `regions` regions that `labels` (one per face of the
+    /// mesh `surface` stands for) give, with `samples` points per region (at most
+    /// [`MAX_SAMPLES`] in all), tested on `surface`; `None` when there are more than
+    /// [`MAX_REGIONS`] regions or nothing to sample.
     #[must_use]
     pub fn new(
-        mesh: &Mesh,
+        surface: &SightSurface<'_>,
         labels: &[u32],
         regions: usize,
         samples: usize,
-        area: f64,
     ) -> Option<Self> {
-        if regions > MAX_REGIONS || samples == 0 || labels.len() != mesh.faces.len() {
+        if regions > MAX_REGIONS || samples == 0 || labels.len() != surface.mesh_faces() {
             return None;
         }
         let samples = samples.min((MAX_SAMPLES / regions.max(1)).max(1));
-        if mesh.faces.len() > PROXY_FACES {
-            let proxy = ClusteredProxy::of_area(mesh, PROXY_FACES, area);
-            let labels: Vec<u32> = proxy.origin.iter().map(|&f| labels[f as usize]).collect();
-            return Self::tested_on(&proxy.mesh, &labels, regions, samples);
+        match surface {
+            SightSurface::Mesh(mesh) => Self::tested_on(mesh, labels, regions, samples),
+            SightSurface::Proxy { proxy, .. } => {
+                let labels: Vec<u32> = proxy.origin.iter().map(|&f| labels[f as usize]).collect();
+                Self::tested_on(&proxy.mesh, &labels, regions, samples)
+            }
         }
-        Self::tested_on(mesh, labels, regions, samples)
     }
 
     fn tested_on(mesh: &Mesh, labels: &[u32], regions: usize, samples: usize) -> Option<Self> {

@@ -2,11 +2,19 @@
 //! over-segmentations.
 
 use morphoseg_mesh::Mesh;
+use morphoseg_mesh::geometry::ClusteredProxy;
 use morphoseg_mesh::tree::Segmentation;
 use morphoseg_test_support::shapes::{axis_cube, octahedron, three_faces_on_one_edge};
 use proptest::prelude::*;
 
 use super::*;
+use crate::sight::SightSurface;
+
+/// The lines of sight of `mesh` (at most `PROXY_FACES` faces) between the regions `labels`
+/// give.
+fn sight(mesh: &Mesh, labels: &[u32], regions: usize, samples: usize) -> Option<Sight> {
+    Sight::new(&SightSurface::Mesh(mesh), labels, regions, samples)
+}
 
 /// The adjacency of `mesh`'s faces (closed and manifold).
 fn adjacency(mesh: &Mesh) -> FaceAdjacency {
@@ -265,7 +273,7 @@ fn lines_of_sight_see_across_a_convex_solid_and_not_round_a_corner() {
         let halves: Vec<u32> = (0..mesh.faces.len())
             .map(|f| u32::from(mesh.triangle(f).iter().map(|p| p[0]).sum::<f64>() > 0.0))
             .collect();
-        let sight = Sight::new(&mesh, &halves, 2, 8, FaceAreas::new(&mesh).total).unwrap();
+        let sight = sight(&mesh, &halves, 2, 8).unwrap();
         assert_eq!(sight.blocked_share(0, 1), 0.0);
         assert_eq!(sight.blocked_share(1, 0), 0.0);
     }
@@ -273,7 +281,7 @@ fn lines_of_sight_see_across_a_convex_solid_and_not_round_a_corner() {
     // all of the corner block between them.
     for mesh in [l_prism(), flipped(&l_prism())] {
         let arms = l_prism_arms(&mesh);
-        let sight = Sight::new(&mesh, &arms, 3, 16, FaceAreas::new(&mesh).total).unwrap();
+        let sight = sight(&mesh, &arms, 3, 16).unwrap();
         let across = sight.blocked_share(0, 1);
         assert!(across > 0.1 && across < 0.9, "{across}");
         assert_eq!(across, sight.blocked_share(1, 0));
@@ -282,24 +290,15 @@ fn lines_of_sight_see_across_a_convex_solid_and_not_round_a_corner() {
     }
     // More regions than the tables are kept for, or no samples: no cue.
     let arms = l_prism_arms(&l_prism());
-    assert!(Sight::new(&l_prism(), &arms, 3, 0, FaceAreas::new(&l_prism()).total).is_none());
-    assert!(
-        Sight::new(
-            &l_prism(),
-            &arms,
-            crate::sight::MAX_REGIONS + 1,
-            8,
-            FaceAreas::new(&l_prism()).total
-        )
-        .is_none()
-    );
+    assert!(sight(&l_prism(), &arms, 3, 0).is_none());
+    assert!(sight(&l_prism(), &arms, crate::sight::MAX_REGIONS + 1, 8).is_none());
 }
 
 #[test]
 fn folding_a_region_adds_its_pairs_to_the_survivor() {
     let mesh = l_prism();
     let arms = l_prism_arms(&mesh);
-    let sight = Sight::new(&mesh, &arms, 3, 16, FaceAreas::new(&mesh).total).unwrap();
+    let sight = sight(&mesh, &arms, 3, 16).unwrap();
     let mut folded = sight.clone();
     folded.fold(2, 1);
     // The union of the corner block and the y arm against the x arm: the pairs of both,
@@ -346,13 +345,7 @@ fn blocked_lines_of_sight_keep_the_arms_apart() {
     assert_eq!(label_of(&plain.labels, 0), label_of(&plain.labels, 1));
     let mut with_sight = params(0.0);
     with_sight.part_sight = 10.0.try_into().unwrap();
-    let mut sight = Sight::new(
-        &mesh,
-        &over.labels,
-        over.region_count as usize,
-        16,
-        FaceAreas::new(&mesh).total,
-    );
+    let mut sight = sight(&mesh, &over.labels, over.region_count as usize, 16);
     let out = merge_parts(&graph, &cues, sight.as_mut(), &over, 2, &with_sight).unwrap();
     assert_ne!(
         label_of(&out.labels, 0),
@@ -384,7 +377,7 @@ proptest! {
         }
         let over = Segmentation::from_labels(&labels);
         let all = adjacency(&mesh);
-        let boundary = FaceAdjacency::between_regions(&mesh, &over.labels).unwrap();
+        let boundary = FaceAdjacency::between_regions(&mesh, &over.labels, FaceAreas::new(&mesh)).unwrap();
         // The whole adjacency's edges between two labels, in its order.
         let (faces, mesh_edges): (Vec<[u32; 2]>, Vec<[u32; 2]>) = all
             .faces
@@ -410,13 +403,14 @@ fn the_edges_between_regions_see_a_non_manifold_edge_where_labels_meet() {
     // region holds all three (nothing there for the merge to read).
     let mesh = three_faces_on_one_edge();
     assert_eq!(
-        FaceAdjacency::between_regions(&mesh, &[0, 0, 1]),
+        FaceAdjacency::between_regions(&mesh, &[0, 0, 1], FaceAreas::new(&mesh)),
         Err(MergeError::NonManifold {
             count: 1,
             first: [0, 1]
         })
     );
-    let one_region = FaceAdjacency::between_regions(&mesh, &[0, 0, 0]).unwrap();
+    let one_region =
+        FaceAdjacency::between_regions(&mesh, &[0, 0, 0], FaceAreas::new(&mesh)).unwrap();
     assert!(one_region.faces.is_empty());
 }
 
@@ -424,10 +418,40 @@ fn the_edges_between_regions_see_a_non_manifold_edge_where_labels_meet() {
 fn the_edges_between_regions_need_a_label_per_face() {
     let cube = axis_cube([0.0; 3], 1.0);
     assert!(matches!(
-        FaceAdjacency::between_regions(&cube, &[0; 3]),
+        FaceAdjacency::between_regions(&cube, &[0; 3], FaceAreas::new(&cube)),
         Err(MergeError::LengthMismatch {
             labels: 3,
             vertices: 12
         })
     ));
+    // Areas of another mesh are refused too.
+    let short = FaceAreas::new(&octahedron());
+    assert!(matches!(
+        FaceAdjacency::between_regions(&cube, &[0; 12], short),
+        Err(MergeError::Invalid(_))
+    ));
+}
+
+/// A mesh past `PROXY_FACES` is tested on its proxy, each proxy face in its source face's
+/// region: two hemispheres of a sphere see each other whole (it is convex), and labels of
+/// another length give no cue.
+#[test]
+fn a_large_mesh_is_tested_on_its_proxy() {
+    let sphere = morphoseg_mesh::sphere::icosphere(6);
+    assert!(sphere.faces.len() > crate::sight::PROXY_FACES);
+    let surface = SightSurface::new(&sphere, FaceAreas::new(&sphere).total);
+    let SightSurface::Proxy { faces, proxy } = &surface else {
+        panic!("no proxy for {} faces", sphere.faces.len());
+    };
+    assert_eq!(*faces, sphere.faces.len());
+    assert_eq!(proxy, &ClusteredProxy::new(&sphere, crate::sight::PROXY_FACES));
+    let halves: Vec<u32> = (0..sphere.faces.len())
+        .map(|f| {
+            let [a, b, c] = sphere.triangle(f);
+            u32::from(a[2] + b[2] + c[2] > 0.0)
+        })
+        .collect();
+    let sight = Sight::new(&surface, &halves, 2, 8).unwrap();
+    assert!(sight.blocked_share(0, 1) < 0.05, "{}", sight.blocked_share(0, 1));
+    assert!(Sight::new(&surface, &halves[1..], 2, 8).is_none());
 }
