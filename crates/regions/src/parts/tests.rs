@@ -444,7 +444,10 @@ fn a_large_mesh_is_tested_on_its_proxy() {
         panic!("no proxy for {} faces", sphere.faces.len());
     };
     assert_eq!(*faces, sphere.faces.len());
-    assert_eq!(proxy, &ClusteredProxy::new(&sphere, crate::sight::PROXY_FACES));
+    assert_eq!(
+        proxy,
+        &ClusteredProxy::new(&sphere, crate::sight::PROXY_FACES)
+    );
     let halves: Vec<u32> = (0..sphere.faces.len())
         .map(|f| {
             let [a, b, c] = sphere.triangle(f);
@@ -452,6 +455,10 @@ fn a_large_mesh_is_tested_on_its_proxy() {
         })
         .collect();
     let sight = Sight::new(&surface, &halves, 2, 8).unwrap();
-    assert!(sight.blocked_share(0, 1) < 0.05, "{}", sight.blocked_share(0, 1));
+    assert!(
+        sight.blocked_share(0, 1) < 0.05,
+        "{}",
+        sight.blocked_share(0, 1)
+    );
     assert!(Sight::new(&surface, &halves[1..], 2, 8).is_none());
 }
