@@ -327,11 +327,7 @@ mod tests {
         let mut pinched = sphere.clone();
         let far = pinched.faces[70_000][0];
         pinched.faces[100][0] = far;
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(4)
-            .build()
-            .unwrap();
-        pool.install(|| {
+        morphoseg_test_support::on_threads(4, || {
             assert_eq!(fast(&sphere), Some(1));
             assert_eq!(clean_components(&sphere, false), Some(1));
             assert_eq!(clean_components(&two, false), Some(2));

@@ -147,11 +147,9 @@ fn the_proxy_of_a_large_mesh_measures_what_the_mesh_measures() {
 fn the_result_does_not_depend_on_the_thread_count() {
     let mesh = shapes::torus(2.0, 0.4, 64, 32);
     let run = |threads| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| shape_diameter(&mesh, &every_face()).unwrap())
+        morphoseg_test_support::on_threads(threads, || {
+            shape_diameter(&mesh, &every_face()).unwrap()
+        })
     };
     assert_eq!(run(1), run(3));
 }

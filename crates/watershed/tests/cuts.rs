@@ -172,7 +172,7 @@ proptest! {
     #[test]
     fn results_do_not_depend_on_the_thread_count((g, _) in grid_strategy()) {
         let run = |threads| {
-            rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
+            morphoseg_test_support::on_threads(threads, || {
                 let tree = component_tree(&g, None, &TreeParams { attribute: Attribute::Volume, selection: Selection::Regions(2) }).unwrap();
                 let cut = watershed_cut(&g, &tree.filtered_weights, Algorithm::SpanningForest).unwrap();
                 (tree, cut)

@@ -917,13 +917,7 @@ mod tests {
         sphere
             .faces
             .retain(|f| f.iter().any(|&v| sphere.positions[v as usize][2] <= 0.7));
-        let run = |threads| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap()
-                .install(|| voxel(&sphere, 40))
-        };
+        let run = |threads| morphoseg_test_support::on_threads(threads, || voxel(&sphere, 40));
         let (one, two) = (run(1), run(2));
         assert_eq!(one.mesh, two.mesh);
         assert_eq!(one.provenance, two.provenance);

@@ -65,11 +65,7 @@ fn component_sums_in_chunks_match_the_plain_sums() {
     let total: f64 = sums.volumes.iter().sum();
     assert!((total - signed_volume(&mesh)).abs() < 1e-12, "{total}");
     let on = |threads| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| component_areas_and_volumes(&mesh, label, 2))
+        morphoseg_test_support::on_threads(threads, || component_areas_and_volumes(&mesh, label, 2))
     };
     assert_eq!(on(1), on(4), "bit for bit at any thread count");
     assert_eq!(on(1), sums);
@@ -80,13 +76,7 @@ fn component_sums_in_chunks_match_the_plain_sums() {
     let one = component_areas_and_volumes(&mesh, |_| 0, 1);
     assert_eq!(areas.total.to_bits(), one.areas[0].to_bits());
     assert!((areas.volume - signed_volume(&mesh)).abs() < 1e-12);
-    let on = |threads| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| FaceAreas::new(&mesh))
-    };
+    let on = |threads| morphoseg_test_support::on_threads(threads, || FaceAreas::new(&mesh));
     assert_eq!(on(1), on(4));
 }
 

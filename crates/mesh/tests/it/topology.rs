@@ -177,13 +177,7 @@ fn edge_table_in_ranges_and_chunks_matches_a_plain_map() {
                 .push((3 * f + s) as u32);
         }
     }
-    let on = |threads| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| EdgeTable::new(&mesh))
-    };
+    let on = |threads| morphoseg_test_support::on_threads(threads, || EdgeTable::new(&mesh));
     let table = on(4);
     assert_eq!(table.edges, plain.keys().copied().collect::<Vec<_>>());
     for (e, sides) in plain.values().enumerate() {
