@@ -32,11 +32,12 @@ pub trait Stage: 'static {
     type Params: StageParams;
     /// Its artifact (the default value stands in for it when the stage is off).
     type Output: Artifact + Default + Send + Sync + 'static;
-    /// The stages whose outputs it reads, as a tuple of row types.
+    /// What it reads, as a tuple: row types (their outputs) and [`ParamsOf`] rows (their
+    /// parameters alone).
     type Parents: Parents;
     /// Its parameters among all of them.
     fn params(all: &PipelineParams) -> &Self::Params;
-    /// Computes the output from the parents' outputs.
+    /// Computes the output from what its parents give.
     fn compute(
         source: &Source<'_>,
         parents: &<Self::Parents as Parents>::Outputs,
@@ -44,27 +45,63 @@ pub trait Stage: 'static {
     ) -> Result<Self::Output>;
 }
 
-/// A tuple of stages: their keys and outputs, obtained through a run.
+/// One thing a stage reads: a row's output (any [`Stage`]) or a row's parameters
+/// ([`ParamsOf`]). Either way the reader's key derives from that row's key.
+pub trait Parent {
+    /// What the reader gets.
+    type Value;
+    /// The key it derives from.
+    fn key(run: &mut Run<'_>) -> Result<CacheKey>;
+    /// What the reader gets, computed or read from the cache when it is an output.
+    fn value(run: &mut Run<'_>) -> Result<Self::Value>;
+}
+
+impl<S: Stage> Parent for S {
+    type Value = Arc<S::Output>;
+    fn key(run: &mut Run<'_>) -> Result<CacheKey> {
+        run.key::<S>()
+    }
+    fn value(run: &mut Run<'_>) -> Result<Self::Value> {
+        run.output::<S>()
+    }
+}
+
+/// A row read for its parameters alone (as its own computation would see them), never computed for the reader: the parts
+/// row takes the region count the watershed row would cut to, not the cut itself. The
+/// reader's key still derives from the row's key, which holds those parameters.
+pub struct ParamsOf<S>(std::marker::PhantomData<S>);
+
+impl<S: Stage> Parent for ParamsOf<S> {
+    type Value = S::Params;
+    fn key(run: &mut Run<'_>) -> Result<CacheKey> {
+        run.key::<S>()
+    }
+    fn value(run: &mut Run<'_>) -> Result<Self::Value> {
+        Ok(S::params(run.params).clone())
+    }
+}
+
+/// A tuple of [`Parent`]s: their keys and values, obtained through a run.
 pub trait Parents {
-    /// The tuple of their outputs.
+    /// The tuple of their values.
     type Outputs;
     /// Their keys, in order.
     fn keys(run: &mut Run<'_>) -> Result<Vec<CacheKey>>;
-    /// Their outputs, in order.
+    /// Their values, in order.
     fn outputs(run: &mut Run<'_>) -> Result<Self::Outputs>;
 }
 
 macro_rules! parents_tuple {
     ($($p:ident),*) => {
-        impl<$($p: Stage),*> Parents for ($($p,)*) {
-            type Outputs = ($(Arc<$p::Output>,)*);
+        impl<$($p: Parent),*> Parents for ($($p,)*) {
+            type Outputs = ($($p::Value,)*);
             #[allow(unused_variables)]
             fn keys(run: &mut Run<'_>) -> Result<Vec<CacheKey>> {
-                Ok(vec![$(run.key::<$p>()?),*])
+                Ok(vec![$($p::key(run)?),*])
             }
             #[allow(unused_variables, clippy::unused_unit)]
             fn outputs(run: &mut Run<'_>) -> Result<Self::Outputs> {
-                Ok(($(run.output::<$p>()?,)*))
+                Ok(($($p::value(run)?,)*))
             }
         }
     };

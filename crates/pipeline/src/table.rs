@@ -38,12 +38,13 @@ use morphoseg_thickness::ThicknessParams;
 
 use crate::error::{Error, Result};
 use crate::params::field_names;
-use crate::run::{Parents, Run, Source, Stage};
+use crate::run::{ParamsOf, Parents, Run, Source, Stage};
 
 macro_rules! stage_table {
     ($(
         $id:ident: $name:literal, $stem:literal, code $code:literal,
-        [$($parent:ident),*], $field:ident: $params:ty => $output:ty, $compute:path,
+        [$($parent:ident),* $(; params of $read:ident)?], $field:ident: $params:ty => $output:ty,
+        $compute:path,
         [$($implementation:path),*];
     )*) => {
         /// Every stage of the per-mesh pipeline, in pipeline order.
@@ -77,10 +78,18 @@ macro_rules! stage_table {
                 match self { $(StageId::$id => $code),* }
             }
 
-            /// The stages whose outputs it reads.
+            /// The stages it reads: their outputs, and (after `params of` in the table) one
+            /// whose parameters alone it reads, which is not computed for it. What it depends
+            /// on, for keys, options and the stages a command involves.
             #[must_use]
             pub fn parents(self) -> &'static [StageId] {
-                match self { $(StageId::$id => &[$(StageId::$parent),*]),* }
+                match self { $(StageId::$id => &[$(StageId::$parent,)* $(StageId::$read)?]),* }
+            }
+
+            /// The rows among [`parents`](Self::parents) whose parameters alone it reads.
+            #[must_use]
+            pub fn reads_params_of(self) -> &'static [StageId] {
+                match self { $(StageId::$id => &[$(StageId::$read)?]),* }
             }
 
             /// The kind of its artifact section.
@@ -122,7 +131,7 @@ macro_rules! stage_table {
                 const ID: StageId = StageId::$id;
                 type Params = $params;
                 type Output = $output;
-                type Parents = ($(stage::$parent,)*);
+                type Parents = ($(stage::$parent,)* $(ParamsOf<stage::$read>,)?);
 
                 fn params(all: &PipelineParams) -> &$params {
                     &all.$field
@@ -270,7 +279,7 @@ stage_table! {
         [morphoseg_comptree::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
     Cut:       "watershed", "seg",    code 7, [Hierarchy],             cut: CutParams => SegmentationArtifact, cut,
         [morphoseg_comptree::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
-    Parts:     "parts",     "parts",  code 10, [Load, Repair, Hierarchy, Cut], parts: PartParams => SegmentationArtifact, parts,
+    Parts:     "parts",     "parts",  code 10, [Load, Repair, Hierarchy; params of Cut], parts: PartParams => SegmentationArtifact, parts,
         [morphoseg_regions::IMPLEMENTATION, morphoseg_comptree::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
     Merge:     "merge",     "merged", code 9, [Graph, Parts],          merge: MergeParams => SegmentationArtifact, merge,
         [morphoseg_regions::IMPLEMENTATION, morphoseg_mesh::IMPLEMENTATION];
@@ -562,33 +571,47 @@ fn cut(
     params: &CutParams,
 ) -> Result<SegmentationArtifact> {
     let (segmentation, kept) = morphoseg_comptree::cut(hierarchy, params.selection());
+    warn_of_region_count(source, hierarchy, params, kept);
+    Ok(SegmentationArtifact {
+        segmentation,
+        minima_before_filtering: hierarchy.minima.len() as u32,
+    })
+}
+
+/// How many regions the watershed row's cut has with `params`, warning as that row does.
+fn region_count(source: &Source<'_>, hierarchy: &Hierarchy, params: &CutParams) -> u32 {
+    let kept = morphoseg_comptree::kept(hierarchy, params.selection()) as u32;
+    warn_of_region_count(source, hierarchy, params, kept);
+    kept
+}
+
+/// Warns when an exact region count cannot be met (see [`region_count_warning`]).
+fn warn_of_region_count(source: &Source<'_>, hierarchy: &Hierarchy, params: &CutParams, kept: u32) {
     let minima = hierarchy.minima.len() as u32;
     if let Some(Regions::Exact(n)) = params.regions
         && let Some(warning) = region_count_warning(n, minima, kept, hierarchy.components)
     {
         source.warn(&format!("{}: {warning}", source.path.display()));
     }
-    Ok(SegmentationArtifact {
-        segmentation,
-        minima_before_filtering: minima,
-    })
 }
 
 /// What the parts row reads: the mesh (its faces' adjacency and the cues), the hierarchy (cut
-/// again) and the cut (its region count). Not the dual graph: a new region count then reads
-/// only what the work directory keeps.
+/// twice over: to the over-segmentation, and its region count at the watershed row's
+/// parameters, which is all it needs of that row). Neither the dual graph nor the watershed
+/// row's cut: a new region count then reads only what the work directory keeps, and computes
+/// one cut.
 type PartsParents = (
     Arc<MeshArtifact>,
     Arc<RepairArtifact>,
     Arc<Hierarchy>,
-    Arc<SegmentationArtifact>,
+    CutParams,
 );
 
 /// The watershed cut again to more regions than asked, merged back to the asked count by how
 /// much the union of two regions stops being one part.
 fn parts(
     source: &Source<'_>,
-    (load, repair, hierarchy, cut): &PartsParents,
+    (load, repair, hierarchy, cut_params): &PartsParents,
     params: &PartParams,
 ) -> Result<SegmentationArtifact> {
     let mesh = repair.working(load);
@@ -599,8 +622,9 @@ fn parts(
         faces,
         hierarchy.tree.leaf_count as usize,
     )?;
-    of_one_mesh(source, "segmentation", faces, cut.segmentation.labels.len())?;
-    let asked = cut.segmentation.region_count;
+    // The count the watershed row's cut has (the kept minima: a property test checks), and
+    // its warning, since that row is not run.
+    let asked = region_count(source, hierarchy, cut_params);
     let over = params.over_segmentation(asked);
     let computed = computed_on(&mesh.mesh);
     let with_sight = params.part_sight.get() > 0.0;
@@ -631,7 +655,7 @@ fn parts(
             .map_err(failed)?;
     Ok(SegmentationArtifact {
         segmentation,
-        minima_before_filtering: cut.minima_before_filtering,
+        minima_before_filtering: hierarchy.minima.len() as u32,
     })
 }
 

@@ -784,8 +784,14 @@ fn segment_writes_every_output_and_caches_its_stages() {
     let report: serde_json::Value = read_json(path("r.json"));
     assert_eq!(report["counts"]["regions"], 3);
     assert_eq!(report["region_stats"].as_array().unwrap().len(), 3);
-    // Every stage computed; the thickness, off by default, is not needed (and so not computed).
-    assert_eq!(report["cached_stages"], serde_json::json!(["thickness"]));
+    // Every stage computed but two, not needed and so not computed: the thickness (off by
+    // default) and the watershed cut, whose parameters alone the parts row reads.
+    assert_eq!(
+        report["cached_stages"],
+        serde_json::json!(["thickness", "watershed"])
+    );
+    assert_eq!(report["stages"]["watershed"]["status"], "unused");
+    assert_eq!(report["stages"]["parts"]["status"], "computed");
     for stage in [
         "load",
         "curvature",
@@ -882,11 +888,12 @@ fn a_new_region_count_or_contrast_reuses_what_it_can() {
         .iter()
         .filter_map(|(n, _)| n.rsplit('.').nth(1))
         .collect();
-    for stem in ["mesh", "repair", "hier", "seg", "sdf"] {
+    for stem in ["mesh", "repair", "hier", "parts", "sdf"] {
         assert!(stems.contains(&stem), "{files:?}");
     }
+    // Nor the watershed cut, which the parts row does not read.
     assert!(
-        !stems.contains(&"graph") && !stems.contains(&"curv"),
+        !stems.contains(&"graph") && !stems.contains(&"curv") && !stems.contains(&"seg"),
         "{files:?}"
     );
     let report: serde_json::Value = read_json(path("r0.json"));
@@ -910,15 +917,24 @@ fn a_new_region_count_or_contrast_reuses_what_it_can() {
     ]);
     assert!(fewer.status.success());
     let report: serde_json::Value = read_json(path("r3.json"));
-    // The tree and its ranked minima do not depend on the count: only the selection and the
-    // watershed run again.
+    // The tree and its ranked minima do not depend on the count: only the parts row runs
+    // again (its one cut, at twice the count, and the merge); the watershed row's own cut is
+    // not run at all.
     assert_eq!(
         report["cached_stages"],
-        serde_json::json!(["load", "repair", "curvature", "graph", "thickness", "tree"])
+        serde_json::json!([
+            "load",
+            "repair",
+            "curvature",
+            "graph",
+            "thickness",
+            "tree",
+            "watershed"
+        ])
     );
     assert_eq!(
-        report["stages"]["watershed"],
-        serde_json::json!({"status": "computed", "reason": "changed", "ms": report["stages"]["watershed"]["ms"]})
+        report["stages"]["parts"],
+        serde_json::json!({"status": "computed", "reason": "changed", "ms": report["stages"]["parts"]["ms"]})
     );
     assert_eq!(report["counts"]["regions"], 2);
     // Another contrast weight: the thickness is reused, the tree recomputed (from the curvature

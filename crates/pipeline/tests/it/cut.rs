@@ -1,6 +1,7 @@
 //! The cut row's watershed straight from the hierarchy against the watershed crate's Kruskal
 //! relative to the minima of F′ on the spanning forest (what the row did before), on random
-//! graphs with many equal weights, several components and isolated vertices.
+//! graphs with many equal weights, several components and isolated vertices; and its region
+//! count against `kept`, which the parts row reads instead of running the cut.
 
 use morphoseg_comptree::{Attribute, Ranking, Selection, cut, hierarchy, select};
 use morphoseg_mesh::graph::EdgeWeightedGraph;
@@ -41,6 +42,8 @@ proptest! {
         let expected = watershed_cut(&forest, &forest.weights, Algorithm::SpanningForest).unwrap();
         let (segmentation, kept) = cut(&hierarchy, selection);
         prop_assert_eq!(kept, selected.kept);
+        // What the parts row reads instead of the cut: one region per kept minimum.
+        prop_assert_eq!(segmentation.region_count as usize, morphoseg_comptree::kept(&hierarchy, selection));
         prop_assert_eq!(segmentation, expected.segmentation);
     }
 }

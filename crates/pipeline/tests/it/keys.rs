@@ -233,9 +233,14 @@ fn changed_code_recomputes_the_stage_and_its_descendants_only() {
     let kept = |id: StageId| kept_in_work_dir(id, source.source());
     // The curvature and the graph are not kept; a text mesh's load is.
     assert!(kept(StageId::Load) && !kept(StageId::Graph) && kept(StageId::Hierarchy));
+    // The watershed row: the parts row reads its parameters (the region count) alone, so
+    // with the parts row on, nothing computes or reads it.
+    assert_eq!(StageId::Parts.reads_params_of(), [StageId::Cut]);
+    let not_read =
+        |id: StageId| !id.is_on(&params) || (id == StageId::Cut && StageId::Parts.is_on(&params));
     let first = statuses(None);
     for &id in StageId::ALL {
-        let expected = if !id.is_on(&params) {
+        let expected = if not_read(id) {
             Status::Unused
         } else if kept(id) {
             Status::Computed(Reason::NotCached)
@@ -254,7 +259,7 @@ fn changed_code_recomputes_the_stage_and_its_descendants_only() {
     )));
     for &id in StageId::ALL {
         let recomputed = id == StageId::Graph || StageId::Graph.descendants().contains(&id);
-        let expected = if !id.is_on(&params) {
+        let expected = if not_read(id) {
             Status::Unused
         } else if !kept(id) {
             Status::Computed(Reason::NotKept)
