@@ -66,18 +66,32 @@ impl<S: Stage> Parent for S {
     }
 }
 
-/// A row read for its parameters alone (as its own computation would see them), never computed for the reader: the parts
-/// row takes the region count the watershed row would cut to, not the cut itself. The
-/// reader's key still derives from the row's key, which holds those parameters.
+/// A row read for its parameters alone (as its own computation would see them), never
+/// computed for the reader: the parts row takes the region count the watershed row would cut
+/// to, not the cut itself. The reader's key still derives from the row's key, which holds
+/// those parameters. When the input gives that row's output (an artifact holding its
+/// section), the output stands in for the row, parameters and all, and the reader gets it.
 pub struct ParamsOf<S>(std::marker::PhantomData<S>);
 
+/// What a [`ParamsOf`] reader gets.
+pub enum ParamsOrGiven<S: Stage> {
+    /// The row's parameters.
+    Params(S::Params),
+    /// The row's output, given by the input.
+    Given(Arc<S::Output>),
+}
+
 impl<S: Stage> Parent for ParamsOf<S> {
-    type Value = S::Params;
+    type Value = ParamsOrGiven<S>;
     fn key(run: &mut Run<'_>) -> Result<CacheKey> {
         run.key::<S>()
     }
     fn value(run: &mut Run<'_>) -> Result<Self::Value> {
-        Ok(S::params(run.params).clone())
+        Ok(if run.source.given(S::ID).is_some() {
+            ParamsOrGiven::Given(run.output::<S>()?)
+        } else {
+            ParamsOrGiven::Params(S::params(run.params).clone())
+        })
     }
 }
 

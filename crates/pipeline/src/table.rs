@@ -38,7 +38,7 @@ use morphoseg_thickness::ThicknessParams;
 
 use crate::error::{Error, Result};
 use crate::params::field_names;
-use crate::run::{ParamsOf, Parents, Run, Source, Stage};
+use crate::run::{ParamsOf, ParamsOrGiven, Parents, Run, Source, Stage};
 
 macro_rules! stage_table {
     ($(
@@ -596,22 +596,22 @@ fn warn_of_region_count(source: &Source<'_>, hierarchy: &Hierarchy, params: &Cut
 }
 
 /// What the parts row reads: the mesh (its faces' adjacency and the cues), the hierarchy (cut
-/// twice over: to the over-segmentation, and its region count at the watershed row's
-/// parameters, which is all it needs of that row). Neither the dual graph nor the watershed
-/// row's cut: a new region count then reads only what the work directory keeps, and computes
-/// one cut.
+/// to the over-segmentation, and counted at the watershed row's parameters, which is all it
+/// needs of that row unless the input gives that row's cut). Neither the dual graph nor the
+/// watershed row's cut: a new region count then reads only what the work directory keeps, and
+/// computes one cut.
 type PartsParents = (
     Arc<MeshArtifact>,
     Arc<RepairArtifact>,
     Arc<Hierarchy>,
-    CutParams,
+    ParamsOrGiven<stage::Cut>,
 );
 
 /// The watershed cut again to more regions than asked, merged back to the asked count by how
 /// much the union of two regions stops being one part.
 fn parts(
     source: &Source<'_>,
-    (load, repair, hierarchy, cut_params): &PartsParents,
+    (load, repair, hierarchy, cut): &PartsParents,
     params: &PartParams,
 ) -> Result<SegmentationArtifact> {
     let mesh = repair.working(load);
@@ -622,9 +622,15 @@ fn parts(
         faces,
         hierarchy.tree.leaf_count as usize,
     )?;
-    // The count the watershed row's cut has (the kept minima: a property test checks), and
-    // its warning, since that row is not run.
-    let asked = region_count(source, hierarchy, cut_params);
+    let asked = match cut {
+        // The count the watershed row's cut would have (the kept minima: a property test
+        // checks), and its warning, since that row is not run.
+        ParamsOrGiven::Params(cut_params) => region_count(source, hierarchy, cut_params),
+        ParamsOrGiven::Given(cut) => {
+            of_one_mesh(source, "segmentation", faces, cut.segmentation.labels.len())?;
+            cut.segmentation.region_count
+        }
+    };
     let over = params.over_segmentation(asked);
     let computed = computed_on(&mesh.mesh);
     let with_sight = params.part_sight.get() > 0.0;

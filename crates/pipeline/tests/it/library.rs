@@ -346,3 +346,29 @@ fn assert_order_free(mesh: &morphoseg_mesh::Mesh, cut: &morphoseg_comptree::CutP
 fn gcd(a: usize, b: usize) -> usize {
     if b == 0 { a } else { gcd(b, a % b) }
 }
+
+/// The parts row reads the watershed row's parameters alone, but a cut the input gives stands
+/// in for that row, parameters and all: its region count is the one merged back to.
+#[test]
+fn a_given_cut_sets_the_parts_row_s_region_count() {
+    let warn = |_: &str| {};
+    let path = figure();
+    let with_regions = |n| PipelineParams {
+        cut: morphoseg_comptree::CutParams::exact(n),
+        ..PipelineParams::default()
+    };
+    let (three, six) = (with_regions(3), with_regions(6));
+    let mut run = Run::open(&path, &three, None, &warn).unwrap();
+    let bytes = run.stage_artifact::<stage::Cut>().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let artifact = dir.path().join("cut.art");
+    std::fs::write(&artifact, &bytes).unwrap();
+    let mut given = Run::open(&artifact, &six, None, &warn).unwrap();
+    assert!(given.given().contains(&StageId::Cut));
+    assert_eq!(Segmented::of(&mut given).unwrap().regions(), 3);
+    assert_eq!(given.records[StageId::Cut.index()].status, Status::Given);
+    // From the mesh itself, the asked count.
+    let mut plain = Run::open(&path, &six, None, &warn).unwrap();
+    assert_eq!(Segmented::of(&mut plain).unwrap().regions(), 6);
+    assert_eq!(plain.records[StageId::Cut.index()].status, Status::Unused);
+}
