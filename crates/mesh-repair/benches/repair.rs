@@ -1,4 +1,5 @@
-//! Repair speed: the decimator on a large closed mesh, the voxel repair on a sphere with a hole.
+//! Repair speed: the auto policy's check on a large clean mesh, the decimator on a large closed
+//! mesh, the voxel repair on a sphere with a hole.
 //!
 //! `cargo bench -p morphoseg-mesh-repair`.
 
@@ -9,7 +10,7 @@ use std::sync::OnceLock;
 
 use morphoseg_mesh::Mesh;
 
-use morphoseg_mesh_repair::{RepairMode, RepairParams, decimate, voxel};
+use morphoseg_mesh_repair::{RepairMode, RepairParams, decimate, repair, voxel};
 use morphoseg_test_support::shapes;
 
 fn main() {
@@ -21,6 +22,12 @@ fn sphere() -> &'static Mesh {
     MESH.get_or_init(|| shapes::icosphere(7))
 }
 
+/// The 1,310,720-face sphere `segment` is timed on, numbered as the benchmark files are.
+fn clean_sphere() -> &'static Mesh {
+    static MESH: OnceLock<Mesh> = OnceLock::new();
+    MESH.get_or_init(|| shapes::benchmark_icosphere(8))
+}
+
 fn sphere_with_hole() -> &'static Mesh {
     static MESH: OnceLock<Mesh> = OnceLock::new();
     MESH.get_or_init(|| {
@@ -29,6 +36,15 @@ fn sphere_with_hole() -> &'static Mesh {
             .retain(|f| f.iter().any(|&v| m.positions[v as usize][2] <= 0.8));
         m
     })
+}
+
+/// `--repair auto` on a clean closed 2-manifold: the check that decides nothing needs doing.
+#[divan::bench(sample_count = 10)]
+fn auto_on_clean_sphere_1310k() -> &'static str {
+    let params = RepairParams::mode(RepairMode::Auto);
+    let outcome = repair(divan::black_box(clean_sphere()), &params).unwrap();
+    assert_eq!(outcome.method, "none");
+    outcome.method
 }
 
 /// 327,680 faces down to 30,000.
