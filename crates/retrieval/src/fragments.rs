@@ -176,8 +176,14 @@ fn planar_break(mesh: &Mesh, random: &mut SplitMix) -> Option<Fragment> {
 /// The faces that face a random direction and whose centroid sees out along it past every
 /// other face.
 fn partial_scan(mesh: &Mesh, random: &mut SplitMix) -> Option<Fragment> {
+    scan_towards(mesh, random.direction())
+}
+
+/// The faces that face `towards` (a unit vector) and whose centroid sees out along it past
+/// every other face; `None` when none does.
+#[must_use]
+pub fn scan_towards(mesh: &Mesh, towards: [f64; 3]) -> Option<Fragment> {
     let (face_areas, total) = areas(mesh)?;
-    let towards = random.direction();
     let index = FaceIndex::new(mesh);
     // Rays start at the centroid: a hit closer than this is the face's own edge or a
     // neighbour met at a grazing angle, not an occluder.
@@ -210,6 +216,20 @@ fn partial_scan(mesh: &Mesh, random: &mut SplitMix) -> Option<Fragment> {
     }
     let area_share = faces.iter().map(|&f| face_areas[f as usize]).sum::<f64>() / total;
     Some(Fragment { faces, area_share })
+}
+
+/// `count` directions spread evenly over the unit sphere (a Fibonacci lattice).
+#[must_use]
+pub fn spread_directions(count: usize) -> Vec<[f64; 3]> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..count)
+        .map(|i| {
+            let z = 1.0 - (2.0 * i as f64 + 1.0) / count as f64;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let angle = golden * i as f64;
+            [r * angle.cos(), r * angle.sin(), z]
+        })
+        .collect()
 }
 
 /// SplitMix64 (Steele, Lea and Flood 2014): a tiny seeded generator whose stream is fixed by
@@ -316,6 +336,52 @@ mod tests {
                 fragment.area_share
             );
         }
+    }
+
+    #[test]
+    fn spread_directions_are_unit_and_cover_the_sphere() {
+        for count in [1, 6, 12, 32] {
+            let directions = spread_directions(count);
+            assert_eq!(directions.len(), count);
+            for d in &directions {
+                assert!((dot(*d, *d) - 1.0).abs() < 1e-12, "{d:?}");
+            }
+            // Their mean is the centre (no side favoured) for more than one.
+            if count > 1 {
+                let mean = [0, 1, 2].map(|k| directions.iter().map(|d| d[k]).sum::<f64>());
+                assert!(
+                    dot(mean, mean).sqrt() < 1e-9 * count as f64 + 0.5,
+                    "{mean:?}"
+                );
+            }
+        }
+        // Every direction of a fine random sample is within 30° of one of 32 (the lattice's
+        // largest gap is about 28°; 45° for 12).
+        let directions = spread_directions(32);
+        let mut random = SplitMix(5);
+        for _ in 0..2000 {
+            let d = random.direction();
+            let nearest = directions.iter().map(|e| dot(d, *e)).fold(-1.0, f64::max);
+            assert!(nearest > 30f64.to_radians().cos(), "{d:?}: {nearest}");
+        }
+    }
+
+    #[test]
+    fn a_scan_towards_a_direction_is_the_partial_scan_that_draws_it() {
+        let mesh = sphere(16);
+        let mut random = SplitMix(4 ^ FragmentKind::PartialScan as u64);
+        assert_eq!(
+            scan_towards(&mesh, random.direction()),
+            cut(FragmentKind::PartialScan, &mesh, &[], 4)
+        );
+        // Straight up, the upper half: every kept face's centroid is above the equator.
+        let up = scan_towards(&mesh, [0.0, 0.0, 1.0]).unwrap();
+        assert!(
+            up.faces
+                .iter()
+                .all(|&f| triangle_centroid(mesh.triangle(f as usize))[2] > 0.0)
+        );
+        assert!((0.45..0.55).contains(&up.area_share), "{}", up.area_share);
     }
 
     #[test]
