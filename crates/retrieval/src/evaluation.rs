@@ -156,6 +156,8 @@ struct EncodedSet {
     sources: Vec<usize>,
     encoded: Vec<Encoded>,
     distances: Distances,
+    /// The same fragments against every model's views, when the collection has them.
+    view_distances: Option<Distances>,
 }
 
 impl Row {
@@ -218,6 +220,10 @@ pub struct Collection {
     fragment_sets: Vec<EncodedSet>,
     encoded_models: Vec<Encoded>,
     region: Geometry,
+    object: Geometry,
+    /// Each view's model, and the views encoded.
+    view_models: Vec<usize>,
+    encoded_views: Vec<Encoded>,
 }
 
 impl Collection {
@@ -261,6 +267,7 @@ impl Collection {
                     sources,
                     encoded,
                     distances,
+                    view_distances: None,
                 })
             })
             .collect::<Result<_, SearchError>>()?;
@@ -270,7 +277,48 @@ impl Collection {
             fragment_sets,
             encoded_models,
             region,
+            object,
+            view_models: Vec::new(),
+            encoded_views: Vec::new(),
         })
+    }
+
+    /// Adds views of the models (each with the model it shows, such as its partial scans
+    /// from a few directions): a fragment's distance to a model is then the least of its
+    /// distances to the model and to the model's views. Whole-object queries ignore them.
+    /// Their distances are computed for the default weights, as [`Collection::new`]'s are.
+    pub fn set_views(&mut self, views: Vec<(usize, Descriptors)>) -> Result<(), SearchError> {
+        let expected = self.encoded_models[0].descriptors.object_layout;
+        for (model, view) in &views {
+            if *model >= self.len() {
+                return Err(SearchError::Inconsistent(format!(
+                    "a view of model {model}, of {}",
+                    self.len()
+                )));
+            }
+            if view.object_layout != expected {
+                return Err(SearchError::Layout {
+                    expected,
+                    found: view.object_layout,
+                });
+            }
+        }
+        self.view_models = views.iter().map(|(m, _)| *m).collect();
+        self.encoded_views = views
+            .into_iter()
+            .map(|(_, d)| Encoded::new(d))
+            .collect::<Result<_, _>>()?;
+        let defaults = Weights::default();
+        for set in &mut self.fragment_sets {
+            set.view_distances = Some(Distances::new(
+                &set.encoded,
+                &self.encoded_views,
+                &self.object,
+                &self.region,
+                &defaults,
+            ));
+        }
+        Ok(())
     }
 
     /// Models in the collection.
@@ -316,7 +364,17 @@ impl Collection {
             .fragment_sets
             .iter()
             .map(|set| {
-                let matrix = set.distances.matrix(weights, fragment_mode);
+                let mut matrix = set.distances.matrix(weights, fragment_mode);
+                if let Some(views) = &set.view_distances {
+                    let to_views = views.matrix(weights, fragment_mode);
+                    let v = self.view_models.len();
+                    for q in 0..set.encoded.len() {
+                        for (k, &m) in self.view_models.iter().enumerate() {
+                            let at = &mut matrix[q * n + m];
+                            *at = at.min(to_views[q * v + k]);
+                        }
+                    }
+                }
                 let (source_first, class_first, fragments) =
                     fragment_scores(&matrix, n, &set.sources, &self.classes, queries, database);
                 SetScores {
@@ -345,6 +403,9 @@ impl Collection {
         for set in &mut self.fragment_sets {
             set.distances
                 .update_sets(&set.encoded, &self.encoded_models, &self.region, weights);
+            if let Some(views) = &mut set.view_distances {
+                views.update_sets(&set.encoded, &self.encoded_views, &self.region, weights);
+            }
         }
     }
 

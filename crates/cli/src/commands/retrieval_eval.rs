@@ -55,6 +55,11 @@ was cut from ranks first; `class first`: with the source left out, the first res
 query's class. The table's fragment columns are the means over the four sets (each set
 alike), which the weights are fitted on; the sets' own scores follow it.
 
+--views N also cuts each model's partial scans from N directions spread over the sphere (a
+Fibonacci lattice), each segmented and described like a query; a fragment's distance to a
+model is then the least of its distances to the model and to the model's views. The index
+does not store views yet: this measures what they would be worth.
+
 --cross-validate fits the weights of the distances on 4 of 5 folds (the k-th model of every
 class in fold k) and scores the fifth with them, for each fold; the in-sample row fits on all.")]
 pub struct Args {
@@ -76,6 +81,11 @@ pub struct Args {
     /// Fit the distance weights by 5-fold cross-validation and report both.
     #[arg(long)]
     cross_validate: bool,
+    /// Also describe each model as seen from N directions spread over the sphere (its
+    /// partial scans from there, segmented like a query), and rank a fragment's models by the
+    /// nearer of the model and its nearest view (0: no views).
+    #[arg(long, value_name = "N", default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=64))]
+    views: u16,
     #[command(flatten)]
     params: PipelineParams,
     /// Print one JSON object instead of tables.
@@ -268,6 +278,10 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     }
     let classes = models.iter().map(|m| m.class).collect();
     let mut collection = Collection::new(classes, descriptors, sets)?;
+    if args.views > 0 && !args.no_fragments {
+        let views = describe_views(&models, &segmented, usize::from(args.views), args, global)?;
+        collection.set_views(views)?;
+    }
     let rows = descriptor_rows(&collection);
     let all: Vec<usize> = (0..collection.len()).collect();
     let defaults = collection.score(&Weights::default(), None, &all, &all);
@@ -382,6 +396,44 @@ fn describe_kind(
         .collect();
     bar.finish_and_clear();
     with_mean_share(results)
+}
+
+/// Each model seen from `k` directions spread over the sphere
+/// ([`fragments::spread_directions`], the faces [`fragments::scan_towards`] keeps), described
+/// like a query, with the model it shows; a direction that sees nothing gives no view.
+fn describe_views(
+    models: &[Model],
+    segmented: &[Option<Segmented>],
+    k: usize,
+    args: &Args,
+    global: Global,
+) -> Result<Vec<(usize, Descriptors)>> {
+    let warn = |message: &str| global.warn(message);
+    let directions = fragments::spread_directions(k);
+    let jobs: Vec<(usize, usize)> = (0..models.len())
+        .flat_map(|i| (0..k).map(move |d| (i, d)))
+        .collect();
+    let bar = progress::bar(jobs.len() as u64, "views", global);
+    let results: Vec<Result<Option<(usize, Descriptors)>>> = jobs
+        .par_iter()
+        .map(|&(i, d)| {
+            let result = (|| {
+                let Some(model) = &segmented[i] else {
+                    return Ok(None);
+                };
+                let Some(view) = fragments::scan_towards(&model.input.mesh, directions[d]) else {
+                    return Ok(None);
+                };
+                let name = PathBuf::from(format!("{}.view {} of {k}", models[i].id, d + 1));
+                let part = view.mesh(&model.input.mesh);
+                Ok(Some((i, describe_part(&name, part, args, &warn)?)))
+            })();
+            bar.inc(1);
+            result
+        })
+        .collect();
+    bar.finish_and_clear();
+    results.into_iter().filter_map(Result::transpose).collect()
 }
 
 /// Every model's fragment of its largest human segments, described ([`describe_part`]), with

@@ -252,11 +252,10 @@ fn an_empty_index_is_refused_with_advice() {
     );
 }
 
-#[test]
-#[ignore = "needs ../shared/testdata: cargo xtask test runs it (its shared-data suite)"]
-fn retrieval_eval_scores_a_small_labelled_collection() {
+/// A label table of three classes of three models (the first three of each in the shared
+/// table) in `dir`, and the collection's folder.
+fn small_collection(dir: &Path) -> (PathBuf, PathBuf) {
     let root = shared("retrieval/psb-seg-subset");
-    // Three classes of three models (the first three of each in the shared table).
     let table = std::fs::read_to_string(root.join("labels.tsv")).unwrap();
     let mut lines = table.lines();
     let mut kept = vec![lines.next().unwrap().to_owned()];
@@ -269,26 +268,36 @@ fn retrieval_eval_scores_a_small_labelled_collection() {
                 .map(str::to_owned),
         );
     }
-    let dir = tempfile::tempdir().unwrap();
-    let labels = dir.path().join("labels.tsv");
+    let labels = dir.join("labels.tsv");
     std::fs::write(&labels, kept.join("\n") + "\n").unwrap();
-    let eval = |extra: &[&str]| {
-        let args = [
-            &[
-                "retrieval-eval",
-                "--data",
-                s(&root),
-                "--labels",
-                s(&labels),
-                "--json",
-            ],
-            extra,
-        ]
-        .concat();
-        let out = morphoseg(&args);
-        succeeded(&out);
-        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
-    };
+    (root, labels)
+}
+
+/// `retrieval-eval --json` on a collection, with `extra` arguments.
+fn retrieval_eval(root: &Path, labels: &Path, extra: &[&str]) -> serde_json::Value {
+    let args = [
+        &[
+            "retrieval-eval",
+            "--data",
+            s(root),
+            "--labels",
+            s(labels),
+            "--json",
+        ],
+        extra,
+    ]
+    .concat();
+    let out = morphoseg(&args);
+    succeeded(&out);
+    serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+}
+
+#[test]
+#[ignore = "needs ../shared/testdata: cargo xtask test runs it (its shared-data suite)"]
+fn retrieval_eval_scores_a_small_labelled_collection() {
+    let dir = tempfile::tempdir().unwrap();
+    let (root, labels) = small_collection(dir.path());
+    let eval = |extra: &[&str]| retrieval_eval(&root, &labels, extra);
     let report = eval(&[]);
     assert_eq!(report["models"], 9);
     assert_eq!(report["classes"], 3);
@@ -348,6 +357,38 @@ fn retrieval_eval_scores_a_small_labelled_collection() {
         other["fragment_kinds"][2]["mean_area_share"],
         report["fragment_kinds"][2]["mean_area_share"]
     );
+}
+
+#[test]
+#[ignore = "needs ../shared/testdata: cargo xtask test runs it (its shared-data suite)"]
+fn retrieval_eval_views_change_only_the_fragments_ranks() {
+    let dir = tempfile::tempdir().unwrap();
+    let (root, labels) = small_collection(dir.path());
+    let plain = retrieval_eval(&root, &labels, &[]);
+    let viewed = retrieval_eval(&root, &labels, &["--views", "6"]);
+    // The same fragments, the same whole-object scores.
+    let whole = |r: &serde_json::Value| {
+        let rows = r["rows"].as_array().unwrap().clone();
+        rows.iter()
+            .map(|row| row[1]["whole"].clone())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(whole(&viewed), whole(&plain));
+    let kinds = |r: &serde_json::Value| r["fragment_kinds"].as_array().unwrap().clone();
+    for (a, b) in kinds(&viewed).iter().zip(&kinds(&plain)) {
+        assert_eq!(a["fragments"], b["fragments"]);
+        assert_eq!(a["mean_area_share"], b["mean_area_share"]);
+    }
+    let too_many = morphoseg(&[
+        "retrieval-eval",
+        "--data",
+        s(&root),
+        "--labels",
+        s(&labels),
+        "--views",
+        "65",
+    ]);
+    assert!(!too_many.status.success());
 }
 
 /// Issue 20 (case 2): concurrent `index add`s each keep the others' additions.

@@ -123,3 +123,33 @@ fn a_collection_scores_each_fragment_set_and_their_mean() {
     let counts: Vec<usize> = row.sets.iter().map(|s| s.fragments).collect();
     assert_eq!(counts, [1, 1, 0]);
 }
+
+#[test]
+fn a_view_of_its_source_brings_a_fragment_home() {
+    let models: Vec<Descriptors> = (0..4).map(object).collect();
+    // Fragments of models 1 and 3 that look like other models (2 and 0) and like nothing else.
+    let sets = vec![FragmentSet {
+        name: "scans".into(),
+        fragments: vec![(1, object(2)), (3, object(0))],
+    }];
+    let mut collection = Collection::new(vec![0, 0, 1, 1], models, sets).unwrap();
+    let all = [0, 1, 2, 3];
+    let before = collection.score(&Weights::default(), None, &all, &all);
+    assert_eq!(before.sets[0].source_first, 0.0);
+    // Model 1 seen from somewhere looks like its fragment; model 3's view does not.
+    // The first fragment is as near its source's view as the model it copies (2): a tie, which
+    // goes to the lower index, the source.
+    collection
+        .set_views(vec![(1, object(2)), (3, object(1))])
+        .unwrap();
+    let after = collection.score(&Weights::default(), None, &all, &all);
+    assert_eq!(after.sets[0].source_first, 0.5);
+    // The first other model is the same as before; whole objects do not see views.
+    assert_eq!(after.sets[0].class_first, before.sets[0].class_first);
+    assert_eq!(after.whole, before.whole);
+    // A view of a model the collection does not have is refused.
+    assert!(matches!(
+        collection.set_views(vec![(4, object(0))]),
+        Err(SearchError::Inconsistent(_))
+    ));
+}
