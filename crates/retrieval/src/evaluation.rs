@@ -220,7 +220,6 @@ pub struct Collection {
     fragment_sets: Vec<EncodedSet>,
     encoded_models: Vec<Encoded>,
     region: Geometry,
-    object: Geometry,
     /// Each view's model, and the views encoded.
     view_models: Vec<usize>,
     encoded_views: Vec<Encoded>,
@@ -277,7 +276,6 @@ impl Collection {
             fragment_sets,
             encoded_models,
             region,
-            object,
             view_models: Vec::new(),
             encoded_views: Vec::new(),
         })
@@ -288,7 +286,7 @@ impl Collection {
     /// distances to the model and to the model's views. Whole-object queries ignore them.
     /// Their distances are computed for the default weights, as [`Collection::new`]'s are.
     pub fn set_views(&mut self, views: Vec<(usize, Descriptors)>) -> Result<(), SearchError> {
-        let expected = self.encoded_models[0].descriptors.object_layout;
+        let models = &self.encoded_models[0].descriptors;
         for (model, view) in &views {
             if *model >= self.len() {
                 return Err(SearchError::Inconsistent(format!(
@@ -296,13 +294,16 @@ impl Collection {
                     self.len()
                 )));
             }
-            if view.object_layout != expected {
-                return Err(SearchError::Layout {
-                    expected,
-                    found: view.object_layout,
-                });
+            for (expected, found) in [
+                (models.object_layout, view.object_layout),
+                (models.region_layout, view.region_layout),
+            ] {
+                if found != expected {
+                    return Err(SearchError::Layout { expected, found });
+                }
             }
         }
+        let object = Geometry::new(&models.object_layout);
         self.view_models = views.iter().map(|(m, _)| *m).collect();
         self.encoded_views = views
             .into_iter()
@@ -313,7 +314,7 @@ impl Collection {
             set.view_distances = Some(Distances::new(
                 &set.encoded,
                 &self.encoded_views,
-                &self.object,
+                &object,
                 &self.region,
                 &defaults,
             ));

@@ -176,46 +176,72 @@ fn planar_break(mesh: &Mesh, random: &mut SplitMix) -> Option<Fragment> {
 /// The faces that face a random direction and whose centroid sees out along it past every
 /// other face.
 fn partial_scan(mesh: &Mesh, random: &mut SplitMix) -> Option<Fragment> {
-    scan_towards(mesh, random.direction())
+    Scanner::new(mesh)?.towards(random.direction())
 }
 
-/// The faces that face `towards` (a unit vector) and whose centroid sees out along it past
-/// every other face; `None` when none does.
-#[must_use]
-pub fn scan_towards(mesh: &Mesh, towards: [f64; 3]) -> Option<Fragment> {
-    let (face_areas, total) = areas(mesh)?;
-    let index = FaceIndex::new(mesh);
-    // Rays start at the centroid: a hit closer than this is the face's own edge or a
-    // neighbour met at a grazing angle, not an occluder.
-    let near = 1e-7 * mesh.diagonal();
-    let seen: Vec<bool> = (0..mesh.faces.len())
-        .into_par_iter()
-        .with_min_len(256)
-        .map(|f| {
-            let [a, b, c] = mesh.triangle(f);
-            let normal = normalize(cross(sub(b, a), sub(c, a)));
-            if dot(normal, towards) <= 0.0 {
-                return false;
-            }
-            index
-                .first_hit(
-                    triangle_centroid([a, b, c]),
-                    towards,
-                    (near, f64::INFINITY),
-                    usize::MAX,
-                    |g, _| g as usize != f,
-                )
-                .is_none()
+/// A mesh made ready to be scanned from many directions: its face index and face areas,
+/// built once.
+pub struct Scanner<'a> {
+    mesh: &'a Mesh,
+    index: FaceIndex,
+    face_areas: Vec<f64>,
+    total: f64,
+    /// Rays start at the centroid: a hit closer than this is the face's own edge or a
+    /// neighbour met at a grazing angle, not an occluder.
+    near: f64,
+}
+
+impl<'a> Scanner<'a> {
+    /// `mesh` (valid, with faces) ready to scan; `None` for a mesh without area.
+    #[must_use]
+    pub fn new(mesh: &'a Mesh) -> Option<Self> {
+        let (face_areas, total) = areas(mesh)?;
+        Some(Self {
+            mesh,
+            index: FaceIndex::new(mesh),
+            face_areas,
+            total,
+            near: 1e-7 * mesh.diagonal(),
         })
-        .collect();
-    let faces: Vec<u32> = (0..mesh.faces.len() as u32)
-        .filter(|&f| seen[f as usize])
-        .collect();
-    if faces.is_empty() {
-        return None;
     }
-    let area_share = faces.iter().map(|&f| face_areas[f as usize]).sum::<f64>() / total;
-    Some(Fragment { faces, area_share })
+
+    /// The faces that face `towards` (a unit vector) and whose centroid sees out along it
+    /// past every other face; `None` when none does.
+    #[must_use]
+    pub fn towards(&self, towards: [f64; 3]) -> Option<Fragment> {
+        let mesh = self.mesh;
+        let seen: Vec<bool> = (0..mesh.faces.len())
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|f| {
+                let [a, b, c] = mesh.triangle(f);
+                let normal = normalize(cross(sub(b, a), sub(c, a)));
+                if dot(normal, towards) <= 0.0 {
+                    return false;
+                }
+                self.index
+                    .first_hit(
+                        triangle_centroid([a, b, c]),
+                        towards,
+                        (self.near, f64::INFINITY),
+                        usize::MAX,
+                        |g, _| g as usize != f,
+                    )
+                    .is_none()
+            })
+            .collect();
+        let faces: Vec<u32> = (0..mesh.faces.len() as u32)
+            .filter(|&f| seen[f as usize])
+            .collect();
+        if faces.is_empty() {
+            return None;
+        }
+        let kept: f64 = faces.iter().map(|&f| self.face_areas[f as usize]).sum();
+        Some(Fragment {
+            faces,
+            area_share: kept / self.total,
+        })
+    }
 }
 
 /// `count` directions spread evenly over the unit sphere (a Fibonacci lattice).
@@ -371,11 +397,14 @@ mod tests {
         let mesh = sphere(16);
         let mut random = SplitMix(4 ^ FragmentKind::PartialScan as u64);
         assert_eq!(
-            scan_towards(&mesh, random.direction()),
+            Scanner::new(&mesh).unwrap().towards(random.direction()),
             cut(FragmentKind::PartialScan, &mesh, &[], 4)
         );
         // Straight up, the upper half: every kept face's centroid is above the equator.
-        let up = scan_towards(&mesh, [0.0, 0.0, 1.0]).unwrap();
+        let up = Scanner::new(&mesh)
+            .unwrap()
+            .towards([0.0, 0.0, 1.0])
+            .unwrap();
         assert!(
             up.faces
                 .iter()

@@ -399,7 +399,7 @@ fn describe_kind(
 }
 
 /// Each model seen from `k` directions spread over the sphere
-/// ([`fragments::spread_directions`], the faces [`fragments::scan_towards`] keeps), described
+/// ([`fragments::spread_directions`], the faces a [`fragments::Scanner`] keeps), described
 /// like a query, with the model it shows; a direction that sees nothing gives no view.
 fn describe_views(
     models: &[Model],
@@ -410,30 +410,34 @@ fn describe_views(
 ) -> Result<Vec<(usize, Descriptors)>> {
     let warn = |message: &str| global.warn(message);
     let directions = fragments::spread_directions(k);
-    let jobs: Vec<(usize, usize)> = (0..models.len())
-        .flat_map(|i| (0..k).map(move |d| (i, d)))
-        .collect();
-    let bar = progress::bar(jobs.len() as u64, "views", global);
-    let results: Vec<Result<Option<(usize, Descriptors)>>> = jobs
+    let bar = progress::bar((models.len() * k) as u64, "views", global);
+    let per_model: Vec<Result<Vec<(usize, Descriptors)>>> = segmented
         .par_iter()
-        .map(|&(i, d)| {
-            let result = (|| {
-                let Some(model) = &segmented[i] else {
-                    return Ok(None);
-                };
-                let Some(view) = fragments::scan_towards(&model.input.mesh, directions[d]) else {
-                    return Ok(None);
-                };
-                let name = PathBuf::from(format!("{}.view {} of {k}", models[i].id, d + 1));
-                let part = view.mesh(&model.input.mesh);
-                Ok(Some((i, describe_part(&name, part, args, &warn)?)))
-            })();
-            bar.inc(1);
-            result
+        .enumerate()
+        .map(|(i, model)| -> Result<Vec<(usize, Descriptors)>> {
+            let Some(mesh) = model.as_ref().map(|m| &m.input.mesh) else {
+                return Ok(Vec::new());
+            };
+            let Some(scanner) = fragments::Scanner::new(mesh) else {
+                return Ok(Vec::new());
+            };
+            let mut views = Vec::new();
+            for (d, &towards) in directions.iter().enumerate() {
+                if let Some(view) = scanner.towards(towards) {
+                    let name = PathBuf::from(format!("{}.view {} of {k}", models[i].id, d + 1));
+                    views.push((i, describe_part(&name, view.mesh(mesh), args, &warn)?));
+                }
+                bar.inc(1);
+            }
+            Ok(views)
         })
         .collect();
     bar.finish_and_clear();
-    results.into_iter().filter_map(Result::transpose).collect()
+    let mut views = Vec::new();
+    for model in per_model {
+        views.extend(model?);
+    }
+    Ok(views)
 }
 
 /// Every model's fragment of its largest human segments, described ([`describe_part`]), with

@@ -368,8 +368,10 @@ fn retrieval_eval_views_change_only_the_fragments_ranks() {
     let viewed = retrieval_eval(&root, &labels, &["--views", "6"]);
     // The same fragments, the same whole-object scores.
     let whole = |r: &serde_json::Value| {
-        let rows = r["rows"].as_array().unwrap().clone();
-        rows.iter()
+        r["rows"]
+            .as_array()
+            .unwrap()
+            .iter()
             .map(|row| row[1]["whole"].clone())
             .collect::<Vec<_>>()
     };
