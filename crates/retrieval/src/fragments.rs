@@ -189,6 +189,8 @@ pub struct Scanner<'a> {
     /// Rays start at the centroid: a hit closer than this is the face's own edge or a
     /// neighbour met at a grazing angle, not an occluder.
     near: f64,
+    /// Whether the faces are wound inwards (the signed volume is negative).
+    inwards: bool,
 }
 
 impl<'a> Scanner<'a> {
@@ -202,21 +204,30 @@ impl<'a> Scanner<'a> {
             face_areas,
             total,
             near: 1e-7 * mesh.diagonal(),
+            inwards: signed_volume(mesh) < 0.0,
         })
     }
 
     /// The faces that face `towards` (a unit vector) and whose centroid sees out along it
-    /// past every other face; `None` when none does.
+    /// past every other face; `None` when none does. A mesh wound inwards (its signed volume
+    /// negative) faces the other way round, so it shows the faces it would wound outwards.
     #[must_use]
     pub fn towards(&self, towards: [f64; 3]) -> Option<Fragment> {
         let mesh = self.mesh;
+        let outwards = if self.inwards {
+            [-towards[0], -towards[1], -towards[2]]
+        } else {
+            towards
+        };
         let seen: Vec<bool> = (0..mesh.faces.len())
             .into_par_iter()
             .with_min_len(256)
             .map(|f| {
                 let [a, b, c] = mesh.triangle(f);
                 let normal = normalize(cross(sub(b, a), sub(c, a)));
-                if dot(normal, towards) <= 0.0 {
+                // Only faces turned to the viewer can be seen: the ray casts, the cost, are
+                // for them alone.
+                if dot(normal, outwards) <= 0.0 {
                     return false;
                 }
                 self.index
@@ -242,6 +253,20 @@ impl<'a> Scanner<'a> {
             area_share: kept / self.total,
         })
     }
+}
+
+/// Six times the volume the faces enclose, signed by their winding (positive when they
+/// turn outwards); about the first vertex, which keeps the terms small.
+fn signed_volume(mesh: &Mesh) -> f64 {
+    let Some(&origin) = mesh.positions.first() else {
+        return 0.0;
+    };
+    (0..mesh.faces.len())
+        .map(|f| {
+            let [a, b, c] = mesh.triangle(f);
+            dot(sub(a, origin), cross(sub(b, origin), sub(c, origin)))
+        })
+        .sum()
 }
 
 /// `count` directions spread evenly over the unit sphere (a Fibonacci lattice).
@@ -411,6 +436,16 @@ mod tests {
                 .all(|&f| triangle_centroid(mesh.triangle(f as usize))[2] > 0.0)
         );
         assert!((0.45..0.55).contains(&up.area_share), "{}", up.area_share);
+        // Wound inwards, the same faces.
+        let mut inwards = mesh.clone();
+        for face in &mut inwards.faces {
+            face.swap(1, 2);
+        }
+        let flipped = Scanner::new(&inwards)
+            .unwrap()
+            .towards([0.0, 0.0, 1.0])
+            .unwrap();
+        assert_eq!(flipped, up);
     }
 
     #[test]
