@@ -271,9 +271,9 @@ fn main() {
     let warm_up: Vec<Descriptors> = classes.objects(100, 98).collect();
     for n in sizes {
         let started = Instant::now();
-        let mut builder = IndexBuilder::new(String::new(), OBJECT_LAYOUT, REGION_LAYOUT);
+        let mut builder = IndexBuilder::new(String::new(), OBJECT_LAYOUT, REGION_LAYOUT, 0);
         for (i, d) in classes.objects(n, 11).enumerate() {
-            builder.add(format!("object{i}"), [0; 32], &d).unwrap();
+            builder.add(format!("object{i}"), [0; 32], &d, &[]).unwrap();
         }
         let (catalog, objects, regions) = builder.finish();
         let index = Sections {

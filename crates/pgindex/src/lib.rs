@@ -137,6 +137,7 @@ struct Meta {
     pipeline: String,
     object_layout: String,
     region_layout: String,
+    views: i32,
     weights: String,
 }
 
@@ -206,6 +207,11 @@ fn same_meta(table: &str, ours: &Meta, theirs: &Meta) -> Result<(), DbError> {
             "region layouts",
             ours.region_layout.clone(),
             theirs.region_layout.clone(),
+        ),
+        (
+            "views per object",
+            ours.views.to_string(),
+            theirs.views.to_string(),
         ),
         (
             "ranking weights",
@@ -288,7 +294,7 @@ fn create_tables(
         "CREATE EXTENSION IF NOT EXISTS vector;
          CREATE TABLE {t}_meta (version integer NOT NULL, pipeline text NOT NULL,
              object_layout text NOT NULL, region_layout text NOT NULL,
-             weights text NOT NULL);
+             views integer NOT NULL, weights text NOT NULL);
          CREATE TABLE {t}_objects (entry integer PRIMARY KEY, path text NOT NULL UNIQUE,
              source bytea NOT NULL, regions integer NOT NULL,
              boundary_fraction real NOT NULL, block_digest bytea NOT NULL,
@@ -296,12 +302,13 @@ fn create_tables(
              object vector({dims}) NOT NULL, partial vector({dims}) NOT NULL);"
     ))?;
     tx.execute(
-        &format!("INSERT INTO {t}_meta VALUES ($1, $2, $3, $4, $5)"),
+        &format!("INSERT INTO {t}_meta VALUES ($1, $2, $3, $4, $5, $6)"),
         &[
             &meta.version,
             &meta.pipeline,
             &meta.object_layout,
             &meta.region_layout,
+            &meta.views,
             &meta.weights,
         ],
     )?;
@@ -322,6 +329,7 @@ fn small_index(
         pipeline: meta.pipeline,
         object_layout,
         region_layout,
+        views: u16::try_from(meta.views).unwrap_or(0),
         entries: Vec::with_capacity(rows.len()),
     };
     let mut objects = IndexObjects {
@@ -349,6 +357,8 @@ fn small_index(
                 .try_into()
                 .map_err(|_| damaged("its source digest is not 32 bytes"))?,
             regions: u32::try_from(row.get::<_, i32>(3)).unwrap_or(0),
+            // Not stored: the search reads the views from the block itself.
+            views: 0,
             block_offset: 0,
             block_len: u32::try_from(block.len()).unwrap_or(u32::MAX),
             block_digest: digest
@@ -394,7 +404,7 @@ impl Database {
         }
         let row = self.client.query_opt(
             &format!(
-                "SELECT version, pipeline, object_layout, region_layout, weights FROM {}_meta",
+                "SELECT version, pipeline, object_layout, region_layout, views, weights FROM {}_meta",
                 self.table
             ),
             &[],
@@ -404,7 +414,8 @@ impl Database {
             pipeline: row.get(1),
             object_layout: row.get(2),
             region_layout: row.get(3),
-            weights: row.get(4),
+            views: row.get(4),
+            weights: row.get(5),
         }))
     }
 
@@ -425,6 +436,7 @@ impl Database {
             pipeline: catalog.pipeline.clone(),
             object_layout: layout_text(&catalog.object_layout),
             region_layout: layout_text(&catalog.region_layout),
+            views: i32::from(catalog.views),
             weights: weights_text(params),
         };
         let existing = self.meta()?;

@@ -3,14 +3,18 @@
 //! pipeline an index was built with.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use rayon::prelude::*;
 
 use morphoseg_artifact::{
-    ArtifactError, ArtifactFile, ArtifactFileError, ArtifactKind, Bundle, CacheKey, NO_STAGE,
-    Payload,
+    ArtifactError, ArtifactFile, ArtifactFileError, ArtifactKind, Bundle, CacheKey, MeshArtifact,
+    NO_STAGE, Payload,
 };
+use morphoseg_mesh::Mesh;
 use morphoseg_mesh::descriptors::Descriptors;
+use morphoseg_mesh::provenance::FaceProvenance;
+use morphoseg_retrieval::fragments;
 use morphoseg_retrieval::index::{SearchParams, resolve_mode};
 use morphoseg_retrieval::sections::{INDEX_VERSION, IndexCatalog, IndexObjects, IndexRegions};
 use morphoseg_retrieval::{IndexBuilder, Mode, Query, RowBounds, search_bounded};
@@ -273,32 +277,107 @@ pub fn stored_params(text: &str) -> Result<PipelineParams> {
 /// fitted on.
 pub const RETRIEVAL_DEFAULTS: &[(&str, &str)] = &[("sharp", "0"), ("part_merge", "0")];
 
-/// Describes every mesh in parallel (results in input order), calling `done` after each.
+/// Views per object where an index is built and fragments are scored (`index build`,
+/// `retrieval-eval`, Python's `Index.build`): partial scans from 12 directions, whose largest
+/// angular gap is 45°. Chosen on the shared labelled subset (docs/retrieval.md, "Views of the
+/// models"): fragments find their source first 92 % of the time with them, 84 % without,
+/// with 5-fold cross-validated weights.
+pub const DEFAULT_VIEWS: u16 = 12;
+
+/// What an index holds of one mesh.
+pub struct DescribedMesh {
+    /// The whole mesh's descriptors.
+    pub descriptors: Descriptors,
+    /// Its views' ([`describe_views`]).
+    pub views: Vec<Descriptors>,
+    /// The digest of its file's bytes.
+    pub source: [u8; 32],
+}
+
+impl DescribedMesh {
+    /// Appends the mesh to `builder` under `path` (as shown), the error naming it.
+    pub fn add_to(&self, builder: &mut IndexBuilder, path: &str) -> Result<()> {
+        builder
+            .add(path.to_owned(), self.source, &self.descriptors, &self.views)
+            .map_err(|e| Error::input(format!("{path}: {e}")))
+    }
+}
+
+/// Describes every mesh in parallel with its `views` (results in input order), calling
+/// `done` after each.
 pub fn describe_all(
     paths: &[PathBuf],
     params: &PipelineParams,
+    views: u16,
     work: Option<&Path>,
     warn: Warn<'_>,
     done: &(dyn Fn() + Sync),
-) -> Vec<Result<(Descriptors, [u8; 32])>> {
+) -> Vec<Result<DescribedMesh>> {
     paths
         .par_iter()
         .map(|path| {
-            let result = describe_mesh(path, params, work, warn);
+            let result = describe_mesh(path, params, views, work, warn);
             done();
             result
         })
         .collect()
 }
 
-/// A mesh file described with `params` (cached in `work` when given), and its file's digest.
+/// A mesh file described with `params` (cached in `work` when given), with its views from
+/// `views` directions.
 pub fn describe_mesh(
     path: &Path,
     params: &PipelineParams,
+    views: u16,
     work: Option<&Path>,
     warn: Warn<'_>,
-) -> Result<(Descriptors, [u8; 32])> {
-    describe_run(&mut Run::open(path, params, work, warn)?)
+) -> Result<DescribedMesh> {
+    let mut run = Run::open(path, params, work, warn)?;
+    let (descriptors, source) = describe_run(&mut run)?;
+    let mesh = run.output::<stage::Load>()?;
+    let views = describe_views(path, &mesh.mesh, views, params, work, warn, &|| ())?;
+    Ok(DescribedMesh {
+        descriptors,
+        views,
+        source,
+    })
+}
+
+/// `mesh` seen from `count` directions spread over the sphere
+/// ([`fragments::spread_directions`]): per direction, the faces a [`fragments::Scanner`]
+/// sees, segmented and described with `params` like a query (cached in `work` by content);
+/// a direction that sees nothing gives no view. `name` names the mesh in messages; `done` is
+/// called after each direction.
+pub fn describe_views(
+    name: &Path,
+    mesh: &Mesh,
+    count: u16,
+    params: &PipelineParams,
+    work: Option<&Path>,
+    warn: Warn<'_>,
+    done: &(dyn Fn() + Sync),
+) -> Result<Vec<Descriptors>> {
+    let Some(scanner) = fragments::Scanner::new(mesh).filter(|_| count > 0) else {
+        return Ok(Vec::new());
+    };
+    let mut views = Vec::new();
+    for (d, &towards) in fragments::spread_directions(usize::from(count))
+        .iter()
+        .enumerate()
+    {
+        if let Some(view) = scanner.towards(towards) {
+            let shown = PathBuf::from(format!("{} (view {} of {count})", name.display(), d + 1));
+            let part = MeshArtifact {
+                provenance: FaceProvenance::identity(view.faces.len()),
+                mesh: view.mesh(mesh),
+                welded_vertices: 0,
+            };
+            let mut run = Run::of_mesh(&shown, Arc::new(part), params, work, warn)?;
+            views.push((*run.output::<stage::Describe>()?).clone());
+        }
+        done();
+    }
+    Ok(views)
 }
 
 /// The descriptors of `run`'s input, and the digest of its source (a file's bytes, a mesh's
@@ -341,6 +420,16 @@ pub fn merge_indexes(shards: &[PathBuf]) -> Result<Merged> {
     for shard in rest {
         let reader = IndexReader::open(shard)?;
         let theirs = reader.params()?;
+        let views = (builder.catalog().views, reader.catalog.views);
+        if views.0 != views.1 {
+            return Err(Error::input(format!(
+                "{}: built with {} views per object there, {} in the first ({}); shards must share them",
+                shard.display(),
+                views.1,
+                views.0,
+                first.display()
+            )));
+        }
         if let Some(difference) = parameter_difference(&params, &theirs) {
             return Err(Error::input(format!(
                 "{}: built with other parameters than {} ({difference}); shards must share them",

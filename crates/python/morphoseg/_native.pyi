@@ -106,6 +106,7 @@ class Index:
         path: _Path,
         *,
         cache_dir: Optional[_Path] = None,
+        views: Optional[int] = None,
         **params: _Value,
     ) -> "Index": ...
     def query(

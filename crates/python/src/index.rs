@@ -6,7 +6,7 @@ use std::sync::Mutex;
 
 use morphoseg_descriptors::{OBJECT_LAYOUT, REGION_LAYOUT};
 use morphoseg_pipeline::index::{
-    IndexReader, RETRIEVAL_DEFAULTS, describe_all, describe_run, write_index_file,
+    DEFAULT_VIEWS, IndexReader, RETRIEVAL_DEFAULTS, describe_all, describe_run, write_index_file,
 };
 use morphoseg_pipeline::{Error, PipelineParams, StageId};
 use morphoseg_retrieval::{IndexBuilder, Mode, Query};
@@ -65,17 +65,27 @@ impl Index {
 
     /// Segments and describes every mesh of `paths` (in parallel; cached in `cache_dir` when
     /// given) and writes the index to `path`, as `morphoseg index build` does (the keywords
-    /// are the pipeline's parameters; `sharp` and `part_merge` default to 0 here too). A mesh that fails
-    /// raises, naming it, and nothing is written.
+    /// are the pipeline's parameters; `sharp` and `part_merge` default to 0 here too), each
+    /// mesh with its partial scans from `views` directions (`None`: `index build`'s default,
+    /// 12; at most 64; 0 for none), as `index build --views`. A mesh that fails raises, naming it, and nothing is
+    /// written.
     #[staticmethod]
-    #[pyo3(signature = (paths, path, *, cache_dir=None, **params))]
+    #[pyo3(signature = (paths, path, *, cache_dir=None, views=None, **params))]
     fn build(
         py: Python<'_>,
         paths: &Bound<'_, PyAny>,
         path: &Bound<'_, PyAny>,
         cache_dir: Option<&Bound<'_, PyAny>>,
+        views: Option<u16>,
         params: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
+        let views = views.unwrap_or(DEFAULT_VIEWS);
+        if usize::from(views) > morphoseg_retrieval::encode::MAX_VIEWS {
+            return Err(PyValueError::new_err(format!(
+                "views: {views} is more than {}",
+                morphoseg_retrieval::encode::MAX_VIEWS
+            )));
+        }
         let pinned = RETRIEVAL_DEFAULTS
             .iter()
             .map(|&(key, value)| Ok((key, serde_json::from_str(value)?)))
@@ -89,14 +99,11 @@ impl Index {
             return Err(PyValueError::new_err("paths: no mesh given"));
         }
         without_gil(py, |warn| {
-            let described = describe_all(&meshes, &params, work.as_deref(), warn, &|| ());
-            let mut builder = IndexBuilder::new(params.to_toml(), OBJECT_LAYOUT, REGION_LAYOUT);
+            let described = describe_all(&meshes, &params, views, work.as_deref(), warn, &|| ());
+            let mut builder =
+                IndexBuilder::new(params.to_toml(), OBJECT_LAYOUT, REGION_LAYOUT, views);
             for (mesh, result) in meshes.iter().zip(described) {
-                let (descriptors, source) = result?;
-                let shown = mesh.display().to_string();
-                builder
-                    .add(shown.clone(), source, &descriptors)
-                    .map_err(|e| Error::input(format!("{shown}: {e}")))?;
+                result?.add_to(&mut builder, &mesh.display().to_string())?;
             }
             let inputs: Vec<&std::path::Path> = meshes.iter().map(PathBuf::as_path).collect();
             write_index_file(&path, &inputs, builder)?;

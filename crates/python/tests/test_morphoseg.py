@@ -200,6 +200,13 @@ def test_an_index_answers_as_the_cli_does(tmp_path: Path) -> None:
     assert index.parameters["sharp"] == 0 and index.parameters["part_merge"] == 0
     assert cli("index", "build", *meshes, "-o", tmp_path / "cli.idx").returncode == 0
     assert (tmp_path / "py.idx").read_bytes() == (tmp_path / "cli.idx").read_bytes()
+    # Without views, as `--views 0`: a smaller file, the same one the CLI writes.
+    ms.Index.build(meshes, tmp_path / "py0.idx", views=0)
+    assert cli("index", "build", *meshes, "-o", tmp_path / "cli0.idx", "--views", "0").returncode == 0
+    assert (tmp_path / "py0.idx").read_bytes() == (tmp_path / "cli0.idx").read_bytes()
+    assert (tmp_path / "py0.idx").stat().st_size * 3 < (tmp_path / "py.idx").stat().st_size
+    with pytest.raises(ValueError, match="views"):
+        ms.Index.build(meshes, tmp_path / "bad.idx", views=65)
     done = cli("query", tmp_path / "cli.idx", meshes[2], "-k", "3", "--json")
     assert done.returncode == 0, done.stderr
     expected = [(r["rank"], r["path"], r["distance"]) for r in json.loads(done.stdout)[0]["results"]]

@@ -101,10 +101,10 @@ fn index() -> &'static Index {
     static INDEX: OnceLock<Index> = OnceLock::new();
     INDEX.get_or_init(|| {
         let mut random = Random(0x2545_f491_4f6c_dd1d);
-        let mut builder = IndexBuilder::new(String::new(), OBJECT_LAYOUT, REGION_LAYOUT);
+        let mut builder = IndexBuilder::new(String::new(), OBJECT_LAYOUT, REGION_LAYOUT, 0);
         for i in 0..OBJECTS {
             let path = format!("collection/part-{:03}/object-{i:06}.ply", i % 1000);
-            builder.add(path, [0; 32], &random.object()).unwrap();
+            builder.add(path, [0; 32], &random.object(), &[]).unwrap();
         }
         let (catalog, objects, regions) = builder.finish();
         Index {

@@ -516,16 +516,16 @@ mod tests {
         };
         let object = Block {
             regions: vec![region(0.5, 10), region(0.3, 100), region(0.2, 200)],
-            adjacency: vec![],
+            ..Block::default()
         };
         let other = Block {
             regions: vec![region(0.5, 50), region(0.5, 150)],
-            adjacency: vec![],
+            ..Block::default()
         };
         // The fragment holds the object's regions 1 and 2, in another order.
         let fragment = Block {
             regions: vec![region(0.6, 200), region(0.4, 100)],
-            adjacency: vec![],
+            ..Block::default()
         };
         let query = QueryRegions::new(&geometry, &fragment, None);
         let source = region_set(&geometry, &weights, &query, &object);
@@ -553,11 +553,11 @@ mod tests {
         };
         let object = Block {
             regions: vec![region(1.0, 10)],
-            adjacency: vec![],
+            ..Block::default()
         };
         let query = Block {
             regions: vec![region(0.75, 10), region(0.25, 10)],
-            adjacency: vec![],
+            ..Block::default()
         };
         let d = region_set(
             &geometry,
@@ -579,11 +579,11 @@ mod tests {
         };
         let a = Block {
             regions: vec![region(0.5, 10), region(0.5, 100)],
-            adjacency: vec![],
+            ..Block::default()
         };
         let b = Block {
             regions: vec![region(0.8, 10), region(0.2, 100)],
-            adjacency: vec![],
+            ..Block::default()
         };
         let d = region_set(
             &geometry,
@@ -605,13 +605,13 @@ mod tests {
         };
         let object = Block {
             regions: vec![region(1.0, 10)],
-            adjacency: vec![],
+            ..Block::default()
         };
         // Region 0 matches the object's only region; region 1, the cut one, is left over and
         // pays `unmatched` times its share.
         let query = Block {
             regions: vec![region(0.5, 10), region(0.5, 200)],
-            adjacency: vec![],
+            ..Block::default()
         };
         let cut = [false, true];
         let distance = |cut_weight: f32| {

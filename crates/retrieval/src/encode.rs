@@ -4,7 +4,10 @@
 //! per region its area fraction (f32), its mean cord over the object's (f32), its centroid
 //! relative to the object's centroid in object mean cords (3 × f32) and its quantised
 //! histograms (the region layout's length in bytes); then `m` pairs of region positions (u8,
-//! u8). Regions are the object's largest, at most [`MAX_REGIONS`], largest first.
+//! u8). Regions are the object's largest, at most [`MAX_REGIONS`], largest first. Then the
+//! object's views (what the object looks like from one side, for fragment queries): their
+//! count `v` (u16), and per view its quantised object row (the object layout's length in
+//! bytes), its region count (u16) and its regions as above.
 
 use morphoseg_mesh::descriptors::{Descriptors, Frame, RegionDescriptor};
 
@@ -12,7 +15,9 @@ use morphoseg_mesh::descriptors::{Descriptors, Frame, RegionDescriptor};
 /// area is left unmatched).
 pub const MAX_REGIONS: usize = 32;
 
-const BLOCK_HEADER: usize = 4;
+/// Views kept per object.
+pub const MAX_VIEWS: usize = 64;
+
 const REGION_HEADER: usize = 20;
 
 /// `round(255·√h)` per bin.
@@ -59,9 +64,46 @@ pub struct Block {
     pub regions: Vec<EncodedRegion>,
     /// Pairs of positions in `regions` that share an edge, sorted, `a < b`.
     pub adjacency: Vec<[u8; 2]>,
+    /// The object seen from some sides (each a partial scan of it, segmented and described
+    /// on its own): a fragment query's distance to the object is the least of its distances
+    /// to the object and to these.
+    pub views: Vec<View>,
+}
+
+/// One view of an object as indexed: its quantised object row, and its regions as a block
+/// (without adjacency or views of its own).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct View {
+    /// The view's whole-view histograms, quantised (the object layout).
+    pub row: Vec<u8>,
+    /// Its regions.
+    pub block: Block,
+}
+
+impl View {
+    /// The indexed form of a view's descriptors.
+    #[must_use]
+    pub fn of(descriptors: &Descriptors) -> Self {
+        let mut block = Block::of(descriptors);
+        block.adjacency.clear();
+        Self {
+            row: quantise(&descriptors.object),
+            block,
+        }
+    }
 }
 
 impl Block {
+    /// The indexed form of a descriptor artifact's regions, and of its views (at most
+    /// [`MAX_VIEWS`]).
+    #[must_use]
+    pub fn with_views(descriptors: &Descriptors, views: &[Descriptors]) -> Self {
+        Self {
+            views: views.iter().take(MAX_VIEWS).map(View::of).collect(),
+            ..Self::of(descriptors)
+        }
+    }
+
     /// The indexed form of a descriptor artifact's regions.
     #[must_use]
     pub fn of(descriptors: &Descriptors) -> Self {
@@ -93,7 +135,11 @@ impl Block {
             })
             .collect();
         adjacency.sort_unstable();
-        Self { regions, adjacency }
+        Self {
+            regions,
+            adjacency,
+            views: Vec::new(),
+        }
     }
 
     /// The block's bytes.
@@ -102,55 +148,60 @@ impl Block {
         let mut bytes = Vec::new();
         bytes.extend_from_slice(&(self.regions.len() as u16).to_le_bytes());
         bytes.extend_from_slice(&(self.adjacency.len() as u16).to_le_bytes());
-        for region in &self.regions {
-            bytes.extend_from_slice(&region.area_fraction.to_le_bytes());
-            bytes.extend_from_slice(&region.scale.to_le_bytes());
-            for c in region.centroid {
-                bytes.extend_from_slice(&c.to_le_bytes());
-            }
-            bytes.extend_from_slice(&region.shape);
-        }
+        write_regions(&mut bytes, &self.regions);
         for pair in &self.adjacency {
             bytes.extend_from_slice(pair);
+        }
+        bytes.extend_from_slice(&(self.views.len() as u16).to_le_bytes());
+        for view in &self.views {
+            bytes.extend_from_slice(&view.row);
+            bytes.extend_from_slice(&(view.block.regions.len() as u16).to_le_bytes());
+            write_regions(&mut bytes, &view.block.regions);
         }
         bytes
     }
 
-    /// Parses a block whose regions have `shape_len` histogram bytes each.
-    pub fn parse(bytes: &[u8], shape_len: usize) -> Result<Self, String> {
-        if bytes.len() < BLOCK_HEADER {
-            return Err(format!("region block of {} bytes", bytes.len()));
-        }
-        let n = usize::from(u16::from_le_bytes([bytes[0], bytes[1]]));
-        let m = usize::from(u16::from_le_bytes([bytes[2], bytes[3]]));
-        let expected = BLOCK_HEADER + n * (REGION_HEADER + shape_len) + 2 * m;
-        if n > MAX_REGIONS || bytes.len() != expected {
-            return Err(format!(
-                "region block of {} bytes for {n} regions and {m} pairs",
-                bytes.len()
-            ));
-        }
-        let f32_at =
-            |o: usize| f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]);
-        let mut regions = Vec::with_capacity(n);
-        let mut o = BLOCK_HEADER;
-        for _ in 0..n {
-            regions.push(EncodedRegion {
-                area_fraction: f32_at(o),
-                scale: f32_at(o + 4),
-                centroid: std::array::from_fn(|k| f32_at(o + 8 + 4 * k)),
-                shape: bytes[o + REGION_HEADER..o + REGION_HEADER + shape_len].to_vec(),
-            });
-            o += REGION_HEADER + shape_len;
-        }
-        let adjacency: Vec<[u8; 2]> = bytes[o..].chunks_exact(2).map(|p| [p[0], p[1]]).collect();
+    /// Parses a block whose regions have `shape_len` histogram bytes each and whose views'
+    /// rows `row_len` bytes.
+    pub fn parse(bytes: &[u8], shape_len: usize, row_len: usize) -> Result<Self, String> {
+        let mut reader = Reader { bytes, at: 0 };
+        let damaged = || format!("region block of {} bytes is damaged", bytes.len());
+        let n = reader.count(MAX_REGIONS).ok_or_else(damaged)?;
+        let m = usize::from(reader.u16().ok_or_else(damaged)?);
+        let regions = reader.regions(n, shape_len).ok_or_else(damaged)?;
+        let adjacency: Vec<[u8; 2]> = reader
+            .take(2 * m)
+            .ok_or_else(damaged)?
+            .chunks_exact(2)
+            .map(|p| [p[0], p[1]])
+            .collect();
         if adjacency
             .iter()
             .any(|&[a, b]| a >= b || usize::from(b) >= n)
         {
             return Err("region block: adjacency names a region it does not hold".into());
         }
-        if regions.iter().any(|r| {
+        let v = reader.count(MAX_VIEWS).ok_or_else(damaged)?;
+        let mut views = Vec::with_capacity(v);
+        for _ in 0..v {
+            let row = reader.take(row_len).ok_or_else(damaged)?.to_vec();
+            let n = reader.count(MAX_REGIONS).ok_or_else(damaged)?;
+            let regions = reader.regions(n, shape_len).ok_or_else(damaged)?;
+            views.push(View {
+                row,
+                block: Self {
+                    regions,
+                    ..Self::default()
+                },
+            });
+        }
+        if reader.at != bytes.len() {
+            return Err(damaged());
+        }
+        let all_regions = regions
+            .iter()
+            .chain(views.iter().flat_map(|v| &v.block.regions));
+        if all_regions.into_iter().any(|r| {
             !(r.area_fraction.is_finite()
                 && r.area_fraction >= 0.0
                 && r.scale.is_finite()
@@ -158,7 +209,60 @@ impl Block {
         }) {
             return Err("region block: a region's area or scale is not a finite number".into());
         }
-        Ok(Self { regions, adjacency })
+        Ok(Self {
+            regions,
+            adjacency,
+            views,
+        })
+    }
+}
+
+fn write_regions(bytes: &mut Vec<u8>, regions: &[EncodedRegion]) {
+    for region in regions {
+        bytes.extend_from_slice(&region.area_fraction.to_le_bytes());
+        bytes.extend_from_slice(&region.scale.to_le_bytes());
+        for c in region.centroid {
+            bytes.extend_from_slice(&c.to_le_bytes());
+        }
+        bytes.extend_from_slice(&region.shape);
+    }
+}
+
+/// Reads a block front to back; `None` when the bytes end early.
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, len: usize) -> Option<&'a [u8]> {
+        let taken = self.bytes.get(self.at..self.at.checked_add(len)?)?;
+        self.at += len;
+        Some(taken)
+    }
+
+    fn u16(&mut self) -> Option<u16> {
+        self.take(2).map(|b| u16::from_le_bytes([b[0], b[1]]))
+    }
+
+    /// A count of at most `max`.
+    fn count(&mut self, max: usize) -> Option<usize> {
+        self.u16().map(usize::from).filter(|&n| n <= max)
+    }
+
+    fn regions(&mut self, n: usize, shape_len: usize) -> Option<Vec<EncodedRegion>> {
+        (0..n)
+            .map(|_| {
+                let b = self.take(REGION_HEADER + shape_len)?;
+                let f32_at = |o: usize| f32::from_le_bytes([b[o], b[o + 1], b[o + 2], b[o + 3]]);
+                Some(EncodedRegion {
+                    area_fraction: f32_at(0),
+                    scale: f32_at(4),
+                    centroid: std::array::from_fn(|k| f32_at(8 + 4 * k)),
+                    shape: b[REGION_HEADER..].to_vec(),
+                })
+            })
+            .collect()
     }
 }
 
@@ -205,8 +309,29 @@ mod tests {
         // Regions 0, 1 and 2 are the smallest: dropped, and the pair of 0 and 1 with them.
         assert_eq!(block.adjacency, vec![[0, 1], [0, (n - 4) as u8]]);
         let bytes = block.to_bytes();
-        assert_eq!(Block::parse(&bytes, 4).unwrap(), block);
-        assert!(Block::parse(&bytes[..bytes.len() - 1], 4).is_err());
-        assert!(Block::parse(&bytes, 5).is_err());
+        assert_eq!(Block::parse(&bytes, 4, 3).unwrap(), block);
+        assert!(Block::parse(&bytes[..bytes.len() - 1], 4, 3).is_err());
+        assert!(Block::parse(&bytes, 5, 3).is_err());
+
+        // With views: each keeps its row and its largest regions, and the bytes round-trip.
+        let mut view = artifact.clone();
+        view.object = vec![0.25, 1.0, 0.0];
+        view.regions.truncate(2);
+        view.adjacency.clear();
+        let with_views = Block::with_views(&artifact, &[view.clone(), view]);
+        assert_eq!(with_views.regions, block.regions);
+        assert_eq!(with_views.views.len(), 2);
+        assert_eq!(with_views.views[0].row, vec![128, 255, 0]);
+        assert_eq!(with_views.views[0].block.regions.len(), 2);
+        assert!(with_views.views[0].block.adjacency.is_empty());
+        let bytes = with_views.to_bytes();
+        assert_eq!(Block::parse(&bytes, 4, 3).unwrap(), with_views);
+        for len in [bytes.len() - 1, block.to_bytes().len()] {
+            assert!(Block::parse(&bytes[..len], 4, 3).is_err(), "cut at {len}");
+        }
+        assert!(Block::parse(&bytes, 4, 4).is_err());
+        let mut extra = bytes;
+        extra.push(0);
+        assert!(Block::parse(&extra, 4, 3).is_err());
     }
 }

@@ -64,12 +64,13 @@ pub struct IndexBuilder {
 
 impl IndexBuilder {
     /// An empty index of objects processed with `pipeline` (parameter text) into `layouts`
-    /// (object, region).
+    /// (object, region), each seen from `views` directions (at most [`crate::encode::MAX_VIEWS`]).
     #[must_use]
     pub fn new(
         pipeline: String,
         object_layout: DescriptorLayout,
         region_layout: DescriptorLayout,
+        views: u16,
     ) -> Self {
         Self {
             catalog: IndexCatalog {
@@ -77,6 +78,7 @@ impl IndexBuilder {
                 pipeline,
                 object_layout,
                 region_layout,
+                views,
                 entries: Vec::new(),
             },
             rows: Vec::new(),
@@ -123,26 +125,38 @@ impl IndexBuilder {
         &self.catalog
     }
 
-    /// Appends one object.
+    /// Appends one object, with its views (as many as the index's directions saw something
+    /// of it, at most [`IndexCatalog::views`]).
     pub fn add(
         &mut self,
         path: String,
         source: [u8; 32],
         descriptors: &Descriptors,
+        views: &[Descriptors],
     ) -> Result<(), SearchError> {
-        for (expected, found) in [
-            (self.catalog.object_layout, descriptors.object_layout),
-            (self.catalog.region_layout, descriptors.region_layout),
-        ] {
-            if expected != found {
-                return Err(SearchError::Layout { expected, found });
+        for described in std::iter::once(descriptors).chain(views) {
+            for (expected, found) in [
+                (self.catalog.object_layout, described.object_layout),
+                (self.catalog.region_layout, described.region_layout),
+            ] {
+                if expected != found {
+                    return Err(SearchError::Layout { expected, found });
+                }
             }
         }
-        let block = Block::of(descriptors).to_bytes();
+        if views.len() > usize::from(self.catalog.views) {
+            return Err(SearchError::Inconsistent(format!(
+                "{path}: {} views for an index of {} views per object",
+                views.len(),
+                self.catalog.views
+            )));
+        }
+        let block = Block::with_views(descriptors, views).to_bytes();
         self.catalog.entries.push(IndexEntry {
             path,
             source,
             regions: descriptors.regions.len().min(MAX_REGIONS) as u32,
+            views: views.len() as u16,
             block_offset: self.blocks.len() as u64,
             block_len: block.len() as u32,
             block_digest: block_digest(&block),
@@ -157,6 +171,12 @@ impl IndexBuilder {
     /// its order: the merged sections are those of one build over both lists of meshes. Both
     /// must have the same layouts (and, checked by the caller, parameters).
     pub fn append(&mut self, other: Self) -> Result<(), SearchError> {
+        if self.catalog.views != other.catalog.views {
+            return Err(SearchError::Inconsistent(format!(
+                "an index of {} views per object cannot join one of {}",
+                other.catalog.views, self.catalog.views
+            )));
+        }
         for (expected, found) in [
             (self.catalog.object_layout, other.catalog.object_layout),
             (self.catalog.region_layout, other.catalog.region_layout),
@@ -192,10 +212,11 @@ impl IndexBuilder {
             pipeline,
             object_layout,
             region_layout,
+            views,
             entries,
         } = catalog;
         let row_len = object_layout.len();
-        let mut kept = Self::new(pipeline, object_layout, region_layout);
+        let mut kept = Self::new(pipeline, object_layout, region_layout, views);
         kept.catalog.version = version;
         let mut dropped = Vec::new();
         for (i, entry) in entries.into_iter().enumerate() {
@@ -377,7 +398,7 @@ fn block_of(descriptors: &Descriptors, chosen: &[&RegionDescriptor]) -> Block {
             .iter()
             .map(|r| EncodedRegion::of(r, &descriptors.frame))
             .collect(),
-        adjacency: Vec::new(),
+        ..Block::default()
     }
 }
 
@@ -610,17 +631,28 @@ fn search_rows(
         if block_digest(&bytes) != info.block_digest {
             return Err(block_error("region block checksum mismatch".into()));
         }
-        blocks.push(Block::parse(&bytes, catalog.region_layout.len()).map_err(block_error)?);
+        let block = Block::parse(&bytes, catalog.region_layout.len(), row_len);
+        blocks.push(block.map_err(block_error)?);
     }
     let mut hits: Vec<Hit> = order
         .par_iter()
         .zip(&blocks)
         .map(|(&(_, entry, parts), block)| {
             let set = region_set(&region_geometry, weights, &regions, block);
-            Hit {
-                entry,
-                distance: combine(mode, weights, &parts, set),
-            }
+            let whole = combine(mode, weights, &parts, set);
+            let nearest_view = || {
+                block.views.iter().map(|view| {
+                    let parts = object_geometry.parts(&query_row, &view.row);
+                    let set = region_set(&region_geometry, weights, &regions, &view.block);
+                    combine(mode, weights, &parts, set)
+                })
+            };
+            // A part of an object may look more like one side of it than like the whole.
+            let distance = match mode {
+                Mode::Regions => nearest_view().fold(whole, f32::min),
+                Mode::Object | Mode::Auto => whole,
+            };
+            Hit { entry, distance }
         })
         .collect();
     hits.sort_by(|a, b| {

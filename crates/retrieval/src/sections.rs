@@ -20,8 +20,10 @@ use morphoseg_mesh::descriptors::DescriptorLayout;
 /// Version of the index content (rows, blocks, quantisation, and what the stored segment
 /// parameters mean); an index of another version is refused with a request to rebuild it.
 /// 2: the segment parameters gained the thickness contrast, on by default, which a version-1
-/// index's parameter text (written without it) would now read as on.
-pub const INDEX_VERSION: u32 = 2;
+/// index's parameter text (written without it) would now read as on. 3: the region blocks
+/// end with the object's views, and the catalogue says how many directions they were seen
+/// from.
+pub const INDEX_VERSION: u32 = 3;
 
 /// One indexed object.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -33,6 +35,8 @@ pub struct IndexEntry {
     pub source: [u8; 32],
     /// Regions in its block.
     pub regions: u32,
+    /// Views in its block.
+    pub views: u16,
     /// Offset of its block in the region section's bytes.
     pub block_offset: u64,
     /// Length of its block.
@@ -56,6 +60,9 @@ pub struct IndexCatalog {
     pub object_layout: DescriptorLayout,
     /// Layout of the region descriptors in the blocks.
     pub region_layout: DescriptorLayout,
+    /// Directions each object was seen from for its views (0: no views); an object has one
+    /// view per direction that sees some of it.
+    pub views: u16,
     /// The objects, in index order.
     pub entries: Vec<IndexEntry>,
 }
@@ -103,6 +110,13 @@ impl IndexCatalog {
         }
         self.object_layout.validate()?;
         self.region_layout.validate()?;
+        if usize::from(self.views) > crate::encode::MAX_VIEWS {
+            return Err(InvariantError::Other(format!(
+                "{} views per object, at most {} are read",
+                self.views,
+                crate::encode::MAX_VIEWS
+            )));
+        }
         let mut next = 0u64;
         for (i, entry) in self.entries.iter().enumerate() {
             if entry.block_offset != next {

@@ -5,13 +5,13 @@ use std::time::Instant;
 
 use anyhow::{Result, bail};
 use morphoseg_descriptors::{OBJECT_LAYOUT, REGION_LAYOUT};
-use morphoseg_mesh::descriptors::{DescriptorLayout, Descriptors, Part};
+use morphoseg_mesh::descriptors::{DescriptorLayout, Part};
 use morphoseg_retrieval::IndexBuilder;
 use serde::Serialize;
 
 use crate::Global;
 use crate::commands::plural;
-use morphoseg_pipeline::index::{IndexLock, IndexReader};
+use morphoseg_pipeline::index::{DescribedMesh, IndexLock, IndexReader};
 use morphoseg_pipeline::{PipelineParams, Report};
 
 use crate::index_file::{mesh_paths, write_index};
@@ -63,7 +63,17 @@ Every mesh goes through the segment pipeline (with the segment options given her
 --part-merge 2 --sharp 0.5 and the weights refit, fragments of four kinds find their source
 first 79 % of the time on the shared labelled subset instead of 84 %, cross-validated; with
 the thickness contrast, --merge-thickness 2, the cross-validated DCG drops from 0.876 to
-0.853). A mesh that fails is reported and skipped; the index
+0.853).
+
+Each mesh is also stored as seen from --views directions spread over the sphere (12 by
+default): per direction, the faces it sees, segmented and described like a query. A fragment
+query's distance to an object is the least of its distances to the object and to each view,
+which on the shared labelled subset takes fragments of four kinds from 84 % to 92 % source
+first (cross-validated); whole-object queries do not use them. They make the build about 11×
+slower and the index about 18× larger; `--views 0` stores none. `index add` uses the index's
+own number.
+
+A mesh that fails is reported and skipped; the index
 holds the others and the exit code is 1. The index is written only when the command has
 finished, so an interrupted or failed build never leaves a partial file under its name.")]
 pub struct BuildArgs {
@@ -80,6 +90,13 @@ pub struct BuildArgs {
     /// Cache every stage's artifact here, per mesh.
     #[arg(long, value_name = "DIR")]
     work: Option<PathBuf>,
+    /// Also store each mesh seen from N directions spread over the sphere (its partial scans,
+    /// each segmented and described): a fragment query's distance to an object is then the
+    /// nearer of the object and its nearest view. 0 for none (against 12: a build about 11×
+    /// faster and an index about 18× smaller; fragments find their source less often).
+    #[arg(long, value_name = "N", default_value_t = morphoseg_pipeline::index::DEFAULT_VIEWS,
+          value_parser = clap::value_parser!(u16).range(0..=64))]
+    views: u16,
     #[command(flatten)]
     params: PipelineParams,
     /// Print the summary as one JSON object.
@@ -195,20 +212,23 @@ struct Summary {
     started: Instant,
 }
 
-type Described = morphoseg_pipeline::Result<(Descriptors, [u8; 32])>;
+type Described = morphoseg_pipeline::Result<DescribedMesh>;
 
-/// Describes every mesh in parallel (results in input order), with one progress bar.
+/// Describes every mesh with its views in parallel (results in input order), with one
+/// progress bar.
 fn describe_all(
     paths: &[PathBuf],
     params: &PipelineParams,
+    views: u16,
     work: Option<&Path>,
     global: Global,
 ) -> Vec<Described> {
     let bar = progress::bar(paths.len() as u64, "describing", global);
     let warn = |message: &str| global.warn(message);
-    let results = morphoseg_pipeline::index::describe_all(paths, params, work, &warn, &|| {
-        bar.inc(1);
-    });
+    let results =
+        morphoseg_pipeline::index::describe_all(paths, params, views, work, &warn, &|| {
+            bar.inc(1);
+        });
     bar.finish_and_clear();
     results
 }
@@ -224,12 +244,8 @@ fn add_described(
     for (path, result) in paths.iter().zip(described) {
         let shown = path.display().to_string();
         let outcome = result
-            .map_err(anyhow::Error::from)
-            .and_then(|(descriptors, source)| {
-                builder
-                    .add(shown.clone(), source, &descriptors)
-                    .map_err(|e| anyhow::anyhow!("{shown}: {e}"))
-            });
+            .and_then(|described| described.add_to(builder, &shown))
+            .map_err(anyhow::Error::from);
         if let Err(error) = outcome {
             // Printed even with --quiet: a skipped mesh changes the exit code. (A single mesh's
             // error is the command's own.)
@@ -315,8 +331,19 @@ fn build(args: &BuildArgs, global: Global) -> Result<()> {
     super::warn_ignored(&args.params, global);
     let paths = mesh_paths(&args.meshes, args.list.as_deref())?;
     let mut staged = index_output(&args.output, &paths, args.work.as_deref())?;
-    let described = describe_all(&paths, &args.params, args.work.as_deref(), global);
-    let mut builder = IndexBuilder::new(args.params.to_toml(), OBJECT_LAYOUT, REGION_LAYOUT);
+    let described = describe_all(
+        &paths,
+        &args.params,
+        args.views,
+        args.work.as_deref(),
+        global,
+    );
+    let mut builder = IndexBuilder::new(
+        args.params.to_toml(),
+        OBJECT_LAYOUT,
+        REGION_LAYOUT,
+        args.views,
+    );
     let failed = add_described(&mut builder, &paths, described);
     if let [only] = &failed[..]
         && paths.len() == 1
@@ -360,6 +387,7 @@ fn add(args: &AddArgs, global: Global) -> Result<()> {
     };
     let reader = IndexReader::open(&args.index)?;
     let params = reader.params()?;
+    let views = reader.catalog.views;
     let asked = mesh_paths(&args.meshes, args.list.as_deref())?;
     let mut staged = index_output(&args.index, &asked, args.work.as_deref())?;
     let known = known_paths(&reader);
@@ -368,10 +396,10 @@ fn add(args: &AddArgs, global: Global) -> Result<()> {
     paths.retain(|p| !known.contains(&p.display().to_string()));
     // The meshes are described without the hold, which is taken for the read, extend and
     // replace only: concurrent adds run side by side and none loses another's objects.
-    let described = describe_all(&paths, &params, args.work.as_deref(), global);
+    let described = describe_all(&paths, &params, views, args.work.as_deref(), global);
     let _hold = IndexLock::acquire(&args.index)?;
     let reader = IndexReader::open(&args.index)?;
-    if reader.params()? != params {
+    if reader.params()? != params || reader.catalog.views != views {
         bail!(
             "{}: the index was rebuilt with other parameters while these meshes were described; run the command again",
             args.index.display()
@@ -490,6 +518,9 @@ struct Info {
     objects: usize,
     regions: u64,
     mean_regions: f64,
+    /// Directions each object was seen from, and the views stored in all.
+    view_directions: u16,
+    views: u64,
     open_objects: usize,
     object_bytes: usize,
     region_bytes: u64,
@@ -533,6 +564,8 @@ fn info(args: &InfoArgs) -> Result<()> {
         objects,
         regions,
         mean_regions: regions as f64 / objects.max(1) as f64,
+        view_directions: catalog.views,
+        views: catalog.entries.iter().map(|e| u64::from(e.views)).sum(),
         open_objects: catalog
             .entries
             .iter()
@@ -558,6 +591,11 @@ fn info(args: &InfoArgs) -> Result<()> {
             "regions       {} ({:.1} per object)",
             info.regions,
             info.mean_regions
+        )?;
+        crate::outln!(
+            "views         {} ({} directions per object)",
+            info.views,
+            info.view_directions
         )?;
         crate::outln!(
             "size          {} in all: {} object rows, {} region blocks",

@@ -20,7 +20,7 @@ use serde::Serialize;
 use crate::Global;
 use morphoseg_artifact::MeshArtifact;
 use morphoseg_mesh::provenance::FaceProvenance;
-use morphoseg_pipeline::index::describe_run;
+use morphoseg_pipeline::index::{self, describe_run};
 use morphoseg_pipeline::{PipelineParams, Run, Segmented, Warn, stage};
 use std::sync::Arc;
 
@@ -55,10 +55,11 @@ was cut from ranks first; `class first`: with the source left out, the first res
 query's class. The table's fragment columns are the means over the four sets (each set
 alike), which the weights are fitted on; the sets' own scores follow it.
 
---views N also cuts each model's partial scans from N directions spread over the sphere (a
-Fibonacci lattice), each segmented and described like a query; a fragment's distance to a
-model is then the least of its distances to the model and to the model's views. The index
-does not store views yet: this measures what they would be worth.
+--views N (12 by default, as `index build`) also cuts each model's partial scans from N
+directions spread over the sphere (a Fibonacci lattice), each segmented and described like a
+query; a fragment's distance to a model is then the least of its distances to the model and to
+the model's views, as in an index built with --views N. --views 0 scores without them (about
+10× faster; with --cross-validate, about 15×).
 
 --cross-validate fits the weights of the distances on 4 of 5 folds (the k-th model of every
 class in fold k) and scores the fifth with them, for each fold; the in-sample row fits on all.")]
@@ -84,7 +85,8 @@ pub struct Args {
     /// Also describe each model as seen from N directions spread over the sphere (its
     /// partial scans from there, segmented like a query), and rank a fragment's models by the
     /// nearer of the model and its nearest view (0: no views).
-    #[arg(long, value_name = "N", default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=64))]
+    #[arg(long, value_name = "N", default_value_t = morphoseg_pipeline::index::DEFAULT_VIEWS,
+          value_parser = clap::value_parser!(u16).range(0..=64))]
     views: u16,
     #[command(flatten)]
     params: PipelineParams,
@@ -279,7 +281,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     let classes = models.iter().map(|m| m.class).collect();
     let mut collection = Collection::new(classes, descriptors, sets)?;
     if args.views > 0 && !args.no_fragments {
-        let views = describe_views(&models, &segmented, usize::from(args.views), args, global)?;
+        let views = describe_views(&models, &segmented, args.views, args, global)?;
         collection.set_views(views)?;
     }
     let rows = descriptor_rows(&collection);
@@ -398,44 +400,38 @@ fn describe_kind(
     with_mean_share(results)
 }
 
-/// Each model seen from `k` directions spread over the sphere
-/// ([`fragments::spread_directions`], the faces a [`fragments::Scanner`] keeps), described
-/// like a query, with the model it shows; a direction that sees nothing gives no view.
+/// Each model's views from `count` directions ([`index::describe_views`], as an index stores
+/// them), with the model each shows.
 fn describe_views(
     models: &[Model],
     segmented: &[Option<Segmented>],
-    k: usize,
+    count: u16,
     args: &Args,
     global: Global,
 ) -> Result<Vec<(usize, Descriptors)>> {
     let warn = |message: &str| global.warn(message);
-    let directions = fragments::spread_directions(k);
-    let bar = progress::bar((models.len() * k) as u64, "views", global);
-    let per_model: Vec<Result<Vec<(usize, Descriptors)>>> = segmented
+    let bar = progress::bar((models.len() * usize::from(count)) as u64, "views", global);
+    let per_model: Vec<Result<Vec<Descriptors>>> = segmented
         .par_iter()
-        .enumerate()
-        .map(|(i, model)| -> Result<Vec<(usize, Descriptors)>> {
-            let Some(mesh) = model.as_ref().map(|m| &m.input.mesh) else {
+        .zip(models)
+        .map(|(segmented, model)| {
+            let Some(segmented) = segmented else {
                 return Ok(Vec::new());
             };
-            let Some(scanner) = fragments::Scanner::new(mesh) else {
-                return Ok(Vec::new());
-            };
-            let mut views = Vec::new();
-            for (d, &towards) in directions.iter().enumerate() {
-                if let Some(view) = scanner.towards(towards) {
-                    let name = PathBuf::from(format!("{}.view {} of {k}", models[i].id, d + 1));
-                    views.push((i, describe_part(&name, view.mesh(mesh), args, &warn)?));
-                }
-                bar.inc(1);
-            }
-            Ok(views)
+            let name = PathBuf::from(&model.id);
+            let mesh = &segmented.input.mesh;
+            let params = &args.params;
+            let work = args.work.as_deref();
+            let done = || bar.inc(1);
+            Ok(index::describe_views(
+                &name, mesh, count, params, work, &warn, &done,
+            )?)
         })
         .collect();
     bar.finish_and_clear();
     let mut views = Vec::new();
-    for model in per_model {
-        views.extend(model?);
+    for (i, model) in per_model.into_iter().enumerate() {
+        views.extend(model?.into_iter().map(|view| (i, view)));
     }
     Ok(views)
 }

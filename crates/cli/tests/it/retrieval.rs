@@ -231,6 +231,7 @@ fn an_empty_index_is_refused_with_advice() {
         String::new(),
         morphoseg_descriptors::OBJECT_LAYOUT,
         morphoseg_descriptors::REGION_LAYOUT,
+        0,
     );
     let (catalog, objects, regions) = builder.finish();
     let mut bundle = Bundle::new();
@@ -364,7 +365,7 @@ fn retrieval_eval_scores_a_small_labelled_collection() {
 fn retrieval_eval_views_change_only_the_fragments_ranks() {
     let dir = tempfile::tempdir().unwrap();
     let (root, labels) = small_collection(dir.path());
-    let plain = retrieval_eval(&root, &labels, &[]);
+    let plain = retrieval_eval(&root, &labels, &["--views", "0"]);
     let viewed = retrieval_eval(&root, &labels, &["--views", "6"]);
     // The same fragments, the same whole-object scores.
     let whole = |r: &serde_json::Value| {
@@ -495,6 +496,103 @@ fn merged_shards_are_the_index_of_one_build() {
     let out = morphoseg(&["index", "merge", s(&first), s(&rest), "-o", s(&first)]);
     one_line_error(&out, "is also an input");
     assert_eq!(std::fs::read(&first).unwrap(), before);
+}
+
+/// The faces of `path`'s mesh whose centroids have x below the median: an open half, written
+/// as `name` in `dir`.
+fn half_of(path: &Path, dir: &Path, name: &str) -> PathBuf {
+    let mesh = morphoseg_io::read_mesh(path).unwrap().mesh;
+    let x = |f: usize| morphoseg_mesh::mesh::triangle_centroid(mesh.triangle(f))[0];
+    let mut xs: Vec<f64> = (0..mesh.faces.len()).map(x).collect();
+    xs.sort_by(f64::total_cmp);
+    let median = xs[xs.len() / 2];
+    let half = morphoseg_retrieval::fragments::Fragment {
+        faces: (0..mesh.faces.len() as u32)
+            .filter(|&f| x(f as usize) < median)
+            .collect(),
+        area_share: 0.5,
+    };
+    let out = dir.join(name);
+    write_mesh(&out, &half.mesh(&mesh), &WriteOptions::default()).unwrap();
+    out
+}
+
+#[test]
+fn views_bring_fragments_nearer_and_leave_whole_objects_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let paths = meshes(dir.path());
+    let build = |name: &str, views: &str| {
+        let index = dir.path().join(name);
+        let mut args = vec!["-q", "index", "build", "-o", s(&index), "--views", views];
+        args.extend(paths.iter().map(|p| s(p)));
+        succeeded(&morphoseg(&args));
+        index
+    };
+    let plain = build("plain.idx", "0");
+    let viewed = build("viewed.idx", "6");
+    let info = |index: &Path| -> serde_json::Value {
+        let out = morphoseg(&["index", "info", s(index), "--json"]);
+        succeeded(&out);
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    assert_eq!(info(&plain)["views"], 0);
+    let viewed_info = info(&viewed);
+    assert_eq!(viewed_info["view_directions"], 6);
+    // Every direction sees some of a closed mesh: one view per direction.
+    assert_eq!(viewed_info["views"], 6 * paths.len());
+    assert!(
+        viewed_info["region_bytes"].as_u64().unwrap()
+            > 3 * info(&plain)["region_bytes"].as_u64().unwrap()
+    );
+    let query = |index: &Path, mesh: &Path| -> Vec<(String, f64)> {
+        let out = morphoseg(&["query", s(index), s(mesh), "--json", "-k", "4"]);
+        succeeded(&out);
+        let results: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        results[0]["results"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|h| {
+                (
+                    h["path"].as_str().unwrap().to_owned(),
+                    h["distance"].as_f64().unwrap(),
+                )
+            })
+            .collect()
+    };
+    // Whole objects do not look at views: the same results to the bit.
+    for path in &paths {
+        assert_eq!(query(&plain, path), query(&viewed, path));
+    }
+    // A fragment's distance to an object is the least of the object's and its views': never
+    // more than without views, and less for some object.
+    let half = half_of(&paths[2], dir.path(), "egg-half.ply");
+    let (without, with) = (query(&plain, &half), query(&viewed, &half));
+    let mut nearer = false;
+    for (path, distance) in &with {
+        let before = without.iter().find(|(p, _)| p == path).unwrap().1;
+        assert!(*distance <= before, "{path}: {distance} > {before}");
+        nearer |= *distance < before;
+    }
+    assert!(nearer, "{with:?} against {without:?}");
+    assert_eq!(with[0].0, s(&paths[2]));
+
+    // Extending keeps the index's views: three meshes and then the fourth are the index of
+    // all four. Shards of other views do not merge.
+    let grown = dir.path().join("grown.idx");
+    let mut args = vec!["-q", "index", "build", "-o", s(&grown), "--views", "6"];
+    args.extend(paths[..3].iter().map(|p| s(p)));
+    succeeded(&morphoseg(&args));
+    succeeded(&morphoseg(&["-q", "index", "add", s(&grown), s(&paths[3])]));
+    assert_eq!(
+        std::fs::read(&grown).unwrap(),
+        std::fs::read(&viewed).unwrap()
+    );
+    let shard = build("none.idx", "0");
+    let merged = dir.path().join("merged.idx");
+    let out = morphoseg(&["index", "merge", s(&grown), s(&shard), "-o", s(&merged)]);
+    one_line_error(&out, "0 views per object there, 6 in the first");
+    assert!(!merged.exists());
 }
 
 /// [`meshes`] and `shapes.idx`, their index, in `dir`.

@@ -94,10 +94,10 @@ proptest! {
 #[test]
 fn bounds_of_another_index_are_refused() {
     let mut random = Coarse(3);
-    let mut builder = IndexBuilder::new(String::new(), LAYOUT, REGION_LAYOUT);
+    let mut builder = IndexBuilder::new(String::new(), LAYOUT, REGION_LAYOUT, 0);
     for i in 0..20 {
         builder
-            .add(format!("{i}"), [0; 32], &random.object(2, false))
+            .add(format!("{i}"), [0; 32], &random.object(2, false), &[])
             .unwrap();
     }
     let (catalog, objects, regions) = builder.finish();
@@ -185,12 +185,12 @@ proptest! {
         mode in prop_oneof![Just(Mode::Auto), Just(Mode::Object), Just(Mode::Regions)],
     ) {
         let mut random = Coarse(seed);
-        let mut builder = IndexBuilder::new(String::new(), LAYOUT, REGION_LAYOUT);
+        let mut builder = IndexBuilder::new(String::new(), LAYOUT, REGION_LAYOUT, 0);
         let distinct: Vec<Descriptors> = (0..objects).map(|i| random.object(1 + (i % 4) as u32, false)).collect();
         // Repeated objects tie exactly: the order of entries must break the ties alike.
         for r in 0..repeats {
             for (i, d) in distinct.iter().enumerate() {
-                builder.add(format!("{r}/{i}"), [0; 32], d).unwrap();
+                builder.add(format!("{r}/{i}"), [0; 32], d, &[]).unwrap();
             }
         }
         let (catalog, index_objects, regions) = builder.finish();
@@ -211,6 +211,71 @@ proptest! {
             let full = search(&catalog, &index_objects, &query, &params, fetch).unwrap();
             let bounded = search_bounded(&catalog, &index_objects, &bounds, &query, &params, fetch).unwrap();
             prop_assert_eq!(&full, &bounded);
+        }
+    }
+}
+
+/// An index's `k` best as (path, distance), with every entry a candidate.
+fn ranked(index: &IndexBuilder, query: &Query<'_>, k: usize) -> Vec<(String, f32)> {
+    let (catalog, objects, regions) = index.clone().finish();
+    let fetch = |e: usize| {
+        let info = &catalog.entries[e];
+        let start = info.block_offset as usize;
+        Ok(regions.blocks[start..start + info.block_len as usize].to_vec())
+    };
+    let params = SearchParams {
+        k,
+        candidates: catalog.entries.len(),
+        ..SearchParams::default()
+    };
+    let hits = search(&catalog, &objects, query, &params, fetch).unwrap();
+    hits.iter()
+        .map(|h| (catalog.entries[h.entry].path.clone(), h.distance))
+        .collect()
+}
+
+proptest! {
+    #[test]
+    fn a_fragment_is_as_near_an_object_as_its_nearest_view(
+        seed in any::<u64>(),
+        objects in 1usize..12,
+        views in 0usize..4,
+        open in any::<bool>(),
+    ) {
+        // Plain references: the objects alone, and every view indexed as an object of its
+        // own, named after the object it shows.
+        let mut random = Coarse(seed);
+        let mut with_views = IndexBuilder::new(String::new(), LAYOUT, REGION_LAYOUT, views as u16);
+        let mut alone = IndexBuilder::new(String::new(), LAYOUT, REGION_LAYOUT, 0);
+        let mut flat = IndexBuilder::new(String::new(), LAYOUT, REGION_LAYOUT, 0);
+        for i in 0..objects {
+            let object = random.object(1 + (i % 3) as u32, false);
+            let seen: Vec<Descriptors> =
+                (0..views).map(|v| random.object(1 + v as u32, true)).collect();
+            with_views.add(format!("{i}"), [0; 32], &object, &seen).unwrap();
+            alone.add(format!("{i}"), [0; 32], &object, &[]).unwrap();
+            for d in std::iter::once(&object).chain(&seen) {
+                flat.add(format!("{i}"), [0; 32], d, &[]).unwrap();
+            }
+        }
+        for q in 0..3 {
+            let descriptors = random.object(1 + q, open);
+            let query = Query { descriptors: &descriptors, regions: None, mode: Mode::Auto };
+            let found = ranked(&with_views, &query, objects);
+            let expected = if open {
+                // Each object at the distance of the nearest of it and its views.
+                let mut nearest: Vec<(String, f32)> = Vec::new();
+                for (path, distance) in ranked(&flat, &query, flat.len()) {
+                    if !nearest.iter().any(|(p, _)| *p == path) {
+                        nearest.push((path, distance));
+                    }
+                }
+                nearest
+            } else {
+                // A whole-object query does not look at views.
+                ranked(&alone, &query, objects)
+            };
+            prop_assert_eq!(found, expected);
         }
     }
 }
