@@ -204,7 +204,7 @@ impl<'a> Scanner<'a> {
             face_areas,
             total,
             near: 1e-7 * mesh.diagonal(),
-            inwards: signed_volume(mesh) < 0.0,
+            inwards: morphoseg_mesh::geometry::signed_volume(mesh) < 0.0,
         })
     }
 
@@ -253,20 +253,6 @@ impl<'a> Scanner<'a> {
             area_share: kept / self.total,
         })
     }
-}
-
-/// Six times the volume the faces enclose, signed by their winding (positive when they
-/// turn outwards); about the first vertex, which keeps the terms small.
-fn signed_volume(mesh: &Mesh) -> f64 {
-    let Some(&origin) = mesh.positions.first() else {
-        return 0.0;
-    };
-    (0..mesh.faces.len())
-        .map(|f| {
-            let [a, b, c] = mesh.triangle(f);
-            dot(sub(a, origin), cross(sub(b, origin), sub(c, origin)))
-        })
-        .sum()
 }
 
 /// `count` directions spread evenly over the unit sphere (a Fibonacci lattice).
