@@ -189,7 +189,8 @@ pub struct Scanner<'a> {
     /// Rays start at the centroid: a hit closer than this is the face's own edge or a
     /// neighbour met at a grazing angle, not an occluder.
     near: f64,
-    /// Whether the faces are wound inwards (the signed volume is negative).
+    /// Whether the mesh is closed and wound inwards (its signed volume negative; an open
+    /// mesh's volume has no sign to trust).
     inwards: bool,
 }
 
@@ -204,13 +205,15 @@ impl<'a> Scanner<'a> {
             face_areas,
             total,
             near: 1e-7 * mesh.diagonal(),
-            inwards: morphoseg_mesh::geometry::signed_volume(mesh) < 0.0,
+            inwards: closed(mesh) && morphoseg_mesh::geometry::signed_volume(mesh) < 0.0,
         })
     }
 
     /// The faces that face `towards` (a unit vector) and whose centroid sees out along it
-    /// past every other face; `None` when none does. A mesh wound inwards (its signed volume
-    /// negative) faces the other way round, so it shows the faces it would wound outwards.
+    /// past every other face; `None` when none does. A closed mesh wound inwards (its signed
+    /// volume negative) faces the other way round, so it shows the faces it would wound
+    /// outwards; an open one is taken as wound (one component of several wound inwards
+    /// shows nothing).
     #[must_use]
     pub fn towards(&self, towards: [f64; 3]) -> Option<Fragment> {
         let mesh = self.mesh;
@@ -253,6 +256,12 @@ impl<'a> Scanner<'a> {
             area_share: kept / self.total,
         })
     }
+}
+
+/// Whether every edge of `mesh` has two faces or more (no boundary).
+fn closed(mesh: &Mesh) -> bool {
+    let edges = morphoseg_mesh::topology::EdgeTable::new(mesh);
+    (0..edges.len()).all(|e| edges.sides(e).len() > 1)
 }
 
 /// `count` directions spread evenly over the unit sphere (a Fibonacci lattice).
@@ -422,12 +431,42 @@ mod tests {
                 .all(|&f| triangle_centroid(mesh.triangle(f as usize))[2] > 0.0)
         );
         assert!((0.45..0.55).contains(&up.area_share), "{}", up.area_share);
-        // Wound inwards, the same faces.
-        let mut inwards = mesh.clone();
-        for face in &mut inwards.faces {
+    }
+
+    #[test]
+    fn a_closed_mesh_wound_inwards_shows_the_same_faces() {
+        // A unit cube wound outwards: from above, its top's two triangles (the sides are
+        // edge-on).
+        let mut cube = Mesh::default();
+        for z in [0.0, 1.0] {
+            for (x, y) in [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)] {
+                cube.positions.push([x, y, z]);
+            }
+        }
+        cube.faces = vec![
+            [0, 2, 1],
+            [0, 3, 2],
+            [4, 5, 6],
+            [4, 6, 7],
+            [0, 1, 5],
+            [0, 5, 4],
+            [1, 2, 6],
+            [1, 6, 5],
+            [2, 3, 7],
+            [2, 7, 6],
+            [3, 0, 4],
+            [3, 4, 7],
+        ];
+        assert!(morphoseg_mesh::geometry::signed_volume(&cube) > 0.0);
+        let up = Scanner::new(&cube)
+            .unwrap()
+            .towards([0.0, 0.0, 1.0])
+            .unwrap();
+        assert_eq!(up.faces, [2, 3]);
+        for face in &mut cube.faces {
             face.swap(1, 2);
         }
-        let flipped = Scanner::new(&inwards)
+        let flipped = Scanner::new(&cube)
             .unwrap()
             .towards([0.0, 0.0, 1.0])
             .unwrap();
@@ -458,6 +497,44 @@ mod tests {
             }
         }
         assert!(steep > 0);
+    }
+
+    #[test]
+    fn an_open_sheet_is_seen_whatever_its_first_vertex() {
+        // A 10 × 10 grid facing +z with its middle vertex raised: about its first vertex its
+        // "volume" is positive or negative by where that vertex lies, which must not matter.
+        let n = 10u32;
+        let mut mesh = Mesh::default();
+        for j in 0..=n {
+            for i in 0..=n {
+                let raised = if (i, j) == (5, 5) { 0.5 } else { 0.0 };
+                mesh.positions.push([f64::from(i), f64::from(j), raised]);
+            }
+        }
+        let at = |i: u32, j: u32| j * (n + 1) + i;
+        for j in 0..n {
+            for i in 0..n {
+                mesh.faces.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                mesh.faces.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+            }
+        }
+        let up = [0.0, 0.0, 1.0];
+        let seen = Scanner::new(&mesh).unwrap().towards(up).unwrap();
+        assert_eq!(seen.faces.len(), 200);
+        // The raised vertex numbered first.
+        let middle = at(5, 5);
+        mesh.positions.swap(0, middle as usize);
+        for face in &mut mesh.faces {
+            for v in face {
+                if *v == 0 {
+                    *v = middle;
+                } else if *v == middle {
+                    *v = 0;
+                }
+            }
+        }
+        let renumbered = Scanner::new(&mesh).unwrap().towards(up).unwrap();
+        assert_eq!(renumbered.faces.len(), 200);
     }
 
     #[test]
