@@ -370,6 +370,11 @@ impl Collection {
                     let to_views = views.matrix(weights, fragment_mode);
                     let v = self.view_models.len();
                     for q in 0..set.encoded.len() {
+                        // As the index's search: only a query compared region by region
+                        // looks at views.
+                        if fragment_mode.unwrap_or(views.modes[q]) != Mode::Regions {
+                            continue;
+                        }
                         for (k, &m) in self.view_models.iter().enumerate() {
                             let at = &mut matrix[q * n + m];
                             *at = at.min(to_views[q * v + k]);

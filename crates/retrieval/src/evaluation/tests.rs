@@ -127,11 +127,22 @@ fn a_collection_scores_each_fragment_set_and_their_mean() {
 #[test]
 fn a_view_of_its_source_brings_a_fragment_home() {
     let models: Vec<Descriptors> = (0..4).map(object).collect();
-    // Fragments of models 1 and 3 that look like other models (2 and 0) and like nothing else.
-    let sets = vec![FragmentSet {
-        name: "scans".into(),
-        fragments: vec![(1, object(2)), (3, object(0))],
-    }];
+    // Open fragments of models 1 and 3 (compared region by region) that look like other
+    // models (2 and 0) and like nothing else; a closed copy of model 2 said to come from 1.
+    let open = |peak| Descriptors {
+        boundary_fraction: 0.1,
+        ..object(peak)
+    };
+    let sets = vec![
+        FragmentSet {
+            name: "scans".into(),
+            fragments: vec![(1, open(2)), (3, open(0))],
+        },
+        FragmentSet {
+            name: "closed".into(),
+            fragments: vec![(1, object(2))],
+        },
+    ];
     let mut collection = Collection::new(vec![0, 0, 1, 1], models, sets).unwrap();
     let all = [0, 1, 2, 3];
     let before = collection.score(&Weights::default(), None, &all, &all);
@@ -144,6 +155,9 @@ fn a_view_of_its_source_brings_a_fragment_home() {
         .unwrap();
     let after = collection.score(&Weights::default(), None, &all, &all);
     assert_eq!(after.sets[0].source_first, 0.5);
+    // A closed fragment is compared as a whole object, as the index compares it: no views.
+    assert_eq!(before.sets[1].source_first, 0.0);
+    assert_eq!(after.sets[1].source_first, 0.0);
     // The first other model is the same as before; whole objects do not see views.
     assert_eq!(after.sets[0].class_first, before.sets[0].class_first);
     assert_eq!(after.whole, before.whole);
