@@ -2,7 +2,9 @@
 """The pgvector index against the file index on the shared 95-model retrieval subset, with a
 real PostgreSQL 16 + pgvector (the `pgserver` package starts one on a local socket): every
 model queried against both, top-10 lists compared (overlap, and whether they are identical),
-and the Princeton metrics (nearest neighbour, first tier, DCG) of both rankings.
+and the Princeton metrics (nearest neighbour, first tier, DCG) of both rankings; and ten
+fragments (a model's faces on one side of a plane, open, so queried region by region against
+each object and its views), whose full rankings must be identical.
 
     tools/.venv/bin/python tools/pgvector_check.py --morphoseg target/release/morphoseg --check
 
@@ -50,6 +52,27 @@ def query(morphoseg: str, source: list[str], paths: list[str], k: int,
     return {q["query"]: [r["path"] for r in q["results"]] for q in json.loads(out.stdout)}
 
 
+def write_halves(paths: list[str], folder: str) -> list[str]:
+    """Each mesh's faces whose centroids lie below the median x, written as PLY in `folder`."""
+    import gzip
+
+    import numpy as np
+    import trimesh
+
+    halves = []
+    for path in paths:
+        with gzip.open(path, "rt") as f:
+            mesh = trimesh.load(trimesh.util.wrap_as_stream(f.read()), file_type="off",
+                                process=False)
+        x = mesh.triangles_center[:, 0]
+        half = trimesh.Trimesh(mesh.vertices, mesh.faces[x < np.median(x)], process=False)
+        half.remove_unreferenced_vertices()
+        out = os.path.join(folder, os.path.basename(path).split(".")[0] + "-half.ply")
+        half.export(out)
+        halves.append(out)
+    return halves
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--morphoseg", required=True)
@@ -94,6 +117,9 @@ def main() -> int:
             runs = {(k, c): (query(args.morphoseg, [index], paths, k, c),
                              query(args.morphoseg, ["--db", db], paths, k, c))
                     for k, c in ((k, 256), (10, 20))}
+            halves = write_halves(paths[::10], tmp)
+            fragments = (query(args.morphoseg, [index], halves, k, 256),
+                         query(args.morphoseg, ["--db", db], halves, k, 256))
         finally:
             server.cleanup()
     ok = counts["added"] == len(paths) and recounted["skipped"] == len(paths) and refused_ok
@@ -110,6 +136,10 @@ def main() -> int:
               f"NN {db_metrics['nn']:.3f} FT {db_metrics['ft']:.3f} DCG {db_metrics['dcg']:.3f} "
               "(over the lists returned, computed here)")
         ok = ok and sum(overlaps) / len(overlaps) >= 0.95 and file_metrics == db_metrics
+    same = sum(fragments[0][h] == fragments[1][h] for h in fragments[0])
+    print(f"pgvector: {len(fragments[0])} fragments (views of the objects compared): {same} "
+          "full rankings identical")
+    ok = ok and same == len(fragments[0])
     if args.check and not ok:
         print("pgvector check FAILED", file=sys.stderr)
         return 1

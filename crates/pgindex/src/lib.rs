@@ -22,7 +22,9 @@ use morphoseg_mesh::descriptors::DescriptorLayout;
 use morphoseg_retrieval::distance::Geometry;
 use morphoseg_retrieval::encode::quantise;
 use morphoseg_retrieval::index::{SearchParams, ranking_weights, resolve_mode};
-use morphoseg_retrieval::sections::{IndexCatalog, IndexEntry, IndexObjects, IndexRegions};
+use morphoseg_retrieval::sections::{
+    INDEX_VERSION, IndexCatalog, IndexEntry, IndexObjects, IndexRegions,
+};
 use morphoseg_retrieval::{Mode, Query, SearchError, search};
 use postgres::error::SqlState;
 use postgres::{Client, NoTls};
@@ -55,6 +57,18 @@ pub enum DbError {
     /// No index was pushed under that name.
     #[error("table {0}: no index here (push one with `morphoseg index push INDEX --db URL`)")]
     Missing(String),
+    /// Tables written by a build of another index version.
+    #[error(
+        "table {table}: written by index version {found}, this build reads version {expected}: push the index again under another --table, or drop these tables"
+    )]
+    Version {
+        /// The table prefix.
+        table: String,
+        /// The tables' version.
+        found: i32,
+        /// [`INDEX_VERSION`].
+        expected: u32,
+    },
     /// A row that does not read back.
     #[error("table {table}: entry {entry}: {message}")]
     Damaged {
@@ -296,7 +310,7 @@ fn create_tables(
              object_layout text NOT NULL, region_layout text NOT NULL,
              views integer NOT NULL, weights text NOT NULL);
          CREATE TABLE {t}_objects (entry integer PRIMARY KEY, path text NOT NULL UNIQUE,
-             source bytea NOT NULL, regions integer NOT NULL,
+             source bytea NOT NULL, regions integer NOT NULL, views integer NOT NULL,
              boundary_fraction real NOT NULL, block_digest bytea NOT NULL,
              row_bytes bytea NOT NULL, block bytea NOT NULL,
              object vector({dims}) NOT NULL, partial vector({dims}) NOT NULL);"
@@ -345,9 +359,9 @@ fn small_index(
             message: message.to_owned(),
         };
         let source: Vec<u8> = row.get(2);
-        let digest: Vec<u8> = row.get(5);
-        let row_bytes: Vec<u8> = row.get(6);
-        let block: Vec<u8> = row.get(7);
+        let digest: Vec<u8> = row.get(6);
+        let row_bytes: Vec<u8> = row.get(7);
+        let block: Vec<u8> = row.get(8);
         if row_bytes.len() != object_layout.len() {
             return Err(damaged("its row is not of the table's layout"));
         }
@@ -357,14 +371,13 @@ fn small_index(
                 .try_into()
                 .map_err(|_| damaged("its source digest is not 32 bytes"))?,
             regions: u32::try_from(row.get::<_, i32>(3)).unwrap_or(0),
-            // Not stored: the search reads the views from the block itself.
-            views: 0,
+            views: u16::try_from(row.get::<_, i32>(4)).unwrap_or(u16::MAX),
             block_offset: 0,
             block_len: u32::try_from(block.len()).unwrap_or(u32::MAX),
             block_digest: digest
                 .try_into()
                 .map_err(|_| damaged("its block digest is not 16 bytes"))?,
-            boundary_fraction: row.get(4),
+            boundary_fraction: row.get(5),
         });
         objects.rows.extend_from_slice(&row_bytes);
         blocks.push(block);
@@ -401,6 +414,19 @@ impl Database {
             .get(0);
         if !exists {
             return Ok(None);
+        }
+        // The version first: the other columns are those of its own version.
+        let version = self
+            .client
+            .query_opt(&format!("SELECT version FROM {}_meta", self.table), &[])?;
+        if let Some(found) = version.map(|row| row.get::<_, i32>(0))
+            && i64::from(found) != i64::from(INDEX_VERSION)
+        {
+            return Err(DbError::Version {
+                table: self.table.clone(),
+                found,
+                expected: INDEX_VERSION,
+            });
         }
         let row = self.client.query_opt(
             &format!(
@@ -486,7 +512,7 @@ impl Database {
                 .checked_add(entry.block_len as usize)
                 .and_then(|end| regions.blocks.get(start..end))
                 .ok_or_else(|| damaged("its block lies outside the region table"))?;
-            let mut tuple = Tuple::new(&mut buffer, 10);
+            let mut tuple = Tuple::new(&mut buffer, 11);
             tuple.field(&next.to_be_bytes());
             tuple.field(entry.path.as_bytes());
             tuple.field(&entry.source);
@@ -495,6 +521,7 @@ impl Database {
                     .unwrap_or(i32::MAX)
                     .to_be_bytes(),
             );
+            tuple.field(&i32::from(entry.views).to_be_bytes());
             tuple.field(&entry.boundary_fraction.to_be_bytes());
             tuple.field(&entry.block_digest);
             tuple.field(row);
@@ -618,7 +645,7 @@ impl Database {
         let entries: Vec<i32> = first.into_iter().map(|(_, entry)| entry).collect();
         let rows = self.client.query(
             &format!(
-                "SELECT entry, path, source, regions, boundary_fraction, block_digest, row_bytes, block
+                "SELECT entry, path, source, regions, views, boundary_fraction, block_digest, row_bytes, block
                  FROM {t}_objects WHERE entry = ANY($1) ORDER BY entry"
             ),
             &[&entries],

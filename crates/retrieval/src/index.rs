@@ -15,7 +15,7 @@ use crate::bounds::RowBounds;
 use crate::distance::{
     Geometry, Prepared, QueryRegions, RegionSetDistance, Weights, region_set, weigh,
 };
-use crate::encode::{Block, EncodedRegion, MAX_REGIONS, quantise};
+use crate::encode::{Block, EncodedRegion, MAX_REGIONS, MAX_VIEWS, quantise};
 
 /// Why an index could not be built, extended or searched.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -52,6 +52,15 @@ pub enum SearchError {
     /// The sections do not agree with each other.
     #[error("damaged index: {0}")]
     Inconsistent(String),
+    /// An object with more views than its index takes, or indexes of other view counts
+    /// joined.
+    #[error("{found} views per object where the index has {expected} (at most {MAX_VIEWS})")]
+    Views {
+        /// The index's directions per object.
+        expected: u16,
+        /// The views found.
+        found: usize,
+    },
 }
 
 /// Accumulates objects into the three sections of an index.
@@ -64,7 +73,7 @@ pub struct IndexBuilder {
 
 impl IndexBuilder {
     /// An empty index of objects processed with `pipeline` (parameter text) into `layouts`
-    /// (object, region), each seen from `views` directions (at most [`crate::encode::MAX_VIEWS`]).
+    /// (object, region), each seen from `views` directions (at most [`MAX_VIEWS`], which [`IndexBuilder::add`] checks).
     #[must_use]
     pub fn new(
         pipeline: String,
@@ -144,12 +153,11 @@ impl IndexBuilder {
                 }
             }
         }
-        if views.len() > usize::from(self.catalog.views) {
-            return Err(SearchError::Inconsistent(format!(
-                "{path}: {} views for an index of {} views per object",
-                views.len(),
-                self.catalog.views
-            )));
+        if views.len() > usize::from(self.catalog.views).min(MAX_VIEWS) {
+            return Err(SearchError::Views {
+                expected: self.catalog.views,
+                found: views.len(),
+            });
         }
         let block = Block::with_views(descriptors, views).to_bytes();
         self.catalog.entries.push(IndexEntry {
@@ -172,10 +180,10 @@ impl IndexBuilder {
     /// must have the same layouts (and, checked by the caller, parameters).
     pub fn append(&mut self, other: Self) -> Result<(), SearchError> {
         if self.catalog.views != other.catalog.views {
-            return Err(SearchError::Inconsistent(format!(
-                "an index of {} views per object cannot join one of {}",
-                other.catalog.views, self.catalog.views
-            )));
+            return Err(SearchError::Views {
+                expected: self.catalog.views,
+                found: usize::from(other.catalog.views),
+            });
         }
         for (expected, found) in [
             (self.catalog.object_layout, other.catalog.object_layout),
@@ -631,8 +639,17 @@ fn search_rows(
         if block_digest(&bytes) != info.block_digest {
             return Err(block_error("region block checksum mismatch".into()));
         }
-        let block = Block::parse(&bytes, catalog.region_layout.len(), row_len);
-        blocks.push(block.map_err(block_error)?);
+        let block =
+            Block::parse(&bytes, catalog.region_layout.len(), row_len).map_err(block_error)?;
+        if block.views.len() != usize::from(info.views) || info.views > catalog.views {
+            return Err(block_error(format!(
+                "its region block holds {} views, the catalogue says {} (of {} per object)",
+                block.views.len(),
+                info.views,
+                catalog.views
+            )));
+        }
+        blocks.push(block);
     }
     let mut hits: Vec<Hit> = order
         .par_iter()
