@@ -280,8 +280,8 @@ pub const RETRIEVAL_DEFAULTS: &[(&str, &str)] = &[("sharp", "0"), ("part_merge",
 /// Views per object where an index is built and fragments are scored (`index build`,
 /// `retrieval-eval`, Python's `Index.build`): partial scans from 12 directions, whose largest
 /// angular gap is 45°. Chosen on the shared labelled subset (docs/retrieval.md, "Views of the
-/// models"): fragments find their source first 92 % of the time with them, 84 % without,
-/// with 5-fold cross-validated weights.
+/// models"): fragments of four kinds find their source first 89 % of the time with them, 84 %
+/// without, with the default weights (92 % and 84 % held out, with weights refit each way).
 pub const DEFAULT_VIEWS: u16 = 12;
 
 /// What an index holds of one mesh.
