@@ -367,17 +367,29 @@ pub fn describe_views(
     {
         if let Some(view) = scanner.towards(towards) {
             let shown = PathBuf::from(format!("{} (view {} of {count})", name.display(), d + 1));
-            let part = MeshArtifact {
-                provenance: FaceProvenance::identity(view.faces.len()),
-                mesh: view.mesh(mesh),
-                welded_vertices: 0,
-            };
-            let mut run = Run::of_mesh(&shown, Arc::new(part), params, work, warn)?;
-            views.push((*run.output::<stage::Describe>()?).clone());
+            views.push(describe_part(&shown, view.mesh(mesh), params, work, warn)?);
         }
         done();
     }
     Ok(views)
+}
+
+/// A part of a mesh (a fragment, a view) described like any query: through the pipeline in
+/// memory, cached in `work` by its content when given; `name` names it in messages.
+pub fn describe_part(
+    name: &Path,
+    part: Mesh,
+    params: &PipelineParams,
+    work: Option<&Path>,
+    warn: Warn<'_>,
+) -> Result<Descriptors> {
+    let mesh = MeshArtifact {
+        provenance: FaceProvenance::identity(part.faces.len()),
+        mesh: part,
+        welded_vertices: 0,
+    };
+    let mut run = Run::of_mesh(name, Arc::new(mesh), params, work, warn)?;
+    Ok((*run.output::<stage::Describe>()?).clone())
 }
 
 /// The descriptors of `run`'s input, and the digest of its source (a file's bytes, a mesh's

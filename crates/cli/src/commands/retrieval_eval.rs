@@ -18,11 +18,8 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::Global;
-use morphoseg_artifact::MeshArtifact;
-use morphoseg_mesh::provenance::FaceProvenance;
 use morphoseg_pipeline::index::{self, describe_run};
-use morphoseg_pipeline::{PipelineParams, Run, Segmented, Warn, stage};
-use std::sync::Arc;
+use morphoseg_pipeline::{PipelineParams, Run, Segmented, Warn};
 
 use crate::commands::index::retrieval_default;
 use crate::progress;
@@ -203,22 +200,16 @@ fn fragment(mesh_path: &Path, segmentation: &Path) -> Result<Option<(Mesh, f64)>
     Ok(Some((part.mesh(mesh), part.area_share)))
 }
 
-/// A fragment's descriptors: `part` through the pipeline in memory like any query (cached in
-/// the work directory by its content when there is one), `name` its name in messages.
+/// A fragment's descriptors ([`index::describe_part`] with this command's parameters and work
+/// folder), `name` its name in messages.
 fn describe_part(name: &Path, part: Mesh, args: &Args, warn: Warn<'_>) -> Result<Descriptors> {
-    let mesh = MeshArtifact {
-        provenance: FaceProvenance::identity(part.faces.len()),
-        mesh: part,
-        welded_vertices: 0,
-    };
-    let mut run = Run::of_mesh(
+    Ok(index::describe_part(
         name,
-        Arc::new(mesh),
+        part,
         &args.params,
         args.work.as_deref(),
         warn,
-    )?;
-    Ok((*run.output::<stage::Describe>()?).clone())
+    )?)
 }
 
 #[derive(Serialize)]
