@@ -134,10 +134,9 @@ struct Sections {
 }
 
 impl Sections {
-    fn block(&self, entry: usize) -> Vec<u8> {
+    fn block(&self, entry: usize, with_views: bool) -> Vec<u8> {
         let info = &self.catalog.entries[entry];
-        let start = info.block_offset as usize;
-        self.regions.blocks[start..start + info.block_len as usize].to_vec()
+        self.regions.read(info, with_views).unwrap().to_vec()
     }
 }
 
@@ -164,11 +163,14 @@ fn file_queries(n: usize, index: &Sections, queries: &[Descriptors]) -> Vec<Vec<
                 mode,
             };
             let started = Instant::now();
-            let hits = search(catalog, objects, &query, &params, |e| Ok(index.block(e))).unwrap();
+            let hits = search(catalog, objects, &query, &params, |e, v| {
+                Ok(index.block(e, v))
+            })
+            .unwrap();
             scan_ms.push(started.elapsed().as_secs_f64() * 1e3);
             let started = Instant::now();
-            let bounded = search_bounded(catalog, objects, &bounds, &query, &params, |e| {
-                Ok(index.block(e))
+            let bounded = search_bounded(catalog, objects, &bounds, &query, &params, |e, v| {
+                Ok(index.block(e, v))
             })
             .unwrap();
             bounded_ms.push(started.elapsed().as_secs_f64() * 1e3);

@@ -313,6 +313,7 @@ fn create_tables(
              source bytea NOT NULL, regions integer NOT NULL, views integer NOT NULL,
              boundary_fraction real NOT NULL, block_digest bytea NOT NULL,
              row_bytes bytea NOT NULL, block bytea NOT NULL,
+             views_digest bytea NOT NULL, views_bytes bytea NOT NULL,
              object vector({dims}) NOT NULL, partial vector({dims}) NOT NULL);"
     ))?;
     tx.execute(
@@ -330,7 +331,8 @@ fn create_tables(
 }
 
 /// Candidate rows read back as a small index in entry order (ties then break as in the
-/// file), with each one's region block.
+/// file), with each one's region block followed by its views (empty when they were not
+/// read: a whole-object query does not ask for them).
 fn small_index(
     table: &str,
     rows: &[postgres::Row],
@@ -361,7 +363,9 @@ fn small_index(
         let source: Vec<u8> = row.get(2);
         let digest: Vec<u8> = row.get(6);
         let row_bytes: Vec<u8> = row.get(7);
-        let block: Vec<u8> = row.get(8);
+        let mut block: Vec<u8> = row.get(8);
+        let views_digest: Vec<u8> = row.get(9);
+        let views: &[u8] = row.get(10);
         if row_bytes.len() != object_layout.len() {
             return Err(damaged("its row is not of the table's layout"));
         }
@@ -377,9 +381,14 @@ fn small_index(
             block_digest: digest
                 .try_into()
                 .map_err(|_| damaged("its block digest is not 16 bytes"))?,
+            views_len: u32::try_from(views.len()).unwrap_or(u32::MAX),
+            views_digest: views_digest
+                .try_into()
+                .map_err(|_| damaged("its views digest is not 16 bytes"))?,
             boundary_fraction: row.get(5),
         });
         objects.rows.extend_from_slice(&row_bytes);
+        block.extend_from_slice(views);
         blocks.push(block);
     }
     Ok((catalog, objects, blocks))
@@ -507,12 +516,11 @@ impl Database {
                 .rows
                 .get(i * row_len..(i + 1) * row_len)
                 .ok_or_else(|| damaged("its row lies outside the object table"))?;
-            let start = usize::try_from(entry.block_offset).unwrap_or(usize::MAX);
-            let block = start
-                .checked_add(entry.block_len as usize)
-                .and_then(|end| regions.blocks.get(start..end))
+            let stored = regions
+                .read(entry, true)
                 .ok_or_else(|| damaged("its block lies outside the region table"))?;
-            let mut tuple = Tuple::new(&mut buffer, 11);
+            let (block, views) = stored.split_at(entry.block_len as usize);
+            let mut tuple = Tuple::new(&mut buffer, 13);
             tuple.field(&next.to_be_bytes());
             tuple.field(entry.path.as_bytes());
             tuple.field(&entry.source);
@@ -526,6 +534,8 @@ impl Database {
             tuple.field(&entry.block_digest);
             tuple.field(row);
             tuple.field(block);
+            tuple.field(&entry.views_digest);
+            tuple.field(views);
             tuple.vector(&geometry.ranking_vector(row, object_weights));
             tuple.vector(&geometry.ranking_vector(row, partial_weights));
             if buffer.len() >= COPY_BUFFER {
@@ -643,17 +653,27 @@ impl Database {
         first.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         first.truncate(params.candidates.max(params.k));
         let entries: Vec<i32> = first.into_iter().map(|(_, entry)| entry).collect();
+        // A whole-object query reads no views: the database leaves their bytes in TOAST.
+        let views = match mode {
+            Mode::Regions => "views_bytes",
+            Mode::Object | Mode::Auto => "''::bytea",
+        };
         let rows = self.client.query(
             &format!(
-                "SELECT entry, path, source, regions, views, boundary_fraction, block_digest, row_bytes, block
+                "SELECT entry, path, source, regions, views, boundary_fraction, block_digest,
+                     row_bytes, block, views_digest, {views}
                  FROM {t}_objects WHERE entry = ANY($1) ORDER BY entry"
             ),
             &[&entries],
         )?;
         let (catalog, objects, blocks) =
             small_index(&t, &rows, meta, layout, query.descriptors.region_layout)?;
-        let hits = search(&catalog, &objects, query, params, |entry| {
-            Ok(blocks[entry].clone())
+        let hits = search(&catalog, &objects, query, params, |entry, with_views| {
+            let len = catalog.entries[entry].read_len(with_views);
+            blocks[entry]
+                .get(..usize::try_from(len).unwrap_or(usize::MAX))
+                .map(<[u8]>::to_vec)
+                .ok_or_else(|| "fewer bytes than the table says".to_owned())
         })?;
         Ok((
             mode,

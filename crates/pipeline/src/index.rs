@@ -16,7 +16,9 @@ use morphoseg_mesh::descriptors::Descriptors;
 use morphoseg_mesh::provenance::FaceProvenance;
 use morphoseg_retrieval::fragments;
 use morphoseg_retrieval::index::{SearchParams, resolve_mode};
-use morphoseg_retrieval::sections::{INDEX_VERSION, IndexCatalog, IndexObjects, IndexRegions};
+use morphoseg_retrieval::sections::{
+    INDEX_VERSION, IndexCatalog, IndexEntry, IndexObjects, IndexRegions,
+};
 use morphoseg_retrieval::{IndexBuilder, Mode, Query, RowBounds, search_bounded};
 
 use crate::error::{Error, ErrorKind, Result};
@@ -122,7 +124,7 @@ impl IndexReader {
         })?;
         morphoseg_retrieval::index::check_sections(&catalog, &objects)
             .map_err(|e| Error::input(format!("{}: {e}", path.display())))?;
-        let blocks: u64 = catalog.entries.iter().map(|e| u64::from(e.block_len)).sum();
+        let blocks: u64 = catalog.entries.iter().map(IndexEntry::stored_len).sum();
         let region_section = file
             .header
             .section(ArtifactKind::IndexRegions)
@@ -188,8 +190,8 @@ impl IndexReader {
             bounds,
         } = self;
         let bounds = bounds.get_or_insert_with(|| RowBounds::new(objects, &catalog.object_layout));
-        let hits = search_bounded(catalog, objects, bounds, query, params, |entry| {
-            blocks.read(catalog, entry)
+        let hits = search_bounded(catalog, objects, bounds, query, params, |entry, views| {
+            blocks.read(catalog, entry, views)
         })
         .map_err(|e| Error::input(format!("{}: {e}", what.display())))?;
         let found = hits
@@ -215,18 +217,20 @@ pub struct Blocks {
 }
 
 impl Blocks {
-    /// Entry `entry`'s region block bytes (checked by the search against their digest).
+    /// Entry `entry`'s region block bytes, then its views' when `with_views` (checked by the
+    /// search against their digests).
     pub fn read(
         &mut self,
         catalog: &IndexCatalog,
         entry: usize,
+        with_views: bool,
     ) -> std::result::Result<Vec<u8>, String> {
         let info = &catalog.entries[entry];
         self.file
             .read_range(
                 ArtifactKind::IndexRegions,
                 IndexRegions::PAYLOAD_PREFIX + info.block_offset,
-                u64::from(info.block_len),
+                info.read_len(with_views),
             )
             .map_err(|e| e.kind.to_string())
     }

@@ -136,10 +136,9 @@ fn run(mode: Mode, bounded: bool) -> Vec<Hit> {
         regions: None,
         mode,
     };
-    let fetch = |entry: usize| {
+    let fetch = |entry: usize, views: bool| {
         let e = &index.catalog.entries[entry];
-        let start = e.block_offset as usize;
-        Ok(index.regions.blocks[start..start + e.block_len as usize].to_vec())
+        Ok(index.regions.read(e, views).unwrap().to_vec())
     };
     let params = SearchParams::default();
     if bounded {

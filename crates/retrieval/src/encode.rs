@@ -4,10 +4,12 @@
 //! per region its area fraction (f32), its mean cord over the object's (f32), its centroid
 //! relative to the object's centroid in object mean cords (3 × f32) and its quantised
 //! histograms (the region layout's length in bytes); then `m` pairs of region positions (u8,
-//! u8). Regions are the object's largest, at most [`MAX_REGIONS`], largest first. Then the
-//! object's views (what the object looks like from one side, for fragment queries): their
-//! count `v` (u16), and per view its quantised object row (the object layout's length in
-//! bytes), its region count (u16) and its regions as above.
+//! u8). Regions are the object's largest, at most [`MAX_REGIONS`], largest first.
+//!
+//! The object's views (what the object looks like from one side, for fragment queries) are
+//! stored apart, after the block, so that a whole-object query need not read them: per view
+//! its quantised object row (the object layout's length in bytes), its region count (u16) and
+//! its regions as above; their count is the catalogue's.
 
 use morphoseg_mesh::descriptors::{Descriptors, Frame, RegionDescriptor};
 
@@ -142,7 +144,7 @@ impl Block {
         }
     }
 
-    /// The block's bytes.
+    /// The block's bytes, without its views ([`Block::views_to_bytes`]).
     #[must_use]
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut bytes = Vec::new();
@@ -152,7 +154,13 @@ impl Block {
         for pair in &self.adjacency {
             bytes.extend_from_slice(pair);
         }
-        bytes.extend_from_slice(&(self.views.len() as u16).to_le_bytes());
+        bytes
+    }
+
+    /// The bytes of the block's views, stored after the block (none without views).
+    #[must_use]
+    pub fn views_to_bytes(&self) -> Vec<u8> {
+        let mut bytes = Vec::new();
         for view in &self.views {
             bytes.extend_from_slice(&view.row);
             bytes.extend_from_slice(&(view.block.regions.len() as u16).to_le_bytes());
@@ -161,9 +169,8 @@ impl Block {
         bytes
     }
 
-    /// Parses a block whose regions have `shape_len` histogram bytes each and whose views'
-    /// rows `row_len` bytes.
-    pub fn parse(bytes: &[u8], shape_len: usize, row_len: usize) -> Result<Self, String> {
+    /// Parses a block (without views) whose regions have `shape_len` histogram bytes each.
+    pub fn parse(bytes: &[u8], shape_len: usize) -> Result<Self, String> {
         let mut reader = Reader { bytes, at: 0 };
         let damaged = || format!("region block of {} bytes is damaged", bytes.len());
         let n = reader.count(MAX_REGIONS).ok_or_else(damaged)?;
@@ -181,12 +188,36 @@ impl Block {
         {
             return Err("region block: adjacency names a region it does not hold".into());
         }
-        let v = reader.count(MAX_VIEWS).ok_or_else(damaged)?;
-        let mut views = Vec::with_capacity(v);
-        for _ in 0..v {
+        if reader.at != bytes.len() {
+            return Err(damaged());
+        }
+        check_finite(&regions)?;
+        Ok(Self {
+            regions,
+            adjacency,
+            views: Vec::new(),
+        })
+    }
+
+    /// Parses the bytes of `count` views (at most [`MAX_VIEWS`]) whose rows are `row_len`
+    /// bytes and whose regions have `shape_len` histogram bytes each.
+    pub fn parse_views(
+        bytes: &[u8],
+        count: usize,
+        shape_len: usize,
+        row_len: usize,
+    ) -> Result<Vec<View>, String> {
+        let damaged = || format!("views of {} bytes are damaged", bytes.len());
+        if count > MAX_VIEWS {
+            return Err(format!("{count} views, at most {MAX_VIEWS} are read"));
+        }
+        let mut reader = Reader { bytes, at: 0 };
+        let mut views = Vec::with_capacity(count);
+        for _ in 0..count {
             let row = reader.take(row_len).ok_or_else(damaged)?.to_vec();
             let n = reader.count(MAX_REGIONS).ok_or_else(damaged)?;
             let regions = reader.regions(n, shape_len).ok_or_else(damaged)?;
+            check_finite(&regions)?;
             views.push(View {
                 row,
                 block: Self {
@@ -198,23 +229,20 @@ impl Block {
         if reader.at != bytes.len() {
             return Err(damaged());
         }
-        let all_regions = regions
-            .iter()
-            .chain(views.iter().flat_map(|v| &v.block.regions));
-        if all_regions.into_iter().any(|r| {
-            !(r.area_fraction.is_finite()
-                && r.area_fraction >= 0.0
-                && r.scale.is_finite()
-                && r.centroid.iter().all(|c| c.is_finite()))
-        }) {
-            return Err("region block: a region's area or scale is not a finite number".into());
-        }
-        Ok(Self {
-            regions,
-            adjacency,
-            views,
-        })
+        Ok(views)
     }
+}
+
+fn check_finite(regions: &[EncodedRegion]) -> Result<(), String> {
+    if regions.iter().any(|r| {
+        !(r.area_fraction.is_finite()
+            && r.area_fraction >= 0.0
+            && r.scale.is_finite()
+            && r.centroid.iter().all(|c| c.is_finite()))
+    }) {
+        return Err("region block: a region's area or scale is not a finite number".into());
+    }
+    Ok(())
 }
 
 fn write_regions(bytes: &mut Vec<u8>, regions: &[EncodedRegion]) {
@@ -309,11 +337,15 @@ mod tests {
         // Regions 0, 1 and 2 are the smallest: dropped, and the pair of 0 and 1 with them.
         assert_eq!(block.adjacency, vec![[0, 1], [0, (n - 4) as u8]]);
         let bytes = block.to_bytes();
-        assert_eq!(Block::parse(&bytes, 4, 3).unwrap(), block);
-        assert!(Block::parse(&bytes[..bytes.len() - 1], 4, 3).is_err());
-        assert!(Block::parse(&bytes, 5, 3).is_err());
+        assert_eq!(Block::parse(&bytes, 4).unwrap(), block);
+        assert!(Block::parse(&bytes[..bytes.len() - 1], 4).is_err());
+        assert!(Block::parse(&bytes, 5).is_err());
+        let mut extra = bytes.clone();
+        extra.push(0);
+        assert!(Block::parse(&extra, 4).is_err());
 
-        // With views: each keeps its row and its largest regions, and the bytes round-trip.
+        // With views: each keeps its row and its largest regions, the block's bytes are the
+        // same, and the views' bytes round-trip on their own.
         let mut view = artifact.clone();
         view.object = vec![0.25, 1.0, 0.0];
         view.regions.truncate(2);
@@ -324,14 +356,26 @@ mod tests {
         assert_eq!(with_views.views[0].row, vec![128, 255, 0]);
         assert_eq!(with_views.views[0].block.regions.len(), 2);
         assert!(with_views.views[0].block.adjacency.is_empty());
-        let bytes = with_views.to_bytes();
-        assert_eq!(Block::parse(&bytes, 4, 3).unwrap(), with_views);
-        for len in [bytes.len() - 1, block.to_bytes().len()] {
-            assert!(Block::parse(&bytes[..len], 4, 3).is_err(), "cut at {len}");
+        assert_eq!(with_views.to_bytes(), bytes);
+        assert!(block.views_to_bytes().is_empty());
+        let views = with_views.views_to_bytes();
+        assert_eq!(
+            Block::parse_views(&views, 2, 4, 3).unwrap(),
+            with_views.views
+        );
+        assert_eq!(Block::parse_views(&[], 0, 4, 3).unwrap(), vec![]);
+        for len in [views.len() - 1, views.len() / 2] {
+            assert!(
+                Block::parse_views(&views[..len], 2, 4, 3).is_err(),
+                "cut at {len}"
+            );
         }
-        assert!(Block::parse(&bytes, 4, 4).is_err());
-        let mut extra = bytes;
+        assert!(Block::parse_views(&views, 1, 4, 3).is_err());
+        assert!(Block::parse_views(&views, 3, 4, 3).is_err());
+        assert!(Block::parse_views(&views, 2, 4, 4).is_err());
+        assert!(Block::parse_views(&views, MAX_VIEWS + 1, 4, 3).is_err());
+        let mut extra = views;
         extra.push(0);
-        assert!(Block::parse(&extra, 4, 3).is_err());
+        assert!(Block::parse_views(&extra, 2, 4, 3).is_err());
     }
 }

@@ -102,7 +102,7 @@ impl IndexBuilder {
         regions: IndexRegions,
     ) -> Result<Self, SearchError> {
         check_sections(&catalog, &objects)?;
-        let blocks_len: u64 = catalog.entries.iter().map(|e| u64::from(e.block_len)).sum();
+        let blocks_len: u64 = catalog.entries.iter().map(IndexEntry::stored_len).sum();
         if blocks_len != regions.blocks.len() as u64 {
             return Err(SearchError::Inconsistent(format!(
                 "the catalogue's region blocks take {blocks_len} bytes, the region table has {}",
@@ -159,19 +159,24 @@ impl IndexBuilder {
                 found: views.len(),
             });
         }
-        let block = Block::with_views(descriptors, views).to_bytes();
+        let count = views.len() as u16;
+        let block = Block::with_views(descriptors, views);
+        let (views, block) = (block.views_to_bytes(), block.to_bytes());
         self.catalog.entries.push(IndexEntry {
             path,
             source,
             regions: descriptors.regions.len().min(MAX_REGIONS) as u32,
-            views: views.len() as u16,
+            views: count,
             block_offset: self.blocks.len() as u64,
             block_len: block.len() as u32,
             block_digest: block_digest(&block),
+            views_len: views.len() as u32,
+            views_digest: block_digest(&views),
             boundary_fraction: descriptors.boundary_fraction as f32,
         });
         self.rows.extend(quantise(&descriptors.object));
         self.blocks.extend(block);
+        self.blocks.extend(views);
         Ok(())
     }
 
@@ -233,8 +238,9 @@ impl IndexBuilder {
                 continue;
             }
             let start = usize::try_from(entry.block_offset).unwrap_or(usize::MAX);
-            let block = start
-                .checked_add(entry.block_len as usize)
+            let block = usize::try_from(entry.stored_len())
+                .ok()
+                .and_then(|len| start.checked_add(len))
                 .and_then(|end| blocks.get(start..end));
             let row = rows.get(i * row_len..(i + 1) * row_len);
             let (Some(block), Some(row)) = (block, row) else {
@@ -494,8 +500,10 @@ pub fn combine(mode: Mode, weights: &Weights, parts: &[f32; 6], set: RegionSetDi
     }
 }
 
-/// The best `params.k` objects for `query`, best first. `fetch(entry)` returns an entry's
-/// region block bytes (checked here against the catalogue's digest).
+/// The best `params.k` objects for `query`, best first. `fetch(entry, with_views)` returns the
+/// [`IndexEntry::read_len`] bytes at the entry's block offset: its region block, then its views
+/// when `with_views` (asked for fragment queries only); both are checked here against the
+/// catalogue's digests.
 ///
 /// Scores every row; [`search_bounded`] answers the queries of a large index faster, with the
 /// same results.
@@ -504,7 +512,7 @@ pub fn search(
     objects: &IndexObjects,
     query: &Query<'_>,
     params: &SearchParams,
-    fetch: impl FnMut(usize) -> Result<Vec<u8>, String>,
+    fetch: impl FnMut(usize, bool) -> Result<Vec<u8>, String>,
 ) -> Result<Vec<Hit>, SearchError> {
     search_rows(catalog, objects, None, query, params, fetch)
 }
@@ -518,7 +526,7 @@ pub fn search_bounded(
     bounds: &RowBounds,
     query: &Query<'_>,
     params: &SearchParams,
-    fetch: impl FnMut(usize) -> Result<Vec<u8>, String>,
+    fetch: impl FnMut(usize, bool) -> Result<Vec<u8>, String>,
 ) -> Result<Vec<Hit>, SearchError> {
     search_rows(catalog, objects, Some(bounds), query, params, fetch)
 }
@@ -570,13 +578,52 @@ fn scan_all(
     keep_best(scored, candidates)
 }
 
+/// Entry `entry`'s block as `fetch` returns it, checked against its digests, with its views
+/// when `with_views`.
+fn read_block(
+    catalog: &IndexCatalog,
+    entry: usize,
+    with_views: bool,
+    row_len: usize,
+    fetch: &mut impl FnMut(usize, bool) -> Result<Vec<u8>, String>,
+) -> Result<Block, String> {
+    let info = &catalog.entries[entry];
+    let bytes = fetch(entry, with_views)?;
+    if bytes.len() as u64 != info.read_len(with_views) {
+        return Err(format!(
+            "{} bytes read where the catalogue says {}",
+            bytes.len(),
+            info.read_len(with_views)
+        ));
+    }
+    let (block, views) = bytes.split_at(info.block_len as usize);
+    if block_digest(block) != info.block_digest {
+        return Err("region block checksum mismatch".into());
+    }
+    let shape_len = catalog.region_layout.len();
+    let mut parsed = Block::parse(block, shape_len)?;
+    if with_views {
+        if info.views > catalog.views {
+            return Err(format!(
+                "{} views, the index has {} directions",
+                info.views, catalog.views
+            ));
+        }
+        if block_digest(views) != info.views_digest {
+            return Err("views checksum mismatch".into());
+        }
+        parsed.views = Block::parse_views(views, usize::from(info.views), shape_len, row_len)?;
+    }
+    Ok(parsed)
+}
+
 fn search_rows(
     catalog: &IndexCatalog,
     objects: &IndexObjects,
     bounded: Option<&RowBounds>,
     query: &Query<'_>,
     params: &SearchParams,
-    mut fetch: impl FnMut(usize) -> Result<Vec<u8>, String>,
+    mut fetch: impl FnMut(usize, bool) -> Result<Vec<u8>, String>,
 ) -> Result<Vec<Hit>, SearchError> {
     check_sections(catalog, objects)?;
     for (expected, found) in [
@@ -626,31 +673,20 @@ fn search_rows(
         ),
     };
 
-    // Second pass: re-rank the candidates with their regions.
-    let mut blocks = Vec::with_capacity(order.len());
-    for &(_, entry, _) in &order {
-        let info = &catalog.entries[entry];
-        let block_error = |message: String| SearchError::Block {
-            entry,
-            path: info.path.clone(),
-            message,
-        };
-        let bytes = fetch(entry).map_err(block_error)?;
-        if block_digest(&bytes) != info.block_digest {
-            return Err(block_error("region block checksum mismatch".into()));
-        }
-        let block =
-            Block::parse(&bytes, catalog.region_layout.len(), row_len).map_err(block_error)?;
-        if block.views.len() != usize::from(info.views) || info.views > catalog.views {
-            return Err(block_error(format!(
-                "its region block holds {} views, the catalogue says {} (of {} per object)",
-                block.views.len(),
-                info.views,
-                catalog.views
-            )));
-        }
-        blocks.push(block);
-    }
+    // Second pass: re-rank the candidates with their regions (and views, for a fragment).
+    let with_views = mode == Mode::Regions;
+    let blocks = order
+        .iter()
+        .map(|&(_, entry, _)| {
+            read_block(catalog, entry, with_views, row_len, &mut fetch).map_err(|message| {
+                SearchError::Block {
+                    entry,
+                    path: catalog.entries[entry].path.clone(),
+                    message,
+                }
+            })
+        })
+        .collect::<Result<Vec<Block>, SearchError>>()?;
     let mut hits: Vec<Hit> = order
         .par_iter()
         .zip(&blocks)

@@ -4,8 +4,9 @@
 //! - [`IndexCatalog`]: what was indexed, how (the pipeline's parameter text and the descriptor
 //!   layouts), and where each object's region block lies;
 //! - [`IndexObjects`]: one fixed-length row of quantised whole-object histograms per object;
-//! - [`IndexRegions`]: the region blocks, back to back, each checked by its own digest (they
-//!   are read by byte range, which the section checksum cannot cover).
+//! - [`IndexRegions`]: each object's region block and then its views, back to back, each part
+//!   checked by its own digest (they are read by byte range, which the section checksum cannot
+//!   cover; a whole-object query reads the blocks alone).
 //!
 //! The byte layouts of rows and blocks are [`crate::encode`]'s; the artifact container stores
 //! these sections (their encodings come with the `wincode` feature) and [`check_sections`]
@@ -22,8 +23,9 @@ use morphoseg_mesh::descriptors::DescriptorLayout;
 /// 2: the segment parameters gained the thickness contrast, on by default, which a version-1
 /// index's parameter text (written without it) would now read as on. 3: the region blocks
 /// end with the object's views, and the catalogue says how many directions they were seen
-/// from.
-pub const INDEX_VERSION: u32 = 3;
+/// from. 4: the views follow the block with a digest of their own, so that a whole-object
+/// query reads the blocks alone.
+pub const INDEX_VERSION: u32 = 4;
 
 /// One indexed object.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -43,6 +45,10 @@ pub struct IndexEntry {
     pub block_len: u32,
     /// First 16 bytes of the block's BLAKE3 digest.
     pub block_digest: [u8; 16],
+    /// Length of its views, stored right after its block (0 without views).
+    pub views_len: u32,
+    /// First 16 bytes of the views' BLAKE3 digest.
+    pub views_digest: [u8; 16],
     /// Share of the object's edges on a boundary (0: closed).
     pub boundary_fraction: f32,
 }
@@ -77,11 +83,11 @@ pub struct IndexObjects {
     pub rows: Vec<u8>,
 }
 
-/// The region blocks, back to back.
+/// The region blocks, each followed by its object's views, back to back.
 #[derive(Clone, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "wincode", derive(wincode::SchemaWrite, wincode::SchemaRead))]
 pub struct IndexRegions {
-    /// The blocks.
+    /// The blocks and views.
     pub blocks: Vec<u8>,
 }
 
@@ -89,9 +95,37 @@ impl IndexRegions {
     /// Where byte `offset` of [`IndexRegions::blocks`] lies in the section's payload (after the
     /// sequence's length prefix), for range reads.
     pub const PAYLOAD_PREFIX: u64 = 8;
+
+    /// What a search reads of `entry` ([`IndexEntry::read_len`] bytes at its offset); `None`
+    /// when they lie outside the blocks.
+    #[must_use]
+    pub fn read(&self, entry: &IndexEntry, with_views: bool) -> Option<&[u8]> {
+        let start = usize::try_from(entry.block_offset).ok()?;
+        let len = usize::try_from(entry.read_len(with_views)).ok()?;
+        self.blocks.get(start..start.checked_add(len)?)
+    }
 }
 
-/// The first 16 bytes of a block's digest.
+impl IndexEntry {
+    /// Bytes the object takes in [`IndexRegions::blocks`]: its block, then its views.
+    #[must_use]
+    pub fn stored_len(&self) -> u64 {
+        u64::from(self.block_len) + u64::from(self.views_len)
+    }
+
+    /// Length of what a search reads from [`IndexEntry::block_offset`]: the block, and the
+    /// views after it when `with_views`.
+    #[must_use]
+    pub fn read_len(&self, with_views: bool) -> u64 {
+        if with_views {
+            self.stored_len()
+        } else {
+            u64::from(self.block_len)
+        }
+    }
+}
+
+/// The first 16 bytes of a block's (or views') digest.
 #[must_use]
 pub fn block_digest(block: &[u8]) -> [u8; 16] {
     let digest = blake3::hash(block);
@@ -99,7 +133,7 @@ pub fn block_digest(block: &[u8]) -> [u8; 16] {
 }
 
 impl IndexCatalog {
-    /// Checks the version, the layouts and that the blocks follow each other.
+    /// Checks the version, the layouts, the view counts and that the blocks follow each other.
     pub fn validate(&self) -> Result<(), InvariantError> {
         if self.version != INDEX_VERSION {
             // Reported by the reader, which knows to ask for a rebuild; here only a guard.
@@ -125,7 +159,19 @@ impl IndexCatalog {
                     entry.path, entry.block_offset
                 )));
             }
-            next += u64::from(entry.block_len);
+            if entry.views > self.views {
+                return Err(InvariantError::Other(format!(
+                    "index entry {i} ({}): {} views, the index has {} directions",
+                    entry.path, entry.views, self.views
+                )));
+            }
+            if entry.views == 0 && entry.views_len != 0 {
+                return Err(InvariantError::Other(format!(
+                    "index entry {i} ({}): {} bytes of views where it has none",
+                    entry.path, entry.views_len
+                )));
+            }
+            next += entry.stored_len();
         }
         Ok(())
     }

@@ -572,7 +572,11 @@ fn info(args: &InfoArgs) -> Result<()> {
             .filter(|e| e.boundary_fraction > 0.0)
             .count(),
         object_bytes: reader.objects.rows.len(),
-        region_bytes: catalog.entries.iter().map(|e| u64::from(e.block_len)).sum(),
+        region_bytes: catalog
+            .entries
+            .iter()
+            .map(morphoseg_retrieval::sections::IndexEntry::stored_len)
+            .sum(),
         file_bytes: std::fs::metadata(&args.index).map_or(0, |m| m.len()),
         object_layout: layout_json(catalog.object_layout),
         region_layout: layout_json(catalog.region_layout),

@@ -142,17 +142,24 @@ fn damaged_indexes_and_failed_builds_are_one_line_errors() {
     std::fs::write(&truncated, &bytes[..bytes.len() - 10]).unwrap();
     one_line_error(&query(&truncated), "truncated");
 
-    // A flipped byte in the last payload (the region table) or in the object table.
-    for (name, at) in [
-        ("corrupt-end.idx", bytes.len() - 3),
-        ("corrupt-mid.idx", bytes.len() / 2),
-    ] {
+    // A flipped byte in the object table fails every query.
+    let flipped = |name: &str, at: usize| {
         let mut damaged = bytes.clone();
         damaged[at] ^= 0x40;
         let path = dir.path().join(name);
         std::fs::write(&path, &damaged).unwrap();
-        let out = query(&path);
-        assert_eq!(out.status.code(), Some(1), "{name}");
+        path
+    };
+    let info = morphoseg(&["index", "info", s(&index), "--json"]);
+    succeeded(&info);
+    let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    let bytes_of = |key: &str| info[key].as_u64().unwrap() as usize;
+    // The region table is the last section: its 8-byte length prefix, then the blocks.
+    let rows_end = bytes.len() - 8 - bytes_of("region_bytes");
+    let mid = flipped("corrupt-mid.idx", rows_end - bytes_of("object_bytes") / 2);
+    let fragment = |file: &Path| morphoseg(&["query", s(file), s(&paths[0]), "--mode", "regions"]);
+    for out in [query(&mid), fragment(&mid)] {
+        assert_eq!(out.status.code(), Some(1));
         assert_eq!(
             String::from_utf8_lossy(&out.stderr)
                 .trim_end()
@@ -161,6 +168,14 @@ fn damaged_indexes_and_failed_builds_are_one_line_errors() {
             1
         );
     }
+    // One in the last payload (the region table ends with the last object's views): a
+    // whole-object query does not read views and answers as before; a fragment query reads
+    // them and names the damage.
+    let end = flipped("corrupt-end.idx", bytes.len() - 3);
+    let (whole, intact) = (query(&end), query(&index));
+    succeeded(&whole);
+    assert_eq!(whole.stdout, intact.stdout);
+    one_line_error(&fragment(&end), "views checksum mismatch");
 
     // Another container version.
     let mut old = bytes.clone();

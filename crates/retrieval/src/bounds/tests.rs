@@ -116,11 +116,8 @@ fn bounds_of_another_index_are_refused() {
         candidates: 5,
         ..SearchParams::default()
     };
-    let fetch = |e: usize| {
-        let info = &catalog.entries[e];
-        let start = info.block_offset as usize;
-        Ok(regions.blocks[start..start + info.block_len as usize].to_vec())
-    };
+    let fetch =
+        |e: usize, views: bool| Ok(regions.read(&catalog.entries[e], views).unwrap().to_vec());
     let error = search_bounded(&catalog, &objects, &bounds, &query, &params, fetch).unwrap_err();
     assert!(matches!(error, SearchError::Inconsistent(_)), "{error}");
 }
@@ -194,11 +191,7 @@ proptest! {
             }
         }
         let (catalog, index_objects, regions) = builder.finish();
-        let fetch = |e: usize| {
-            let info = &catalog.entries[e];
-            let start = info.block_offset as usize;
-            Ok(regions.blocks[start..start + info.block_len as usize].to_vec())
-        };
+        let fetch = |e: usize, views: bool| Ok(regions.read(&catalog.entries[e], views).unwrap().to_vec());
         let bounds = RowBounds::new(&index_objects, &LAYOUT);
         // Cut regions of an open query weigh half: the second pass's regions differ from
         // their area shares too.
@@ -218,11 +211,8 @@ proptest! {
 /// An index's `k` best as (path, distance), with every entry a candidate.
 fn ranked(index: &IndexBuilder, query: &Query<'_>, k: usize) -> Vec<(String, f32)> {
     let (catalog, objects, regions) = index.clone().finish();
-    let fetch = |e: usize| {
-        let info = &catalog.entries[e];
-        let start = info.block_offset as usize;
-        Ok(regions.blocks[start..start + info.block_len as usize].to_vec())
-    };
+    let fetch =
+        |e: usize, views: bool| Ok(regions.read(&catalog.entries[e], views).unwrap().to_vec());
     let params = SearchParams {
         k,
         candidates: catalog.entries.len(),
