@@ -37,20 +37,20 @@ impl SphereCells {
     #[must_use]
     pub fn new(level: u32) -> Self {
         let centres = icosphere(level.min(5)).positions;
-        let flips = PROPER_FLIPS.map(|sign| {
-            centres
+        let mut cells = Self {
+            lookup: CubeLookup::new(&centres),
+            centres,
+            flips: Default::default(),
+        };
+        cells.flips = PROPER_FLIPS.map(|sign| {
+            let flipped = |c: &[f64; 3]| [sign[0] * c[0], sign[1] * c[1], sign[2] * c[2]];
+            cells
+                .centres
                 .iter()
-                .map(|c| {
-                    nearest_by_scan(&centres, [sign[0] * c[0], sign[1] * c[1], sign[2] * c[2]])
-                })
+                .map(|c| cells.nearest(flipped(c)))
                 .collect()
         });
-        let lookup = CubeLookup::new(&centres);
-        Self {
-            centres,
-            flips,
-            lookup,
-        }
+        cells
     }
 
     /// The cells of `level` (0 to 3), built once per process: building the lookup takes
@@ -94,17 +94,6 @@ impl SphereCells {
     }
 }
 
-fn nearest_by_scan(centres: &[[f64; 3]], direction: [f64; 3]) -> u16 {
-    let mut best = (f64::NEG_INFINITY, 0u16);
-    for (c, centre) in centres.iter().enumerate() {
-        let d = dot(*centre, direction);
-        if d > best.0 {
-            best = (d, c as u16);
-        }
-    }
-    best.1
-}
-
 /// Texels per cube face side.
 const CUBE_SIDE: usize = 16;
 
@@ -143,11 +132,20 @@ impl CubeLookup {
                     // centre is at most that of the texel centre's nearest plus twice the spread.
                     let nearest = centres
                         .iter()
-                        .map(|c| dot(*c, centre).clamp(-1.0, 1.0).acos())
-                        .fold(f64::INFINITY, f64::min);
+                        .map(|c| dot(*c, centre))
+                        .fold(f64::NEG_INFINITY, f64::max)
+                        .clamp(-1.0, 1.0)
+                        .acos();
                     let limit = nearest + 2.0 * spread + 1e-9;
+                    // Compared as cosines (the arc cosine decreases on [-1, 1]): one cosine per
+                    // texel, not an arc cosine per centre, which took most of a query's start.
+                    let least_cos = if limit < std::f64::consts::PI {
+                        limit.cos()
+                    } else {
+                        -1.0
+                    };
                     for (c, centre_c) in centres.iter().enumerate() {
-                        if dot(*centre_c, centre).clamp(-1.0, 1.0).acos() <= limit {
+                        if dot(*centre_c, centre).clamp(-1.0, 1.0) >= least_cos {
                             cells.push(c as u16);
                         }
                     }
@@ -303,6 +301,64 @@ mod tests {
                 let expected = [sign[0] * c[0], sign[1] * c[1], sign[2] * c[2]];
                 assert_eq!(cells.centres[to as usize], expected);
             }
+        }
+    }
+
+    /// The plain reference of [`SphereCells::nearest`].
+    fn nearest_by_scan(centres: &[[f64; 3]], direction: [f64; 3]) -> u16 {
+        let mut best = (f64::NEG_INFINITY, 0u16);
+        for (c, centre) in centres.iter().enumerate() {
+            let d = dot(*centre, direction);
+            if d > best.0 {
+                best = (d, c as u16);
+            }
+        }
+        best.1
+    }
+
+    /// The candidate lists as first written, with an arc cosine per centre.
+    fn lookup_by_angles(centres: &[[f64; 3]]) -> CubeLookup {
+        let angle = |a: [f64; 3], b: [f64; 3]| dot(a, b).clamp(-1.0, 1.0).acos();
+        let mut offsets = vec![0u32];
+        let mut cells = Vec::new();
+        for face in 0..6 {
+            for v in 0..CUBE_SIDE {
+                for u in 0..CUBE_SIDE {
+                    let at = |du: f64, dv: f64| {
+                        crate::mesh::normalize(cube_direction(
+                            face,
+                            (u as f64 + du) / CUBE_SIDE as f64,
+                            (v as f64 + dv) / CUBE_SIDE as f64,
+                        ))
+                    };
+                    let centre = at(0.5, 0.5);
+                    let spread = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
+                        .map(|(du, dv)| angle(at(du, dv), centre))
+                        .into_iter()
+                        .fold(0.0, f64::max);
+                    let nearest = centres
+                        .iter()
+                        .map(|c| angle(*c, centre))
+                        .fold(f64::INFINITY, f64::min);
+                    let limit = nearest + 2.0 * spread + 1e-9;
+                    cells.extend(
+                        (0..centres.len() as u16)
+                            .filter(|&c| angle(centres[c as usize], centre) <= limit),
+                    );
+                    offsets.push(cells.len() as u32);
+                }
+            }
+        }
+        CubeLookup { offsets, cells }
+    }
+
+    #[test]
+    fn candidate_lists_are_those_of_the_angles() {
+        for level in 0..4 {
+            let cells = SphereCells::new(level);
+            let reference = lookup_by_angles(&cells.centres);
+            assert_eq!(cells.lookup.offsets, reference.offsets, "level {level}");
+            assert_eq!(cells.lookup.cells, reference.cells, "level {level}");
         }
     }
 
