@@ -167,20 +167,48 @@ impl FaceIndex {
     /// faces are tried: `None` when that was not enough to say.
     #[must_use]
     pub fn segment_blocked(&self, from: [f64; 3], to: [f64; 3], max_tests: usize) -> Option<bool> {
-        let direction = sub(to, from);
+        self.hit_within(from, sub(to, from), (0.0, 1.0), max_tests, |_| true)
+    }
+
+    /// Whether the ray `origin + t·direction` hits a face accepted by `accept` at some `t` in
+    /// `(t_min, t_max)`: [`FaceIndex::first_hit`]`.is_some()` without finding the nearest,
+    /// so the first hit found ends the search.
+    #[must_use]
+    pub fn any_hit(
+        &self,
+        origin: [f64; 3],
+        direction: [f64; 3],
+        range: (f64, f64),
+        accept: impl Fn(u32) -> bool,
+    ) -> bool {
+        self.hit_within(origin, direction, range, usize::MAX, accept) == Some(true)
+    }
+
+    /// [`FaceIndex::any_hit`], trying at most `max_tests` faces (`None` when that was not
+    /// enough to say).
+    fn hit_within(
+        &self,
+        origin: [f64; 3],
+        direction: [f64; 3],
+        (t_min, t_max): (f64, f64),
+        max_tests: usize,
+        accept: impl Fn(u32) -> bool,
+    ) -> Option<bool> {
         let culling = direction.map(|d| if d == 0.0 { f64::MIN_POSITIVE } else { d });
-        let ray = bvh::ray::Ray::new(Point3::from(from), Vector3::from(culling));
+        let ray = bvh::ray::Ray::new(Point3::from(origin), Vector3::from(culling));
         let mut tests = 0;
         for shape in self.bvh.traverse_iterator(&ray, &self.shapes) {
-            // The ray is unbounded: boxes wholly beyond the segment's end cannot block it.
-            if ray_box_entry(from, direction, &shape.aabb()) > 1.0 {
+            // The ray is unbounded: boxes wholly beyond the range cannot hold a hit in it.
+            if ray_box_entry(origin, direction, &shape.aabb()) > t_max {
                 continue;
             }
             if tests == max_tests {
                 return None;
             }
             tests += 1;
-            if ray_triangle(from, direction, shape.corners).is_some_and(|t| t > 0.0 && t < 1.0) {
+            if ray_triangle(origin, direction, shape.corners)
+                .is_some_and(|t| t > t_min && t < t_max && accept(shape.face))
+            {
                 return Some(true);
             }
         }
@@ -378,6 +406,49 @@ mod tests {
         assert_eq!(short, Some(false));
         // Out of tests before the answer was certain.
         assert_eq!(index.segment_blocked([0.0; 3], [0.0, 1.5, 0.1], 0), None);
+    }
+
+    #[test]
+    fn any_hit_is_a_linear_scan_for_a_hit_in_range() {
+        // A torus shadows itself: rays from its faces' centroids, excluding the face, over
+        // open and bounded ranges, along directions that meet it at every angle.
+        let mesh = shapes::icosphere(2);
+        let mut torus = mesh.clone();
+        for p in &mut torus.positions {
+            *p = [
+                p[0] * 2.0 + 3.0 * (p[1] * 5.0).sin(),
+                p[1],
+                p[2] + 0.5 * p[0] * p[0],
+            ];
+        }
+        for mesh in [mesh, torus] {
+            let index = FaceIndex::new(&mesh);
+            let mut hits = 0;
+            for f in 0..mesh.faces.len() {
+                let origin = crate::mesh::triangle_centroid(mesh.triangle(f));
+                let k = f as f64;
+                let direction = [(0.7 * k).sin(), (1.3 * k).cos(), (0.29 * k).sin() - 0.2];
+                for range in [(1e-9, f64::INFINITY), (0.0, 0.3), (0.5, 2.0)] {
+                    let accept = |g: u32| g as usize != f && g % 7 != 3;
+                    let scanned = (0..mesh.faces.len() as u32).any(|g| {
+                        accept(g)
+                            && ray_triangle(origin, direction, mesh.triangle(g as usize))
+                                .is_some_and(|t| t > range.0 && t < range.1)
+                    });
+                    assert_eq!(
+                        index.any_hit(origin, direction, range, accept),
+                        scanned,
+                        "{f}"
+                    );
+                    let nearest =
+                        index.first_hit(origin, direction, range, usize::MAX, |g, _| accept(g));
+                    assert_eq!(nearest.is_some(), scanned, "{f}");
+                    hits += usize::from(scanned);
+                }
+            }
+            // Both answers occur.
+            assert!(hits > 0 && hits < 3 * mesh.faces.len(), "{hits}");
+        }
     }
 
     #[test]

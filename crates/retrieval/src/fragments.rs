@@ -233,15 +233,12 @@ impl<'a> Scanner<'a> {
                 if dot(normal, outwards) <= 0.0 {
                     return false;
                 }
-                self.index
-                    .first_hit(
-                        triangle_centroid([a, b, c]),
-                        towards,
-                        (self.near, f64::INFINITY),
-                        usize::MAX,
-                        |g, _| g as usize != f,
-                    )
-                    .is_none()
+                !self.index.any_hit(
+                    triangle_centroid([a, b, c]),
+                    towards,
+                    (self.near, f64::INFINITY),
+                    |g| g as usize != f,
+                )
             })
             .collect();
         let faces: Vec<u32> = (0..mesh.faces.len() as u32)
