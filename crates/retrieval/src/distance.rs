@@ -276,20 +276,35 @@ pub struct RegionSetDistance {
     pub object_to_query: f32,
 }
 
-/// Matches the query's regions to `target`'s both ways.
+/// Which ways [`region_set`] matches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ways {
+    /// Both ways, as a whole-object comparison weighs them.
+    Both,
+    /// The query's regions into the object's alone, all that a regions-mode comparison
+    /// reads: [`RegionSetDistance::object_to_query`] is then NaN.
+    QueryToObject,
+}
+
+/// Matches the query's regions to `target`'s, `ways`.
 #[must_use]
 pub fn region_set(
     geometry: &Geometry,
     weights: &Weights,
     query: &QueryRegions,
     target: &Block,
+    ways: Ways,
 ) -> RegionSetDistance {
     let (n, m) = (query.len(), target.regions.len());
+    let unasked = |distance: f32| match ways {
+        Ways::Both => distance,
+        Ways::QueryToObject => f32::NAN,
+    };
     if n == 0 || m == 0 {
         let cost = if n == m { 0.0 } else { weights.unmatched };
         return RegionSetDistance {
             query_to_object: cost,
-            object_to_query: cost,
+            object_to_query: unasked(cost),
         };
     }
     let mut cost = vec![0.0f32; n * m];
@@ -320,7 +335,10 @@ pub fn region_set(
         centroids: &target_centroids,
     };
     let query_to_object = one_way(&cost, n, m, &query_side, &target_side, weights, false);
-    let object_to_query = one_way(&cost, n, m, &target_side, &query_side, weights, true);
+    let object_to_query = match ways {
+        Ways::Both => one_way(&cost, n, m, &target_side, &query_side, weights, true),
+        Ways::QueryToObject => f32::NAN,
+    };
     RegionSetDistance {
         query_to_object,
         object_to_query,
@@ -528,17 +546,17 @@ mod tests {
             ..Block::default()
         };
         let query = QueryRegions::new(&geometry, &fragment, None);
-        let source = region_set(&geometry, &weights, &query, &object);
+        let source = region_set(&geometry, &weights, &query, &object, Ways::Both);
         assert_eq!(source.query_to_object, 0.0);
         // One-way from the object: its region 0 has no equal, and costs its share.
         assert!(source.object_to_query > 0.0);
-        let elsewhere = region_set(&geometry, &weights, &query, &other);
+        let elsewhere = region_set(&geometry, &weights, &query, &other, Ways::Both);
         assert!(elsewhere.query_to_object > 0.0);
         // Restricted to the first fragment region, only that one counts.
         let one = QueryRegions::new(&geometry, &fragment, Some(&[0]));
         assert_eq!(one.len(), 1);
         assert_eq!(
-            region_set(&geometry, &weights, &one, &object).query_to_object,
+            region_set(&geometry, &weights, &one, &object, Ways::Both).query_to_object,
             0.0
         );
     }
@@ -564,10 +582,21 @@ mod tests {
             &weights,
             &QueryRegions::new(&geometry, &query, None),
             &object,
+            Ways::Both,
         );
         // The larger query region matches at cost 0, the smaller pays 3 · 0.25.
         assert!((d.query_to_object - 0.75).abs() < 1e-6, "{d:?}");
         assert_eq!(d.object_to_query, 0.0);
+        // One way: the same query-to-object distance, the other not computed.
+        let one = region_set(
+            &geometry,
+            &weights,
+            &QueryRegions::new(&geometry, &query, None),
+            &object,
+            Ways::QueryToObject,
+        );
+        assert_eq!(one.query_to_object, d.query_to_object);
+        assert!(one.object_to_query.is_nan());
     }
 
     #[test]
@@ -590,6 +619,7 @@ mod tests {
             &weights,
             &QueryRegions::new(&geometry, &a, None),
             &b,
+            Ways::Both,
         );
         assert!((d.query_to_object - 0.6).abs() < 1e-6, "{d:?}");
     }
@@ -616,7 +646,7 @@ mod tests {
         let cut = [false, true];
         let distance = |cut_weight: f32| {
             let regions = QueryRegions::with_cut(&geometry, &query, &cut, cut_weight);
-            region_set(&geometry, &weights, &regions, &object).query_to_object
+            region_set(&geometry, &weights, &regions, &object, Ways::Both).query_to_object
         };
         // Shares 0.5 / 0.5; 2/3 / 1/3 at weight 0.5; 1 / 0 at weight 0.
         assert!((distance(1.0) - 1.5).abs() < 1e-6, "{}", distance(1.0));
@@ -625,13 +655,13 @@ mod tests {
         // Weight 1 is the plain area weighting.
         let plain = QueryRegions::new(&geometry, &query, None);
         assert_eq!(
-            region_set(&geometry, &weights, &plain, &object).query_to_object,
+            region_set(&geometry, &weights, &plain, &object, Ways::Both).query_to_object,
             distance(1.0)
         );
         // Every region cut at weight 0 leaves no weight: the area shares count again.
         let all_cut = QueryRegions::with_cut(&geometry, &query, &[true, true], 0.0);
         assert_eq!(
-            region_set(&geometry, &weights, &all_cut, &object).query_to_object,
+            region_set(&geometry, &weights, &all_cut, &object, Ways::Both).query_to_object,
             distance(1.0)
         );
     }

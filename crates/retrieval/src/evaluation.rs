@@ -9,7 +9,7 @@ use morphoseg_mesh::descriptors::Descriptors;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::distance::{Geometry, QueryRegions, RegionSetDistance, region_set};
+use crate::distance::{Geometry, QueryRegions, RegionSetDistance, Ways, region_set};
 use crate::encode::{Block, quantise};
 use crate::index::{SearchError, SearchParams, combine, query_parts, resolve_mode};
 use crate::metrics::{Scores, evaluate_subset};
@@ -43,6 +43,8 @@ struct Distances {
     parts: Vec<[f32; 6]>,
     /// Per query and model, the region-set distances.
     sets: Vec<RegionSetDistance>,
+    /// The ways they are matched: one way for distances read in regions mode alone.
+    ways: Ways,
     /// Each query's mode (auto resolved).
     modes: Vec<Mode>,
     models: usize,
@@ -55,6 +57,7 @@ impl Distances {
         object: &Geometry,
         region: &Geometry,
         weights: &Weights,
+        ways: Ways,
     ) -> Self {
         let n = models.len();
         let prepared: Vec<_> = queries.iter().map(|q| object.prepare(&q.row)).collect();
@@ -65,6 +68,7 @@ impl Distances {
         let mut distances = Self {
             parts,
             sets: Vec::new(),
+            ways,
             modes: queries
                 .iter()
                 .map(|q| {
@@ -96,7 +100,10 @@ impl Distances {
             .collect();
         self.sets = (0..queries.len() * n)
             .into_par_iter()
-            .map(|i| region_set(region, weights, &regions[i / n], &models[i % n].block))
+            .map(|i| {
+                let target = &models[i % n].block;
+                region_set(region, weights, &regions[i / n], target, self.ways)
+            })
             .collect();
     }
 
@@ -249,6 +256,7 @@ impl Collection {
             &object,
             &region,
             &defaults,
+            Ways::Both,
         );
         let fragment_sets = fragment_sets
             .into_iter()
@@ -259,8 +267,15 @@ impl Collection {
                     .into_iter()
                     .map(|(_, d)| Encoded::new(d))
                     .collect::<Result<_, _>>()?;
-                let distances =
-                    Distances::new(&encoded, &encoded_models, &object, &region, &defaults);
+                // Both ways: a fragment may be compared as a whole object.
+                let distances = Distances::new(
+                    &encoded,
+                    &encoded_models,
+                    &object,
+                    &region,
+                    &defaults,
+                    Ways::Both,
+                );
                 Ok(EncodedSet {
                     name: set.name,
                     sources,
@@ -317,6 +332,8 @@ impl Collection {
                 &object,
                 &self.region,
                 &defaults,
+                // Views count only for fragments compared region by region (`score`).
+                Ways::QueryToObject,
             ));
         }
         Ok(())

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 
 use crate::bounds::RowBounds;
 use crate::distance::{
-    Geometry, Prepared, QueryRegions, RegionSetDistance, Weights, region_set, weigh,
+    Geometry, Prepared, QueryRegions, RegionSetDistance, Ways, Weights, region_set, weigh,
 };
 use crate::encode::{Block, EncodedRegion, MAX_REGIONS, MAX_VIEWS, quantise};
 
@@ -484,6 +484,14 @@ pub fn ranking_weights(mode: Mode, weights: &Weights) -> &[f32; 6] {
     }
 }
 
+/// The ways [`combine`] reads a region-set distance in `mode` (resolved).
+fn ways_read_by(mode: Mode) -> Ways {
+    match mode {
+        Mode::Regions => Ways::QueryToObject,
+        Mode::Object | Mode::Auto => Ways::Both,
+    }
+}
+
 /// A query's distance to one object in `mode` (resolved), from the distances of their object
 /// descriptors' parts and their region-set distances: object mode weighs the parts and adds
 /// the symmetric region-set distance; regions mode matches the query's regions into the
@@ -675,6 +683,7 @@ fn search_rows(
 
     // Second pass: re-rank the candidates with their regions (and views, for a fragment).
     let with_views = mode == Mode::Regions;
+    let ways = ways_read_by(mode);
     let blocks = order
         .iter()
         .map(|&(_, entry, _)| {
@@ -691,12 +700,12 @@ fn search_rows(
         .par_iter()
         .zip(&blocks)
         .map(|(&(_, entry, parts), block)| {
-            let set = region_set(&region_geometry, weights, &regions, block);
+            let set = region_set(&region_geometry, weights, &regions, block, ways);
             let whole = combine(mode, weights, &parts, set);
             let nearest_view = || {
                 block.views.iter().map(|view| {
                     let parts = object_geometry.parts(&query_row, &view.row);
-                    let set = region_set(&region_geometry, weights, &regions, &view.block);
+                    let set = region_set(&region_geometry, weights, &regions, &view.block, ways);
                     combine(mode, weights, &parts, set)
                 })
             };
