@@ -276,6 +276,14 @@ pub struct RegionSetDistance {
     pub object_to_query: f32,
 }
 
+impl RegionSetDistance {
+    /// No distance either way.
+    pub const ZERO: Self = Self {
+        query_to_object: 0.0,
+        object_to_query: 0.0,
+    };
+}
+
 /// Which ways [`region_set`] matches.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Ways {

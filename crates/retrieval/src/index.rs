@@ -15,7 +15,7 @@ use crate::bounds::RowBounds;
 use crate::distance::{
     Geometry, Prepared, QueryRegions, RegionSetDistance, Ways, Weights, region_set, weigh,
 };
-use crate::encode::{Block, EncodedRegion, MAX_REGIONS, MAX_VIEWS, quantise};
+use crate::encode::{Block, EncodedRegion, MAX_REGIONS, MAX_VIEWS, View, quantise};
 
 /// Why an index could not be built, extended or searched.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -625,6 +625,63 @@ fn read_block(
     Ok(parsed)
 }
 
+/// What the second pass compares each candidate with.
+struct SecondPass<'a> {
+    mode: Mode,
+    weights: &'a Weights,
+    ways: Ways,
+    /// Whether no region-set distance can be negative (with these weights).
+    sets_never_negative: bool,
+    object_geometry: &'a Geometry,
+    region_geometry: &'a Geometry,
+    query_row: &'a Prepared,
+    regions: &'a QueryRegions,
+}
+
+impl SecondPass<'_> {
+    /// The query's distance to a candidate of part distances `parts` and block `block`.
+    fn distance(&self, parts: &[f32; 6], block: &Block) -> f32 {
+        let (mode, weights) = (self.mode, self.weights);
+        let to = |parts: &[f32; 6], block: &Block| {
+            let set = region_set(
+                self.region_geometry,
+                weights,
+                self.regions,
+                block,
+                self.ways,
+            );
+            combine(mode, weights, parts, set)
+        };
+        let whole = to(parts, block);
+        if mode != Mode::Regions {
+            return whole;
+        }
+        // A part of an object may look more like one side of it than like the whole. A view's
+        // distance is at least that of its parts (when the region-set term is never
+        // negative): one whose parts alone come to the nearest distance so far cannot be
+        // nearer, and is not matched. Nearest bounds first.
+        let mut views: Vec<(f32, [f32; 6], &View)> = block
+            .views
+            .iter()
+            .map(|view| {
+                let parts = self.object_geometry.parts(self.query_row, &view.row);
+                let bound = combine(mode, weights, &parts, RegionSetDistance::ZERO);
+                (bound, parts, view)
+            })
+            .collect();
+        views.sort_by(|a, b| a.0.total_cmp(&b.0));
+        views
+            .into_iter()
+            .fold(whole, |nearest, (bound, parts, view)| {
+                if self.sets_never_negative && bound >= nearest {
+                    nearest
+                } else {
+                    nearest.min(to(&parts, &view.block))
+                }
+            })
+    }
+}
+
 fn search_rows(
     catalog: &IndexCatalog,
     objects: &IndexObjects,
@@ -683,7 +740,6 @@ fn search_rows(
 
     // Second pass: re-rank the candidates with their regions (and views, for a fragment).
     let with_views = mode == Mode::Regions;
-    let ways = ways_read_by(mode);
     let blocks = order
         .iter()
         .map(|&(_, entry, _)| {
@@ -696,25 +752,26 @@ fn search_rows(
             })
         })
         .collect::<Result<Vec<Block>, SearchError>>()?;
+    let second = SecondPass {
+        mode,
+        weights,
+        ways: ways_read_by(mode),
+        sets_never_negative: weights
+            .region
+            .iter()
+            .chain([&weights.unmatched, &weights.cut])
+            .all(|w| w.is_finite() && *w >= 0.0),
+        object_geometry: &object_geometry,
+        region_geometry: &region_geometry,
+        query_row: &query_row,
+        regions: &regions,
+    };
     let mut hits: Vec<Hit> = order
         .par_iter()
         .zip(&blocks)
-        .map(|(&(_, entry, parts), block)| {
-            let set = region_set(&region_geometry, weights, &regions, block, ways);
-            let whole = combine(mode, weights, &parts, set);
-            let nearest_view = || {
-                block.views.iter().map(|view| {
-                    let parts = object_geometry.parts(&query_row, &view.row);
-                    let set = region_set(&region_geometry, weights, &regions, &view.block, ways);
-                    combine(mode, weights, &parts, set)
-                })
-            };
-            // A part of an object may look more like one side of it than like the whole.
-            let distance = match mode {
-                Mode::Regions => nearest_view().fold(whole, f32::min),
-                Mode::Object | Mode::Auto => whole,
-            };
-            Hit { entry, distance }
+        .map(|(&(_, entry, parts), block)| Hit {
+            entry,
+            distance: second.distance(&parts, block),
         })
         .collect();
     hits.sort_by(|a, b| {

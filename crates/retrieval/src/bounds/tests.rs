@@ -209,13 +209,19 @@ proptest! {
 }
 
 /// An index's `k` best as (path, distance), with every entry a candidate.
-fn ranked(index: &IndexBuilder, query: &Query<'_>, k: usize) -> Vec<(String, f32)> {
+fn ranked(
+    index: &IndexBuilder,
+    query: &Query<'_>,
+    k: usize,
+    weights: &Weights,
+) -> Vec<(String, f32)> {
     let (catalog, objects, regions) = index.clone().finish();
     let fetch =
         |e: usize, views: bool| Ok(regions.read(&catalog.entries[e], views).unwrap().to_vec());
     let params = SearchParams {
         k,
         candidates: catalog.entries.len(),
+        weights: weights.clone(),
         ..SearchParams::default()
     };
     let hits = search(&catalog, &objects, query, &params, fetch).unwrap();
@@ -231,7 +237,16 @@ proptest! {
         objects in 1usize..12,
         views in 0usize..4,
         open in any::<bool>(),
+        negative in any::<bool>(),
     ) {
+        // The search skips matching a view whose parts alone are no nearer than the nearest
+        // so far, which holds only while no region-set distance can be negative: weights
+        // that make them negative must be searched in full.
+        let weights = if negative {
+            Weights { unmatched: -2.0, region: [1.0, -0.5, 1.0, 1.0, 2.0, 1.0], ..Weights::default() }
+        } else {
+            Weights::default()
+        };
         // Plain references: the objects alone, and every view indexed as an object of its
         // own, named after the object it shows.
         let mut random = Coarse(seed);
@@ -251,11 +266,11 @@ proptest! {
         for q in 0..3 {
             let descriptors = random.object(1 + q, open);
             let query = Query { descriptors: &descriptors, regions: None, mode: Mode::Auto };
-            let found = ranked(&with_views, &query, objects);
+            let found = ranked(&with_views, &query, objects, &weights);
             let expected = if open {
                 // Each object at the distance of the nearest of it and its views.
                 let mut nearest: Vec<(String, f32)> = Vec::new();
-                for (path, distance) in ranked(&flat, &query, flat.len()) {
+                for (path, distance) in ranked(&flat, &query, flat.len(), &weights) {
                     if !nearest.iter().any(|(p, _)| *p == path) {
                         nearest.push((path, distance));
                     }
@@ -263,7 +278,7 @@ proptest! {
                 nearest
             } else {
                 // A whole-object query does not look at views.
-                ranked(&alone, &query, objects)
+                ranked(&alone, &query, objects, &weights)
             };
             prop_assert_eq!(found, expected);
         }
