@@ -523,7 +523,10 @@ struct Info {
     views: u64,
     open_objects: usize,
     object_bytes: usize,
+    /// The region table: the objects' blocks, and their views (which only fragment queries
+    /// read).
     region_bytes: u64,
+    view_bytes: u64,
     file_bytes: u64,
     /// Bins per histogram part, and the EGI sphere's level.
     object_layout: serde_json::Map<String, serde_json::Value>,
@@ -572,11 +575,8 @@ fn info(args: &InfoArgs) -> Result<()> {
             .filter(|e| e.boundary_fraction > 0.0)
             .count(),
         object_bytes: reader.objects.rows.len(),
-        region_bytes: catalog
-            .entries
-            .iter()
-            .map(morphoseg_retrieval::sections::IndexEntry::stored_len)
-            .sum(),
+        region_bytes: catalog.entries.iter().map(|e| u64::from(e.block_len)).sum(),
+        view_bytes: catalog.entries.iter().map(|e| u64::from(e.views_len)).sum(),
         file_bytes: std::fs::metadata(&args.index).map_or(0, |m| m.len()),
         object_layout: layout_json(catalog.object_layout),
         region_layout: layout_json(catalog.region_layout),
@@ -602,10 +602,11 @@ fn info(args: &InfoArgs) -> Result<()> {
             info.view_directions
         )?;
         crate::outln!(
-            "size          {} in all: {} object rows, {} region blocks",
+            "size          {} in all: {} object rows, {} region blocks, {} views",
             human_bytes(info.file_bytes),
             human_bytes(info.object_bytes as u64),
-            human_bytes(info.region_bytes)
+            human_bytes(info.region_bytes),
+            human_bytes(info.view_bytes)
         )?;
         crate::outln!("object bins   {}", layout_text(catalog.object_layout))?;
         crate::outln!("region bins   {}", layout_text(catalog.region_layout))?;

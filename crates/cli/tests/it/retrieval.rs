@@ -154,8 +154,9 @@ fn damaged_indexes_and_failed_builds_are_one_line_errors() {
     succeeded(&info);
     let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
     let bytes_of = |key: &str| info[key].as_u64().unwrap() as usize;
-    // The region table is the last section: its 8-byte length prefix, then the blocks.
-    let rows_end = bytes.len() - 8 - bytes_of("region_bytes");
+    // The region table is the last section: its 8-byte length prefix, then the blocks and
+    // views.
+    let rows_end = bytes.len() - 8 - bytes_of("region_bytes") - bytes_of("view_bytes");
     let mid = flipped("corrupt-mid.idx", rows_end - bytes_of("object_bytes") / 2);
     let fragment = |file: &Path| morphoseg(&["query", s(file), s(&paths[0]), "--mode", "regions"]);
     for out in [query(&mid), fragment(&mid)] {
@@ -555,9 +556,12 @@ fn views_bring_fragments_nearer_and_leave_whole_objects_alone() {
     assert_eq!(viewed_info["view_directions"], 6);
     // Every direction sees some of a closed mesh: one view per direction.
     assert_eq!(viewed_info["views"], 6 * paths.len());
+    // The views are stored beside the blocks, which they leave as they were.
+    assert_eq!(viewed_info["region_bytes"], info(&plain)["region_bytes"]);
+    assert_eq!(info(&plain)["view_bytes"], 0);
     assert!(
-        viewed_info["region_bytes"].as_u64().unwrap()
-            > 3 * info(&plain)["region_bytes"].as_u64().unwrap()
+        viewed_info["view_bytes"].as_u64().unwrap()
+            > 3 * viewed_info["region_bytes"].as_u64().unwrap()
     );
     let query = |index: &Path, mesh: &Path| -> Vec<(String, f64)> {
         let out = morphoseg(&["query", s(index), s(mesh), "--json", "-k", "4"]);
