@@ -304,15 +304,14 @@ pub fn region_set(
     ways: Ways,
 ) -> RegionSetDistance {
     let (n, m) = (query.len(), target.regions.len());
-    let unasked = |distance: f32| match ways {
-        Ways::Both => distance,
-        Ways::QueryToObject => f32::NAN,
-    };
     if n == 0 || m == 0 {
         let cost = if n == m { 0.0 } else { weights.unmatched };
         return RegionSetDistance {
             query_to_object: cost,
-            object_to_query: unasked(cost),
+            object_to_query: match ways {
+                Ways::Both => cost,
+                Ways::QueryToObject => f32::NAN,
+            },
         };
     }
     let mut cost = vec![0.0f32; n * m];
@@ -585,24 +584,14 @@ mod tests {
             regions: vec![region(0.75, 10), region(0.25, 10)],
             ..Block::default()
         };
-        let d = region_set(
-            &geometry,
-            &weights,
-            &QueryRegions::new(&geometry, &query, None),
-            &object,
-            Ways::Both,
-        );
+        let regions = QueryRegions::new(&geometry, &query, None);
+        let matched = |ways| region_set(&geometry, &weights, &regions, &object, ways);
+        let d = matched(Ways::Both);
         // The larger query region matches at cost 0, the smaller pays 3 · 0.25.
         assert!((d.query_to_object - 0.75).abs() < 1e-6, "{d:?}");
         assert_eq!(d.object_to_query, 0.0);
         // One way: the same query-to-object distance, the other not computed.
-        let one = region_set(
-            &geometry,
-            &weights,
-            &QueryRegions::new(&geometry, &query, None),
-            &object,
-            Ways::QueryToObject,
-        );
+        let one = matched(Ways::QueryToObject);
         assert_eq!(one.query_to_object, d.query_to_object);
         assert!(one.object_to_query.is_nan());
     }
