@@ -181,18 +181,40 @@ impl Row {
     }
 }
 
-/// Fragment scores: for each fragment query whose source model is in `queries`, the share
-/// whose source ranks first among `database`, the share whose first result other than the
-/// source has the source's class, and how many were scored.
-fn fragment_scores(
+/// Fragment scores from [`fragment_outcomes`]: the share whose source ranks first, the share
+/// whose first result other than the source has the source's class, and how many were scored.
+fn fragment_scores(outcomes: &[Outcome]) -> (f64, f64, usize) {
+    let share = |hit: fn(&Outcome) -> bool| {
+        outcomes.iter().filter(|o| hit(o)).count() as f64 / outcomes.len().max(1) as f64
+    };
+    (
+        share(|o| o.source_first),
+        share(|o| o.class_first),
+        outcomes.len(),
+    )
+}
+
+/// What one fragment query found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Outcome {
+    /// Its source ranked first.
+    source_first: bool,
+    /// The first result other than the source has the source's class.
+    class_first: bool,
+}
+
+/// For each fragment query whose source model is in `queries`, in order, whether its source
+/// ranks first among `database`, and whether its first result other than the source has the
+/// source's class.
+fn fragment_outcomes(
     matrix: &[f32],
     n: usize,
     sources: &[usize],
     classes: &[u32],
     queries: &[usize],
     database: &[usize],
-) -> (f64, f64, usize) {
-    let (mut source_first, mut class_first, mut count) = (0usize, 0usize, 0usize);
+) -> Vec<Outcome> {
+    let mut outcomes = Vec::new();
     for (f, &source) in sources.iter().enumerate() {
         if !queries.contains(&source) {
             continue;
@@ -205,13 +227,59 @@ fn fragment_scores(
                 .filter(|&m| Some(m) != exclude)
                 .min_by(|&a, &b| row[a].total_cmp(&row[b]).then(a.cmp(&b)))
         };
-        count += 1;
-        source_first += usize::from(best(None) == Some(source));
-        class_first +=
-            usize::from(best(Some(source)).is_some_and(|m| classes[m] == classes[source]));
+        outcomes.push(Outcome {
+            source_first: best(None) == Some(source),
+            class_first: best(Some(source)).is_some_and(|m| classes[m] == classes[source]),
+        });
     }
-    let share = |k: usize| k as f64 / count.max(1) as f64;
-    (share(source_first), share(class_first), count)
+    outcomes
+}
+
+/// Two weightings compared on the same queries, each query right or wrong under each: how
+/// many the second gets right that the first does not (`gained`) and the reverse (`lost`),
+/// the difference in the share right, and its standard error (of the mean of the per-query
+/// differences, +1, 0 or −1). Paired, so it is far smaller than the two shares' own errors.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct PairedGain {
+    /// Queries compared.
+    pub queries: usize,
+    /// Right with the second weighting only.
+    pub gained: usize,
+    /// Right with the first only.
+    pub lost: usize,
+    /// The second's share right minus the first's.
+    pub gain: f64,
+    /// The standard error of `gain`.
+    pub standard_error: f64,
+}
+
+impl PairedGain {
+    /// The comparison of `(first right, second right)` pairs.
+    #[must_use]
+    pub fn of(pairs: impl IntoIterator<Item = (bool, bool)>) -> Self {
+        let (mut queries, mut gained, mut lost) = (0usize, 0usize, 0usize);
+        for (first, second) in pairs {
+            queries += 1;
+            gained += usize::from(second && !first);
+            lost += usize::from(first && !second);
+        }
+        let n = queries as f64;
+        let gain = (gained as f64 - lost as f64) / n.max(1.0);
+        // Σ (d − mean)² = Σ d² − n·mean², with d² = 1 for each changed query.
+        let squares = (gained + lost) as f64 - n * gain * gain;
+        let standard_error = if queries > 1 {
+            (squares.max(0.0) / (n - 1.0) / n).sqrt()
+        } else {
+            0.0
+        };
+        Self {
+            queries,
+            gained,
+            lost,
+            gain,
+            standard_error,
+        }
+    }
 }
 
 /// The mean of `value` over the sets that scored fragments; `None` when none did.
@@ -382,24 +450,15 @@ impl Collection {
             .fragment_sets
             .iter()
             .map(|set| {
-                let mut matrix = set.distances.matrix(weights, fragment_mode);
-                if let Some(views) = &set.view_distances {
-                    let to_views = views.matrix(weights, fragment_mode);
-                    let v = self.view_models.len();
-                    for q in 0..set.encoded.len() {
-                        // As the index's search: only a query compared region by region
-                        // looks at views.
-                        if fragment_mode.unwrap_or(views.modes[q]) != Mode::Regions {
-                            continue;
-                        }
-                        for (k, &m) in self.view_models.iter().enumerate() {
-                            let at = &mut matrix[q * n + m];
-                            *at = at.min(to_views[q * v + k]);
-                        }
-                    }
-                }
-                let (source_first, class_first, fragments) =
-                    fragment_scores(&matrix, n, &set.sources, &self.classes, queries, database);
+                let matrix = self.set_matrix(set, weights, fragment_mode);
+                let (source_first, class_first, fragments) = fragment_scores(&fragment_outcomes(
+                    &matrix,
+                    n,
+                    &set.sources,
+                    &self.classes,
+                    queries,
+                    database,
+                ));
                 SetScores {
                     name: set.name.clone(),
                     fragments,
@@ -414,6 +473,47 @@ impl Collection {
             class_first: mean_over_sets(&sets, |s| s.class_first),
             sets,
         }
+    }
+
+    /// One fragment set's query-by-model matrix for `weights` (each query in `fragment_mode`,
+    /// or its own), a model's distance being the least to it and to its views.
+    fn set_matrix(
+        &self,
+        set: &EncodedSet,
+        weights: &Weights,
+        fragment_mode: Option<Mode>,
+    ) -> Vec<f32> {
+        let n = self.classes.len();
+        let mut matrix = set.distances.matrix(weights, fragment_mode);
+        if let Some(views) = &set.view_distances {
+            let to_views = views.matrix(weights, fragment_mode);
+            let v = self.view_models.len();
+            for q in 0..set.encoded.len() {
+                // As the index's search: only a query compared region by region looks at
+                // views.
+                if fragment_mode.unwrap_or(views.modes[q]) != Mode::Regions {
+                    continue;
+                }
+                for (k, &m) in self.view_models.iter().enumerate() {
+                    let at = &mut matrix[q * n + m];
+                    *at = at.min(to_views[q * v + k]);
+                }
+            }
+        }
+        matrix
+    }
+
+    /// The outcome of every fragment (all sets, in order) whose source is in `queries`, with
+    /// `weights` (the region-set distances must be those of `weights`).
+    fn outcomes(&self, weights: &Weights, queries: &[usize], database: &[usize]) -> Vec<Outcome> {
+        let n = self.classes.len();
+        self.fragment_sets
+            .iter()
+            .flat_map(|set| {
+                let matrix = self.set_matrix(set, weights, None);
+                fragment_outcomes(&matrix, n, &set.sources, &self.classes, queries, database)
+            })
+            .collect()
     }
 
     fn set_region_weights(&mut self, weights: &Weights) {
@@ -520,6 +620,14 @@ pub struct CrossValidation {
     pub folds: Vec<(Vec<f32>, Row)>,
     /// The five folds' held-out scores, weighted by their query counts.
     pub held_out: Row,
+    /// The default weights on the same held-out queries, pooled alike (the defaults were
+    /// fitted on every model, so this flatters them: a fair bar for the fit to clear).
+    pub defaults_held_out: Row,
+    /// The fitted weights against the defaults, fragment by fragment over all the held-out
+    /// fragments: source first.
+    pub source_first_gain: PairedGain,
+    /// The same for the class of the first other result.
+    pub class_first_gain: PairedGain,
     /// The fit on every model, scored in sample.
     pub in_sample: Row,
     /// That fit's weights ([`weights_vector`]).
@@ -595,32 +703,57 @@ pub fn cross_validate(collection: &mut Collection, classes: usize) -> CrossValid
         rank_in_class[i] = seen[class as usize];
         seen[class as usize] += 1;
     }
-    let mut held_out_rows = Vec::new();
-    let mut folds = Vec::new();
+    let defaults = Weights::default();
+    let (mut fitted_rows, mut default_rows, mut folds) = (Vec::new(), Vec::new(), Vec::new());
+    let mut pairs: Vec<(Outcome, Outcome)> = Vec::new();
     for fold in 0..FOLDS {
         let (test, train): (Vec<usize>, Vec<usize>) =
             all.iter().partition(|&&i| rank_in_class[i] % FOLDS == fold);
         let weights = collection.fit(&train, &train);
         collection.set_region_weights(&weights);
         let row = collection.score(&weights, None, &test, &all);
-        held_out_rows.push((test.len(), row.clone()));
+        let fitted = collection.outcomes(&weights, &test, &all);
+        collection.set_region_weights(&defaults);
+        default_rows.push((test.len(), collection.score(&defaults, None, &test, &all)));
+        pairs.extend(
+            collection
+                .outcomes(&defaults, &test, &all)
+                .into_iter()
+                .zip(fitted),
+        );
+        fitted_rows.push((test.len(), row.clone()));
         folds.push((weights_vector(&weights), row));
     }
-    let total: usize = held_out_rows.iter().map(|(k, _)| k).sum();
+    let gain =
+        |hit: fn(&Outcome) -> bool| PairedGain::of(pairs.iter().map(|(d, f)| (hit(d), hit(f))));
+    let weights = collection.fit(&all, &all);
+    collection.set_region_weights(&weights);
+    let in_sample = collection.score(&weights, None, &all, &all);
+    collection.set_region_weights(&defaults);
+    CrossValidation {
+        folds,
+        held_out: pooled(&fitted_rows, collection),
+        defaults_held_out: pooled(&default_rows, collection),
+        source_first_gain: gain(|o| o.source_first),
+        class_first_gain: gain(|o| o.class_first),
+        in_sample,
+        in_sample_weights: weights_vector(&weights),
+    }
+}
+
+/// The folds' held-out rows (each with its query count) as one: whole-object scores weighted
+/// by the queries, each fragment set's shares by the fragments it scored.
+fn pooled(rows: &[(usize, Row)], collection: &Collection) -> Row {
+    let total: usize = rows.iter().map(|(k, _)| k).sum();
     let mean = |f: &dyn Fn(&Row) -> f64| {
-        held_out_rows
-            .iter()
-            .map(|(k, r)| *k as f64 * f(r))
-            .sum::<f64>()
-            / total.max(1) as f64
+        rows.iter().map(|(k, r)| *k as f64 * f(r)).sum::<f64>() / total.max(1) as f64
     };
     let sets: Vec<SetScores> = (0..collection.fragment_sets.len())
         .map(|k| {
             let scored = |r: &Row| r.sets[k].fragments as f64;
-            let count: f64 = held_out_rows.iter().map(|(_, r)| scored(r)).sum();
+            let count: f64 = rows.iter().map(|(_, r)| scored(r)).sum();
             let pooled = |f: &dyn Fn(&SetScores) -> f64| {
-                held_out_rows
-                    .iter()
+                rows.iter()
                     .map(|(_, r)| scored(r) * f(&r.sets[k]))
                     .sum::<f64>()
                     / count.max(1.0)
@@ -633,7 +766,7 @@ pub fn cross_validate(collection: &mut Collection, classes: usize) -> CrossValid
             }
         })
         .collect();
-    let held_out = Row {
+    Row {
         whole: Scores {
             nn: mean(&|r| r.whole.nn),
             ft: mean(&|r| r.whole.ft),
@@ -644,16 +777,6 @@ pub fn cross_validate(collection: &mut Collection, classes: usize) -> CrossValid
         source_first: mean_over_sets(&sets, |s| s.source_first),
         class_first: mean_over_sets(&sets, |s| s.class_first),
         sets,
-    };
-    let weights = collection.fit(&all, &all);
-    collection.set_region_weights(&weights);
-    let in_sample = collection.score(&weights, None, &all, &all);
-    collection.set_region_weights(&Weights::default());
-    CrossValidation {
-        folds,
-        held_out,
-        in_sample,
-        in_sample_weights: weights_vector(&weights),
     }
 }
 

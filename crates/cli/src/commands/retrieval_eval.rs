@@ -59,7 +59,10 @@ the model's views, as in an index built with --views N. --views 0 scores without
 10× faster; with --cross-validate, about 15×).
 
 --cross-validate fits the weights of the distances on 4 of 5 folds (the k-th model of every
-class in fold k) and scores the fifth with them, for each fold; the in-sample row fits on all.")]
+class in fold k) and scores the fifth with them, for each fold; the in-sample row fits on all.
+The default weights are scored on the same held-out queries, and the fit is compared with them
+fragment by fragment: the gain in source first and class first, with its paired standard error
+(a default should change only for a gain beyond twice that).")]
 pub struct Args {
     /// The collection's folder.
     #[arg(long, value_name = "DIR")]
@@ -508,33 +511,7 @@ fn print_report(report: &Report) -> Result<()> {
         line(name, row)?;
     }
     if let Some(cv) = &report.cross_validation {
-        line("fitted, in-sample", &cv.in_sample)?;
-        line("fitted, 5-fold held out", &cv.held_out)?;
-        for (name, row) in [("in-sample", &cv.in_sample), ("held out", &cv.held_out)] {
-            for set in &row.sets {
-                crate::outln!(
-                    "  {name}, {:<26} {:>4} fragments {:>12} {:>12}",
-                    set.name,
-                    set.fragments,
-                    percent(Some(set.source_first)),
-                    percent(Some(set.class_first))
-                )?;
-            }
-        }
-        let list = |weights: &[f32]| {
-            weights
-                .iter()
-                .map(|w| format!("{w:.3}"))
-                .collect::<Vec<_>>()
-                .join(" ")
-        };
-        crate::outln!(
-            "in-sample weights (object 6, partial 6, region 6, region set, area, layout, unmatched, cut): {}",
-            list(&cv.in_sample_weights)
-        )?;
-        for (k, (weights, _)) in cv.folds.iter().enumerate() {
-            crate::outln!("fold {k} weights: {}", list(weights))?;
-        }
+        print_cross_validation(cv, &line, &percent)?;
     }
     if !report.fragment_kinds.is_empty() {
         crate::outln!("\nfragments by kind (combined, default weights):")?;
@@ -559,6 +536,57 @@ fn print_report(report: &Report) -> Result<()> {
             s.e,
             s.dcg
         )?;
+    }
+    Ok(())
+}
+
+/// The `--cross-validate` part of the report: the fitted rows, the defaults on the same
+/// held-out queries and the paired gains, each set, and every fold's weights.
+fn print_cross_validation(
+    cv: &CrossValidation,
+    line: &dyn Fn(&str, &Row) -> Result<()>,
+    percent: &dyn Fn(Option<f64>) -> String,
+) -> Result<()> {
+    line("fitted, in-sample", &cv.in_sample)?;
+    line("fitted, 5-fold held out", &cv.held_out)?;
+    line("defaults, the same", &cv.defaults_held_out)?;
+    for (name, gain) in [
+        ("source first", &cv.source_first_gain),
+        ("class first", &cv.class_first_gain),
+    ] {
+        crate::outln!(
+            "  held out, fitted against the defaults, {name}: {:+.1} points (gained {}, lost {} of {}; paired standard error {:.1})",
+            100.0 * gain.gain,
+            gain.gained,
+            gain.lost,
+            gain.queries,
+            100.0 * gain.standard_error
+        )?;
+    }
+    for (name, row) in [("in-sample", &cv.in_sample), ("held out", &cv.held_out)] {
+        for set in &row.sets {
+            crate::outln!(
+                "  {name}, {:<26} {:>4} fragments {:>12} {:>12}",
+                set.name,
+                set.fragments,
+                percent(Some(set.source_first)),
+                percent(Some(set.class_first))
+            )?;
+        }
+    }
+    let list = |weights: &[f32]| {
+        weights
+            .iter()
+            .map(|w| format!("{w:.3}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    crate::outln!(
+        "in-sample weights (object 6, partial 6, region 6, region set, area, layout, unmatched, cut): {}",
+        list(&cv.in_sample_weights)
+    )?;
+    for (k, (weights, _)) in cv.folds.iter().enumerate() {
+        crate::outln!("fold {k} weights: {}", list(weights))?;
     }
     Ok(())
 }

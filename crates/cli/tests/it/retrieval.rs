@@ -374,6 +374,22 @@ fn retrieval_eval_scores_a_small_labelled_collection() {
         other["fragment_kinds"][2]["mean_area_share"],
         report["fragment_kinds"][2]["mean_area_share"]
     );
+    // Cross-validated (without views, for speed; the fragments are the same): every fragment is
+    // held out once, and the fit is compared with the defaults on each of them.
+    let cv = &eval(&["--cross-validate", "--views", "0"])["cross_validation"];
+    for key in ["source_first_gain", "class_first_gain"] {
+        let gain = &cv[key];
+        assert_eq!(gain["queries"], report["fragments"], "{key}: {gain}");
+        let changed = gain["gained"].as_f64().unwrap() - gain["lost"].as_f64().unwrap();
+        let queries = gain["queries"].as_f64().unwrap();
+        assert!(
+            (gain["gain"].as_f64().unwrap() - changed / queries).abs() < 1e-9,
+            "{gain}"
+        );
+        assert!(gain["standard_error"].as_f64().unwrap() >= 0.0);
+    }
+    let defaults = &cv["defaults_held_out"]["whole"]["nn"];
+    assert!((0.0..=1.0).contains(&defaults.as_f64().unwrap()), "{cv}");
 }
 
 #[test]

@@ -15,21 +15,17 @@ fn fragment_scores_count_the_source_first_and_the_class_of_the_next() {
         0.1, 0.5, 0.3, // model 0 first; then model 0 again, of another class
     ];
     let all = [0, 1, 2];
-    assert_eq!(
-        fragment_scores(&matrix, 3, &sources, &classes, &all, &all),
-        (0.5, 0.5, 2)
-    );
+    let scores = |queries: &[usize], database: &[usize]| {
+        fragment_scores(&fragment_outcomes(
+            &matrix, 3, &sources, &classes, queries, database,
+        ))
+    };
+    assert_eq!(scores(&all, &all), (0.5, 0.5, 2));
     // Only the fragments whose source is a query count.
-    assert_eq!(
-        fragment_scores(&matrix, 3, &sources, &classes, &[0, 1], &all),
-        (1.0, 1.0, 1)
-    );
+    assert_eq!(scores(&[0, 1], &all), (1.0, 1.0, 1));
     // Against models 1 and 2 only: model 1 ranks before source 0 (of its class); source 2
     // ranks first, and then model 1, of another class.
-    assert_eq!(
-        fragment_scores(&matrix, 3, &sources, &classes, &all, &[1, 2]),
-        (0.5, 0.5, 2)
-    );
+    assert_eq!(scores(&all, &[1, 2]), (0.5, 0.5, 2));
 }
 
 #[test]
@@ -166,4 +162,82 @@ fn a_view_of_its_source_brings_a_fragment_home() {
         collection.set_views(vec![(4, object(0))]),
         Err(SearchError::Inconsistent(_))
     ));
+}
+
+#[test]
+fn a_paired_gain_counts_the_changed_queries_and_their_error() {
+    // Two right with the second only, one with the first only, one with both, one with neither:
+    // differences 1, 1, −1, 0, 0, mean 0.2, sample variance 2.8 / 4.
+    let gain = PairedGain::of([
+        (false, true),
+        (false, true),
+        (true, false),
+        (true, true),
+        (false, false),
+    ]);
+    assert_eq!((gain.queries, gain.gained, gain.lost), (5, 2, 1));
+    assert!((gain.gain - 0.2).abs() < 1e-12, "{}", gain.gain);
+    let expected = (0.7f64 / 5.0).sqrt();
+    assert!(
+        (gain.standard_error - expected).abs() < 1e-12,
+        "{}",
+        gain.standard_error
+    );
+    // Nothing changed: no gain and no error; no queries: the same, not NaN.
+    let same = PairedGain::of([(true, true), (false, false)]);
+    assert_eq!((same.gain, same.standard_error), (0.0, 0.0));
+    assert_eq!(PairedGain::of([]), PairedGain::default());
+}
+
+#[test]
+fn cross_validation_holds_the_defaults_to_the_same_queries() {
+    // Two classes of five (each model in its own fold), a set of copies and a set of copies
+    // of other models.
+    let models: Vec<Descriptors> = (0..10).map(object).collect();
+    let sets = vec![
+        FragmentSet {
+            name: "copies".into(),
+            fragments: (0..10).map(|i| (i, object(i))).collect(),
+        },
+        FragmentSet {
+            name: "misplaced".into(),
+            fragments: (0..10).map(|i| (i, object((i + 3) % 10))).collect(),
+        },
+    ];
+    let classes = vec![0, 0, 0, 0, 0, 1, 1, 1, 1, 1];
+    let mut collection = Collection::new(classes, models, sets).unwrap();
+    let all: Vec<usize> = (0..10).collect();
+    let defaults = collection.score(&Weights::default(), None, &all, &all);
+    let cv = cross_validate(&mut collection, 2);
+    // Every query is held out once, so the defaults pooled over the folds are the defaults.
+    for (pooled, whole) in cv.defaults_held_out.sets.iter().zip(&defaults.sets) {
+        assert_eq!(pooled.fragments, whole.fragments);
+        assert!((pooled.source_first - whole.source_first).abs() < 1e-12);
+    }
+    assert!((cv.defaults_held_out.whole.nn - defaults.whole.nn).abs() < 1e-12);
+    // The paired gain is the difference of the pooled shares, fragment for fragment.
+    let share = |row: &Row| {
+        row.sets
+            .iter()
+            .map(|s| s.fragments as f64 * s.source_first)
+            .sum::<f64>()
+            / 20.0
+    };
+    let gain = &cv.source_first_gain;
+    assert_eq!(gain.queries, 20);
+    let expected = share(&cv.held_out) - share(&cv.defaults_held_out);
+    assert!(
+        (gain.gain - expected).abs() < 1e-12,
+        "{} {expected}",
+        gain.gain
+    );
+    assert_eq!(
+        gain.gained as f64 - gain.lost as f64,
+        (20.0 * gain.gain).round()
+    );
+    // The collection is left with the default weights' distances.
+    assert_eq!(
+        collection.score(&Weights::default(), None, &all, &all).sets[1].source_first,
+        defaults.sets[1].source_first
+    );
 }
