@@ -55,6 +55,27 @@ impl Default for Weights {
     }
 }
 
+impl Weights {
+    /// The default weights of a query compared region by region (a fragment, a scan): the fit
+    /// on every model with the index's 12 views, whose five-fold cross-validation found the
+    /// source first for 2.4 points more fragments than [`Weights::default`] (paired standard
+    /// error 1.2; docs/retrieval.md). Whole objects keep the defaults, which that fit would
+    /// have cost 0.012 of DCG.
+    #[must_use]
+    pub fn fragments() -> Self {
+        Self {
+            object: [1.0, 1.0, 8.0, 0.5, 8.0, 2.0],
+            partial: [1.0, 0.25, 0.5, 0.5, 8.0, 1.0],
+            region: [0.5, 1.0, 0.0, 1.0, 1.0, 0.5],
+            region_set: 1.0,
+            area: 1.0,
+            layout: 0.0,
+            unmatched: 4.0,
+            cut: 0.25,
+        }
+    }
+}
+
 /// Position of the EGI among the parts ([`Part::ALL`] order).
 const EGI: usize = 3;
 

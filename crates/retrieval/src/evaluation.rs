@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use crate::distance::{Geometry, QueryRegions, RegionSetDistance, Ways, region_set};
 use crate::encode::{Block, quantise};
-use crate::index::{SearchError, SearchParams, combine, query_parts, resolve_mode};
+use crate::index::{ModeWeights, SearchError, SearchParams, combine, query_parts, resolve_mode};
 use crate::metrics::{Scores, evaluate_subset};
 use crate::{Mode, Query, Weights};
 
@@ -56,7 +56,7 @@ impl Distances {
         models: &[Encoded],
         object: &Geometry,
         region: &Geometry,
-        weights: &Weights,
+        weights: &ModeWeights,
         ways: Ways,
     ) -> Self {
         let n = models.len();
@@ -91,31 +91,37 @@ impl Distances {
         queries: &[Encoded],
         models: &[Encoded],
         region: &Geometry,
-        weights: &Weights,
+        weights: &ModeWeights,
     ) {
         let n = models.len();
+        // Each query's region sets with the weights of its own mode.
         let regions: Vec<QueryRegions> = queries
             .iter()
-            .map(|q| QueryRegions::with_cut(region, &q.block, &q.cut, weights.cut))
+            .zip(&self.modes)
+            .map(|(q, &mode)| {
+                QueryRegions::with_cut(region, &q.block, &q.cut, weights.of(mode).cut)
+            })
             .collect();
         self.sets = (0..queries.len() * n)
             .into_par_iter()
             .map(|i| {
-                let target = &models[i % n].block;
-                region_set(region, weights, &regions[i / n], target, self.ways)
+                let (q, target) = (i / n, &models[i % n].block);
+                let weights = weights.of(self.modes[q]);
+                region_set(region, weights, &regions[q], target, self.ways)
             })
             .collect();
     }
 
-    /// The query-by-model matrix for `weights`, each query in `mode` (`None`: its own).
-    fn matrix(&self, weights: &Weights, mode: Option<Mode>) -> Vec<f32> {
+    /// The query-by-model matrix for `weights`, each query in `mode` (`None`: its own; the
+    /// region sets are those of its own mode's weights either way).
+    fn matrix(&self, weights: &ModeWeights, mode: Option<Mode>) -> Vec<f32> {
         self.parts
             .iter()
             .zip(&self.sets)
             .enumerate()
             .map(|(i, (parts, set))| {
                 let mode = mode.unwrap_or(self.modes[i / self.models]);
-                combine(mode, weights, parts, *set)
+                combine(mode, weights.of(mode), parts, *set)
             })
             .collect()
     }
@@ -317,7 +323,7 @@ impl Collection {
             .into_iter()
             .map(Encoded::new)
             .collect::<Result<_, _>>()?;
-        let defaults = Weights::default();
+        let defaults = ModeWeights::default();
         let whole = Distances::new(
             &encoded_models,
             &encoded_models,
@@ -392,7 +398,7 @@ impl Collection {
             .into_iter()
             .map(|(_, d)| Encoded::new(d))
             .collect::<Result<_, _>>()?;
-        let defaults = Weights::default();
+        let defaults = ModeWeights::default();
         for set in &mut self.fragment_sets {
             set.view_distances = Some(Distances::new(
                 &set.encoded,
@@ -429,7 +435,7 @@ impl Collection {
     #[must_use]
     pub fn per_class(&self) -> Vec<(u32, Scores)> {
         let all: Vec<usize> = (0..self.len()).collect();
-        let combined = self.whole.matrix(&Weights::default(), None);
+        let combined = self.whole.matrix(&ModeWeights::default(), None);
         evaluate_subset(&combined, &self.classes, &all, &all).per_class
     }
 
@@ -438,7 +444,7 @@ impl Collection {
     #[must_use]
     pub fn score(
         &self,
-        weights: &Weights,
+        weights: &ModeWeights,
         fragment_mode: Option<Mode>,
         queries: &[usize],
         database: &[usize],
@@ -480,7 +486,7 @@ impl Collection {
     fn set_matrix(
         &self,
         set: &EncodedSet,
-        weights: &Weights,
+        weights: &ModeWeights,
         fragment_mode: Option<Mode>,
     ) -> Vec<f32> {
         let n = self.classes.len();
@@ -505,7 +511,12 @@ impl Collection {
 
     /// The outcome of every fragment (all sets, in order) whose source is in `queries`, with
     /// `weights` (the region-set distances must be those of `weights`).
-    fn outcomes(&self, weights: &Weights, queries: &[usize], database: &[usize]) -> Vec<Outcome> {
+    fn outcomes(
+        &self,
+        weights: &ModeWeights,
+        queries: &[usize],
+        database: &[usize],
+    ) -> Vec<Outcome> {
         let n = self.classes.len();
         self.fragment_sets
             .iter()
@@ -516,7 +527,7 @@ impl Collection {
             .collect()
     }
 
-    fn set_region_weights(&mut self, weights: &Weights) {
+    fn set_region_weights(&mut self, weights: &ModeWeights) {
         self.whole.update_sets(
             &self.encoded_models,
             &self.encoded_models,
@@ -539,8 +550,10 @@ impl Collection {
         const VALUES: [f32; 7] = [0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0];
         const UNMATCHED: [f32; 4] = [1.0, 2.0, 4.0, 8.0];
         let mut best = starting_weights();
-        self.set_region_weights(&best);
-        let mut best_score = self.score(&best, None, queries, database).objective();
+        self.set_region_weights(&ModeWeights::same(best.clone()));
+        let mut best_score = self
+            .score(&ModeWeights::same(best.clone()), None, queries, database)
+            .objective();
         for _round in 0..2 {
             for knob in 0..KNOBS {
                 let values: &[f32] = if knob == UNMATCHED_KNOB {
@@ -555,16 +568,19 @@ impl Collection {
                     if trial == best {
                         continue;
                     }
+                    let trial_weights = ModeWeights::same(trial.clone());
                     if regional {
-                        self.set_region_weights(&trial);
+                        self.set_region_weights(&trial_weights);
                     }
-                    let score = self.score(&trial, None, queries, database).objective();
+                    let score = self
+                        .score(&trial_weights, None, queries, database)
+                        .objective();
                     if score > best_score + 1e-9 {
                         (best, best_score) = (trial, score);
                     }
                 }
                 if regional {
-                    self.set_region_weights(&best);
+                    self.set_region_weights(&ModeWeights::same(best.clone()));
                 }
             }
         }
@@ -649,32 +665,37 @@ pub fn weights_vector(weights: &Weights) -> Vec<f32> {
 pub fn descriptor_rows(collection: &Collection) -> Vec<(String, Row)> {
     let all: Vec<usize> = (0..collection.len()).collect();
     let all = all.as_slice();
-    let defaults = Weights::default();
-    let only = |parts: &[usize]| Weights {
-        object: std::array::from_fn(|p| if parts.contains(&p) { 1.0 } else { 0.0 }),
-        region_set: 0.0,
-        ..defaults.clone()
+    // Each row changes weights that the region sets do not read, in both modes' defaults alike,
+    // so the collection's region sets (those of the defaults) stay right for every row.
+    let defaults = ModeWeights::default();
+    let vary = |change: &dyn Fn(&mut Weights)| {
+        let mut weights = defaults.clone();
+        change(&mut weights.object);
+        change(&mut weights.regions);
+        weights
     };
-    let configurations: Vec<(&str, Weights, Option<Mode>)> = vec![
+    let only = |parts: &[usize]| {
+        vary(&|w: &mut Weights| {
+            w.object = std::array::from_fn(|p| if parts.contains(&p) { 1.0 } else { 0.0 });
+            w.region_set = 0.0;
+        })
+    };
+    let configurations: Vec<(&str, ModeWeights, Option<Mode>)> = vec![
         ("cords", only(&[0, 1, 2]), Some(Mode::Object)),
         ("egi", only(&[3]), Some(Mode::Object)),
         ("shape index", only(&[4]), Some(Mode::Object)),
         ("d2", only(&[5]), Some(Mode::Object)),
         (
             "global (all four)",
-            Weights {
-                region_set: 0.0,
-                ..defaults.clone()
-            },
+            vary(&|w: &mut Weights| w.region_set = 0.0),
             Some(Mode::Object),
         ),
         (
             "regions",
-            Weights {
-                object: [0.0; 6],
-                partial: [0.0; 6],
-                ..defaults.clone()
-            },
+            vary(&|w: &mut Weights| {
+                w.object = [0.0; 6];
+                w.partial = [0.0; 6];
+            }),
             None,
         ),
         ("combined (default)", defaults.clone(), None),
@@ -703,16 +724,17 @@ pub fn cross_validate(collection: &mut Collection, classes: usize) -> CrossValid
         rank_in_class[i] = seen[class as usize];
         seen[class as usize] += 1;
     }
-    let defaults = Weights::default();
+    let defaults = ModeWeights::default();
     let (mut fitted_rows, mut default_rows, mut folds) = (Vec::new(), Vec::new(), Vec::new());
     let mut pairs: Vec<(Outcome, Outcome)> = Vec::new();
     for fold in 0..FOLDS {
         let (test, train): (Vec<usize>, Vec<usize>) =
             all.iter().partition(|&&i| rank_in_class[i] % FOLDS == fold);
         let weights = collection.fit(&train, &train);
-        collection.set_region_weights(&weights);
-        let row = collection.score(&weights, None, &test, &all);
-        let fitted = collection.outcomes(&weights, &test, &all);
+        let fitted_weights = ModeWeights::same(weights.clone());
+        collection.set_region_weights(&fitted_weights);
+        let row = collection.score(&fitted_weights, None, &test, &all);
+        let fitted = collection.outcomes(&fitted_weights, &test, &all);
         collection.set_region_weights(&defaults);
         default_rows.push((test.len(), collection.score(&defaults, None, &test, &all)));
         pairs.extend(
@@ -727,8 +749,9 @@ pub fn cross_validate(collection: &mut Collection, classes: usize) -> CrossValid
     let gain =
         |hit: fn(&Outcome) -> bool| PairedGain::of(pairs.iter().map(|(d, f)| (hit(d), hit(f))));
     let weights = collection.fit(&all, &all);
-    collection.set_region_weights(&weights);
-    let in_sample = collection.score(&weights, None, &all, &all);
+    let fitted_weights = ModeWeights::same(weights.clone());
+    collection.set_region_weights(&fitted_weights);
+    let in_sample = collection.score(&fitted_weights, None, &all, &all);
     collection.set_region_weights(&defaults);
     CrossValidation {
         folds,

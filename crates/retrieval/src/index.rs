@@ -336,6 +336,45 @@ pub struct Query<'a> {
     pub mode: Mode,
 }
 
+/// The weights of each mode: whole objects and queries compared region by region are weighed
+/// apart, each set chosen by cross-validation on its own kind of query.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModeWeights {
+    /// Whole objects ([`Mode::Object`]).
+    pub object: Weights,
+    /// Queries compared region by region ([`Mode::Regions`]: fragments, scans).
+    pub regions: Weights,
+}
+
+impl ModeWeights {
+    /// The same weights in both modes.
+    #[must_use]
+    pub fn same(weights: Weights) -> Self {
+        Self {
+            object: weights.clone(),
+            regions: weights,
+        }
+    }
+
+    /// The weights of `mode` (resolved; `Auto` counts as the object mode).
+    #[must_use]
+    pub fn of(&self, mode: Mode) -> &Weights {
+        match mode {
+            Mode::Regions => &self.regions,
+            Mode::Object | Mode::Auto => &self.object,
+        }
+    }
+}
+
+impl Default for ModeWeights {
+    fn default() -> Self {
+        Self {
+            object: Weights::default(),
+            regions: Weights::fragments(),
+        }
+    }
+}
+
 /// Search settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SearchParams {
@@ -343,8 +382,8 @@ pub struct SearchParams {
     pub k: usize,
     /// Objects re-ranked with their region blocks (at least `k`).
     pub candidates: usize,
-    /// Weights of the distances.
-    pub weights: Weights,
+    /// Weights of the distances, per mode.
+    pub weights: ModeWeights,
     /// In auto mode, a query with more than this share of boundary edges is open.
     pub open_boundary: f32,
 }
@@ -354,7 +393,7 @@ impl Default for SearchParams {
         Self {
             k: 10,
             candidates: 256,
-            weights: Weights::default(),
+            weights: ModeWeights::default(),
             open_boundary: 0.0,
         }
     }
@@ -702,8 +741,8 @@ fn search_rows(
     if catalog.entries.is_empty() {
         return Err(SearchError::Empty);
     }
-    let weights = &params.weights;
     let mode = resolve_mode(query, params);
+    let weights = params.weights.of(mode);
     let object_geometry = Geometry::new(&catalog.object_layout);
     let region_geometry = Geometry::new(&catalog.region_layout);
     let query_bytes = quantise(&query.descriptors.object);

@@ -32,4 +32,4 @@ pub mod sections;
 
 pub use bounds::RowBounds;
 pub use distance::Weights;
-pub use index::{Hit, IndexBuilder, Mode, Query, SearchError, search, search_bounded};
+pub use index::{Hit, IndexBuilder, Mode, ModeWeights, Query, SearchError, search, search_bounded};

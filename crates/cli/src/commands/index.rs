@@ -69,7 +69,8 @@ Each mesh is also stored as seen from --views directions spread over the sphere 
 default): per direction, the faces it sees, segmented and described like a query. A fragment
 query's distance to an object is the least of its distances to the object and to each view,
 which on the shared labelled subset takes fragments of four kinds from 84 % to 89 % source
-first (default weights); whole-object queries do not use them. They make the build about 11×
+first (the object weights), 91 % with the fragment weights that region-by-region queries use
+(92 % cross-validated); whole-object queries do not use them. They make the build about 11×
 slower and the index about 18× larger; `--views 0` stores none. `index add` uses the index's
 own number.
 

@@ -8,7 +8,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::descriptors::Descriptors;
-use morphoseg_retrieval::Weights;
+use morphoseg_retrieval::ModeWeights;
 use morphoseg_retrieval::evaluation::{
     Collection, CrossValidation, FragmentSet, Row, cross_validate, descriptor_rows,
 };
@@ -280,7 +280,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     }
     let rows = descriptor_rows(&collection);
     let all: Vec<usize> = (0..collection.len()).collect();
-    let defaults = collection.score(&Weights::default(), None, &all, &all);
+    let defaults = collection.score(&ModeWeights::default(), None, &all, &all);
     let fragment_kinds = defaults
         .sets
         .iter()

@@ -5,7 +5,7 @@ use proptest::prelude::*;
 
 use super::*;
 use crate::distance::Geometry;
-use crate::index::{SearchParams, search, search_bounded};
+use crate::index::{ModeWeights, SearchParams, search, search_bounded};
 use crate::sections::IndexObjects;
 use crate::{IndexBuilder, Mode, Query, Weights};
 
@@ -196,7 +196,7 @@ proptest! {
         // Cut regions of an open query weigh half: the second pass's regions differ from
         // their area shares too.
         let weights = Weights { cut: 0.5, ..Weights::default() };
-        let params = SearchParams { k, candidates, weights, ..SearchParams::default() };
+        let params = SearchParams { k, candidates, weights: ModeWeights::same(weights), ..SearchParams::default() };
         for q in 0..4 {
             // An indexed object as the first query: distance 0, tied with its repeats.
             let descriptors = if q == 0 { distinct[0].clone() } else { random.object(3, open) };
@@ -215,13 +215,23 @@ fn ranked(
     k: usize,
     weights: &Weights,
 ) -> Vec<(String, f32)> {
+    ranked_per_mode(index, query, k, ModeWeights::same(weights.clone()))
+}
+
+/// [`ranked`] with each mode's own weights.
+fn ranked_per_mode(
+    index: &IndexBuilder,
+    query: &Query<'_>,
+    k: usize,
+    weights: ModeWeights,
+) -> Vec<(String, f32)> {
     let (catalog, objects, regions) = index.clone().finish();
     let fetch =
         |e: usize, views: bool| Ok(regions.read(&catalog.entries[e], views).unwrap().to_vec());
     let params = SearchParams {
         k,
         candidates: catalog.entries.len(),
-        weights: weights.clone(),
+        weights,
         ..SearchParams::default()
     };
     let hits = search(&catalog, &objects, query, &params, fetch).unwrap();
@@ -281,6 +291,37 @@ proptest! {
                 ranked(&alone, &query, objects, &weights)
             };
             prop_assert_eq!(found, expected);
+        }
+    }
+
+    #[test]
+    fn each_mode_reads_its_own_weights(
+        seed in any::<u64>(),
+        objects in 1usize..12,
+        views in 0usize..3,
+        open in any::<bool>(),
+    ) {
+        // The defaults' two sets: a whole-object query must rank as with the object weights
+        // alone, an open one (compared region by region) as with the fragment weights alone.
+        let mut random = Coarse(seed);
+        let mut index = IndexBuilder::new(String::new(), LAYOUT, REGION_LAYOUT, views as u16);
+        for i in 0..objects {
+            let object = random.object(1 + (i % 3) as u32, false);
+            let seen: Vec<Descriptors> =
+                (0..views).map(|v| random.object(1 + v as u32, true)).collect();
+            index.add(format!("{i}"), [0; 32], &object, &seen).unwrap();
+        }
+        let defaults = ModeWeights::default();
+        prop_assert_eq!(&defaults.regions, &Weights::fragments());
+        prop_assert_eq!(defaults.of(Mode::Auto), &Weights::default());
+        for q in 0..3 {
+            let descriptors = random.object(1 + q, open);
+            let query = Query { descriptors: &descriptors, regions: None, mode: Mode::Auto };
+            let alone = if open { &defaults.regions } else { &defaults.object };
+            prop_assert_eq!(
+                ranked_per_mode(&index, &query, objects, defaults.clone()),
+                ranked(&index, &query, objects, alone)
+            );
         }
     }
 }

@@ -105,7 +105,7 @@ fn a_collection_scores_each_fragment_set_and_their_mean() {
     let collection = Collection::new(vec![0, 0, 1, 1], models, sets).unwrap();
     assert_eq!(collection.fragments(), 5);
     let all = [0, 1, 2, 3];
-    let row = collection.score(&Weights::default(), None, &all, &all);
+    let row = collection.score(&ModeWeights::default(), None, &all, &all);
     let names: Vec<&str> = row.sets.iter().map(|s| s.name.as_str()).collect();
     assert_eq!(names, ["copies", "misplaced", "empty"]);
     let counts: Vec<usize> = row.sets.iter().map(|s| s.fragments).collect();
@@ -115,7 +115,7 @@ fn a_collection_scores_each_fragment_set_and_their_mean() {
     // The mean over the two sets with fragments, each set alike.
     assert_eq!(row.source_first, Some(0.5));
     // Only fragments of the queries count: model 0's in both sets.
-    let row = collection.score(&Weights::default(), None, &[0], &all);
+    let row = collection.score(&ModeWeights::default(), None, &[0], &all);
     let counts: Vec<usize> = row.sets.iter().map(|s| s.fragments).collect();
     assert_eq!(counts, [1, 1, 0]);
 }
@@ -141,7 +141,7 @@ fn a_view_of_its_source_brings_a_fragment_home() {
     ];
     let mut collection = Collection::new(vec![0, 0, 1, 1], models, sets).unwrap();
     let all = [0, 1, 2, 3];
-    let before = collection.score(&Weights::default(), None, &all, &all);
+    let before = collection.score(&ModeWeights::default(), None, &all, &all);
     assert_eq!(before.sets[0].source_first, 0.0);
     // Model 1 seen from somewhere looks like its fragment; model 3's view does not.
     // The first fragment is as near its source's view as the model it copies (2): a tie, which
@@ -149,7 +149,7 @@ fn a_view_of_its_source_brings_a_fragment_home() {
     collection
         .set_views(vec![(1, object(2)), (3, object(1))])
         .unwrap();
-    let after = collection.score(&Weights::default(), None, &all, &all);
+    let after = collection.score(&ModeWeights::default(), None, &all, &all);
     assert_eq!(after.sets[0].source_first, 0.5);
     // A closed fragment is compared as a whole object, as the index compares it: no views.
     assert_eq!(before.sets[1].source_first, 0.0);
@@ -207,7 +207,7 @@ fn cross_validation_holds_the_defaults_to_the_same_queries() {
     let classes = vec![0, 0, 0, 0, 0, 1, 1, 1, 1, 1];
     let mut collection = Collection::new(classes, models, sets).unwrap();
     let all: Vec<usize> = (0..10).collect();
-    let defaults = collection.score(&Weights::default(), None, &all, &all);
+    let defaults = collection.score(&ModeWeights::default(), None, &all, &all);
     let cv = cross_validate(&mut collection, 2);
     // Every query is held out once, so the defaults pooled over the folds are the defaults.
     for (pooled, whole) in cv.defaults_held_out.sets.iter().zip(&defaults.sets) {
@@ -237,7 +237,10 @@ fn cross_validation_holds_the_defaults_to_the_same_queries() {
     );
     // The collection is left with the default weights' distances.
     assert_eq!(
-        collection.score(&Weights::default(), None, &all, &all).sets[1].source_first,
+        collection
+            .score(&ModeWeights::default(), None, &all, &all)
+            .sets[1]
+            .source_first,
         defaults.sets[1].source_first
     );
 }
