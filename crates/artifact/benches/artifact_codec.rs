@@ -12,7 +12,7 @@ use std::sync::OnceLock;
 use divan::counter::BytesCount;
 use morphoseg_artifact::{CacheKey, Codec, MeshArtifact};
 use morphoseg_mesh::Mesh;
-use morphoseg_mesh::provenance::FaceProvenance;
+use morphoseg_mesh::provenance::{FaceProvenance, VertexOrder};
 use morphoseg_test_support::shapes;
 
 fn main() {
@@ -83,6 +83,7 @@ fn container_encode_with_checksum(bencher: divan::Bencher<'_, '_>) {
         mesh: mesh().clone(),
         provenance: FaceProvenance::identity(mesh().faces.len()),
         welded_vertices: 0,
+        vertex_order: VertexOrder::default(),
     };
     bencher.counter(BytesCount::new(payload_bytes())).bench(|| {
         morphoseg_artifact::encode(divan::black_box(&value), CacheKey::default()).unwrap()
@@ -95,6 +96,7 @@ fn container_decode_with_checksum_and_validate(bencher: divan::Bencher<'_, '_>) 
         mesh: mesh().clone(),
         provenance: FaceProvenance::identity(mesh().faces.len()),
         welded_vertices: 0,
+        vertex_order: VertexOrder::default(),
     };
     let bytes = morphoseg_artifact::encode(&value, CacheKey::default()).unwrap();
     bencher

@@ -75,8 +75,9 @@ pub type Codec = wincode::config::Configuration<true, PREALLOCATION_LIMIT>;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 #[repr(u32)]
 pub enum ArtifactKind {
-    /// A loaded mesh with its face provenance ([`MeshArtifact`]).
-    Mesh = 1,
+    // 1 was a loaded mesh without its vertex order; retired (see `RETIRED_KINDS`).
+    /// A loaded mesh with its face provenance and vertex order ([`MeshArtifact`]).
+    Mesh = 14,
     /// Per-vertex curvature ([`CurvatureArtifact`]).
     Curvature = 2,
     // 3 was the dual graph with its adjacency stored; retired (see `RETIRED_KINDS`).
@@ -87,8 +88,9 @@ pub enum ArtifactKind {
     Descriptors = 6,
     /// A component tree with its ranked minima and spanning forest ([`Hierarchy`]).
     Hierarchy = 7,
+    // 8 was a repair whose mesh had no vertex order; retired.
     /// The repaired mesh and what was done ([`RepairArtifact`]).
-    Repair = 8,
+    Repair = 15,
     /// A retrieval index's table of contents ([`index::IndexCatalog`]).
     IndexCatalog = 9,
     /// A retrieval index's object rows ([`index::IndexObjects`]).
@@ -103,9 +105,11 @@ pub enum ArtifactKind {
 
 /// Kinds older builds wrote, with what they held: a file with one is named as stale, not as
 /// damaged.
-const RETIRED_KINDS: [(u32, &str); 2] = [
+const RETIRED_KINDS: [(u32, &str); 4] = [
+    (1, "a mesh without its vertex order"),
     (3, "a dual graph with its adjacency stored"),
     (4, "a component tree with its filtered map"),
+    (8, "a repair whose mesh has no vertex order"),
 ];
 
 impl ArtifactKind {

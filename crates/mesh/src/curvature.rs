@@ -22,6 +22,20 @@ pub struct CurvatureField {
 }
 
 impl CurvatureField {
+    /// The field with vertex `v` taking vertex `index[v]`'s values: the field of a renumbered
+    /// mesh carried back to another numbering (see [`crate::locality`]).
+    #[must_use]
+    pub fn gathered(&self, index: &[u32]) -> Self {
+        use crate::locality::gather;
+        Self {
+            kmax: gather(&self.kmax, index),
+            kmin: gather(&self.kmin, index),
+            dir_max: gather(&self.dir_max, index),
+            dir_min: gather(&self.dir_min, index),
+            normals: gather(&self.normals, index),
+        }
+    }
+
     /// Number of vertices the field covers.
     #[must_use]
     pub fn len(&self) -> usize {

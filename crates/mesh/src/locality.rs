@@ -116,11 +116,7 @@ impl LocalityOrder {
     /// The mesh in this order: the same faces, each with its corners in the same order.
     #[must_use]
     pub fn apply(&self, mesh: &Mesh) -> Mesh {
-        let positions = self
-            .old_vertex
-            .par_iter()
-            .map(|&v| mesh.positions[v as usize])
-            .collect();
+        let positions = gather(&mesh.positions, &self.old_vertex);
         let faces = self
             .old_face
             .par_iter()
@@ -132,11 +128,41 @@ impl LocalityOrder {
     /// Per-vertex values of the reordered mesh, back in the original vertex order.
     #[must_use]
     pub fn vertex_values_back<T: Copy + Send + Sync>(&self, values: &[T]) -> Vec<T> {
-        self.new_vertex
-            .par_iter()
-            .map(|&v| values[v as usize])
-            .collect()
+        gather(values, &self.new_vertex)
     }
+}
+
+/// Renumbers the vertices of `mesh` in the order its faces first use them (the vertices no
+/// face uses after, in file order), in place, and returns for each original vertex its index
+/// now. The faces stay where they are, each with its corners in order: cheaper than a
+/// [`LocalityOrder`], and every per-face array, face provenance included, stays as it was; a
+/// pass that walks the faces then reads vertices close together, as far as the file's faces
+/// are close together. A function of the mesh alone, which must be valid
+/// ([`Mesh::validate`]): one pass over the corners numbers the vertices, then the faces are
+/// rewritten in place and the positions gathered, in parallel.
+pub fn renumber_by_first_use(mesh: &mut Mesh) -> Vec<u32> {
+    let vertices = mesh.positions.len();
+    let mut new_vertex = vec![u32::MAX; vertices];
+    let mut next = 0u32;
+    let corners = mesh.faces.iter().flatten();
+    for v in corners.copied().chain(0..vertices as u32) {
+        let slot = &mut new_vertex[v as usize];
+        if *slot == u32::MAX {
+            *slot = next;
+            next += 1;
+        }
+    }
+    mesh.positions = gather(&mesh.positions, &inverse(&new_vertex));
+    mesh.faces
+        .par_iter_mut()
+        .for_each(|face| *face = face.map(|v| new_vertex[v as usize]));
+    new_vertex
+}
+
+/// `values[index[i]]` for each `i`.
+#[must_use]
+pub fn gather<T: Copy + Send + Sync>(values: &[T], index: &[u32]) -> Vec<T> {
+    index.par_iter().map(|&i| values[i as usize]).collect()
 }
 
 /// The Morton code of each point: 10 bits per axis over the points' bounding box.

@@ -13,7 +13,7 @@ use morphoseg_artifact::{
 };
 use morphoseg_mesh::Mesh;
 use morphoseg_mesh::descriptors::Descriptors;
-use morphoseg_mesh::provenance::FaceProvenance;
+use morphoseg_mesh::provenance::{FaceProvenance, VertexOrder};
 use morphoseg_retrieval::fragments;
 use morphoseg_retrieval::index::{SearchParams, resolve_mode};
 use morphoseg_retrieval::sections::{
@@ -391,6 +391,7 @@ pub fn describe_part(
         provenance: FaceProvenance::identity(part.faces.len()),
         mesh: part,
         welded_vertices: 0,
+        vertex_order: VertexOrder::default(),
     };
     let mut run = Run::of_mesh(name, Arc::new(mesh), params, work, warn)?;
     Ok((*run.output::<stage::Describe>()?).clone())

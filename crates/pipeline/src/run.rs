@@ -172,7 +172,8 @@ impl<'a> Source<'a> {
     }
 
     /// A mesh in memory (`name` for messages and the cache slot): the load stage is given (an
-    /// `Arc` is shared, not copied).
+    /// `Arc` is shared, not copied, unless the load would renumber its vertices as it does a
+    /// file's: [`MeshArtifact::renumbered_for_locality`]).
     pub fn mesh(
         name: &'a Path,
         mesh: impl Into<Arc<MeshArtifact>>,
@@ -183,6 +184,12 @@ impl<'a> Source<'a> {
             .map_err(|e| Error::input(format!("{}: {e}", name.display())))?;
         let bytes = artifact::encode(&*mesh, CacheKey::default())?;
         let digest = artifact::Digest::of_bytes(&bytes).0;
+        drop(bytes);
+        let mesh = if mesh.is_worth_renumbering() {
+            Arc::new(Arc::unwrap_or_clone(mesh).renumbered_for_locality())
+        } else {
+            mesh
+        };
         Ok(Self::new(name, Input::Mesh(mesh, digest), warn))
     }
 

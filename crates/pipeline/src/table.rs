@@ -449,14 +449,15 @@ fn computed_on(mesh: &Mesh) -> std::borrow::Cow<'_, Mesh> {
     }
 }
 
-/// Parses the source file (a mesh file in any supported format).
+/// Parses the source file (a mesh file in any supported format), its vertices renumbered when
+/// they are scattered ([`MeshArtifact::renumbered_for_locality`]).
 #[allow(clippy::trivially_copy_pass_by_ref)] // every compute function takes its parents by reference
 fn load(source: &Source<'_>, (): &(), _: &LoadParams) -> Result<MeshArtifact> {
     let mut loaded = morphoseg_io::parse_mesh_file(source.path, source.bytes()?)?;
     for warning in std::mem::take(&mut loaded.warnings) {
         source.warn(&format!("{}: {warning}", source.path.display()));
     }
-    Ok(MeshArtifact::from(loaded))
+    Ok(MeshArtifact::from(loaded).renumbered_for_locality())
 }
 
 /// The repair stage's row.
@@ -485,6 +486,7 @@ pub fn repair_mesh(
             mesh,
             provenance: load.provenance.then(&provenance),
             welded_vertices: load.welded_vertices,
+            vertex_order: morphoseg_mesh::provenance::VertexOrder::default(),
         }),
     };
     Ok((artifact, outcome.report))

@@ -3,12 +3,13 @@
 //! a mesh (a `Mesh`, a path, or anything with `.vertices` and `.faces`, like a
 //! `trimesh.Trimesh`).
 
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use morphoseg_artifact::MeshArtifact;
 use morphoseg_io::{FaceLabels, WriteOptions};
-use morphoseg_mesh::provenance::{FaceProvenance, NO_FACE};
+use morphoseg_mesh::provenance::{FaceProvenance, NO_FACE, VertexOrder};
 use morphoseg_pipeline::info::{MeshInfo, load_mesh};
 use morphoseg_pipeline::{Error, PipelineParams, Run, Warn};
 use numpy::{PyArray1, PyArray2};
@@ -39,10 +40,14 @@ impl Mesh {
         Ok(Self::of_arrays(positions, faces))
     }
 
-    /// The vertex positions, (n, 3) float64 (a new array each time).
+    /// The vertex positions, (n, 3) float64, in the file's order (a new array each time).
     #[getter]
     fn vertices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        array_rows(py, self.inner.mesh.positions.clone())
+        let positions = match self.inner.in_file_order() {
+            Cow::Borrowed(mesh) => mesh.positions.clone(),
+            Cow::Owned(mesh) => mesh.positions,
+        };
+        array_rows(py, positions)
     }
 
     /// The triangles, (m, 3) int64 vertex ids (a new array each time).
@@ -50,7 +55,7 @@ impl Mesh {
     fn faces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
         let rows = self
             .inner
-            .mesh
+            .in_file_order()
             .faces
             .iter()
             .map(|f| f.map(i64::from))
@@ -99,6 +104,7 @@ impl Mesh {
                 mesh: morphoseg_mesh::Mesh { positions, faces },
                 provenance,
                 welded_vertices: 0,
+                vertex_order: VertexOrder::default(),
             }),
             name: "mesh".into(),
         }
@@ -240,7 +246,7 @@ pub fn save(
             vertex_colours: false,
             polygon_of_face: None,
         };
-        morphoseg_io::write_mesh(&path, &mesh.mesh, &options)?;
+        morphoseg_io::write_mesh(&path, &mesh.in_file_order(), &options)?;
         Ok(())
     })
 }

@@ -109,8 +109,9 @@ impl Curvature {
 }
 
 impl Curvature {
+    /// The field of `mesh` (the working mesh), per vertex as `mesh` shows them.
     fn of(py: Python<'_>, curvature: &CurvatureArtifact, mesh: Mesh) -> PyResult<Self> {
-        let field = &curvature.field;
+        let field = mesh.inner.vertex_order.file_curvature(&curvature.field);
         Ok(Self {
             kmax: PyArray1::from_slice(py, &field.kmax).into_any().unbind(),
             kmin: PyArray1::from_slice(py, &field.kmin).into_any().unbind(),

@@ -286,6 +286,29 @@ def test_a_mesh_from_arrays_segments_as_its_file(tmp_path: Path) -> None:
     assert np.array_equal(ms.segment(mesh).labels, ms.segment(tmp_path / "s.ply").labels)
 
 
+def test_a_scattered_mesh_is_shown_in_its_own_vertex_order(tmp_path: Path) -> None:
+    # 81,920 faces written by subdivision: the stages run on its vertices renumbered, and
+    # every mesh and per-vertex array shown is in the file's order, from a file or from arrays.
+    path = tmp_path / "s.ply"
+    ms.save(ms.Mesh(*sphere(6)), path)
+    vertices, faces = ms.load(path).vertices, ms.load(path).faces
+    tsv = tmp_path / "c.tsv"
+    assert cli("curvature", path, "--export-tsv", tsv).returncode == 0
+    table = np.loadtxt(tsv, skiprows=1)
+    inputs: list[Path | ms.Mesh] = [path, ms.Mesh(vertices, faces)]
+    for given in inputs:
+        field = ms.curvature(given)
+        assert np.array_equal(field.mesh.vertices, vertices)
+        assert np.array_equal(field.mesh.faces, faces)
+        assert np.array_equal(field.kmax, table[:, 0]) and np.array_equal(field.kmin, table[:, 1])
+        result = ms.segment(given)
+        assert np.array_equal(result.working_mesh.vertices, vertices)
+        assert result.curvature is None or np.array_equal(result.curvature.kmax, table[:, 0])
+        repaired, _ = ms.repair(given)
+        assert np.array_equal(repaired.faces, faces)
+    assert np.array_equal(ms.segment(path).labels, ms.segment(ms.Mesh(vertices, faces)).labels)
+
+
 def test_trimesh_meshes_are_accepted() -> None:
     trimesh = pytest.importorskip("trimesh")
     vertices, faces = sphere(3)

@@ -8,7 +8,7 @@ use morphoseg_artifact::{
 
 use morphoseg_mesh::InvariantError;
 use morphoseg_mesh::graph::DualGraph;
-use morphoseg_mesh::provenance::FaceProvenance;
+use morphoseg_mesh::provenance::{FaceProvenance, VertexOrder};
 use morphoseg_mesh::tree::Segmentation;
 use morphoseg_test_support::shapes;
 
@@ -17,6 +17,7 @@ fn sample() -> MeshArtifact {
     MeshArtifact {
         provenance: FaceProvenance::identity(mesh.faces.len()),
         welded_vertices: 7,
+        vertex_order: VertexOrder::default(),
         mesh,
     }
 }
@@ -117,6 +118,7 @@ fn payload_is_byte_identical_to_bincode() {
         input_of_face: Vec<u32>,
         face_of_input: Vec<u32>,
         welded_vertices: u64,
+        in_mesh: Vec<u32>,
     }
     let s = sample();
     let same = Same {
@@ -126,6 +128,7 @@ fn payload_is_byte_identical_to_bincode() {
         input_of_face: s.provenance.input_of_face.clone(),
         face_of_input: s.provenance.face_of_input.clone(),
         welded_vertices: s.welded_vertices,
+        in_mesh: s.vertex_order.in_mesh.clone(),
     };
     let reference = bincode::encode_to_vec(&same, bincode::config::legacy()).unwrap();
     assert_eq!(&encoded()[PAYLOAD..], &reference[..]);
@@ -297,4 +300,46 @@ fn dual_graph_lengths_are_validated() {
     ] {
         assert!(bad.validate().is_err(), "{bad:?}");
     }
+}
+
+#[test]
+fn the_load_renumbers_a_scattered_mesh_and_keeps_the_way_back() {
+    let mesh = shapes::benchmark_icosphere(6);
+    let loaded = MeshArtifact {
+        provenance: FaceProvenance::identity(mesh.faces.len()),
+        welded_vertices: 0,
+        vertex_order: VertexOrder::default(),
+        mesh,
+    };
+    assert!(loaded.is_worth_renumbering());
+    let renumbered = loaded.clone().renumbered_for_locality();
+    assert_eq!(renumbered.provenance, loaded.provenance, "the faces stay");
+    assert_ne!(renumbered.mesh, loaded.mesh);
+    assert_eq!(*renumbered.in_file_order(), loaded.mesh);
+    assert_eq!(*renumbered.with_file_order(), loaded);
+    assert!(!renumbered.is_worth_renumbering(), "once");
+    assert_eq!(renumbered.clone().renumbered_for_locality(), renumbered);
+    assert!(!sample().is_worth_renumbering(), "small meshes stay");
+    assert_eq!(sample().renumbered_for_locality(), sample());
+    // The map is stored with the mesh and checked when read back.
+    let bytes = morphoseg_artifact::encode(&renumbered, key("load")).unwrap();
+    let (_, decoded) = morphoseg_artifact::decode::<MeshArtifact>(&bytes).unwrap();
+    assert_eq!(decoded, renumbered);
+    let mut broken = renumbered.clone();
+    broken.vertex_order.in_mesh[0] = broken.vertex_order.in_mesh[1];
+    assert!(broken.validate().is_err());
+}
+
+#[test]
+fn a_mesh_section_of_an_older_build_is_named_as_such() {
+    let mut bytes = encoded();
+    bytes[HEADER_LEN..HEADER_LEN + 4].copy_from_slice(&1u32.to_le_bytes());
+    let error = morphoseg_artifact::decode::<MeshArtifact>(&bytes).unwrap_err();
+    assert!(
+        error
+            .to_string()
+            .contains("a mesh without its vertex order")
+            && error.to_string().contains("older build"),
+        "{error}"
+    );
 }

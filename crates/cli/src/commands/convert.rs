@@ -109,6 +109,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
         vertex_colours: args.vertex_colours,
         polygon_of_face: crate::outputs::input_polygons(&input),
     };
-    morphoseg_io::write_mesh_to(staged.outputs(), &args.output, &input.mesh, &options)?;
+    let mesh = input.in_file_order();
+    morphoseg_io::write_mesh_to(staged.outputs(), &args.output, &mesh, &options)?;
     staged.finish()
 }

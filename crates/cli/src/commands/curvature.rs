@@ -80,7 +80,11 @@ pub fn run(args: &Args, global: Global, matches: &clap::ArgMatches) -> Result<()
         write_stage_artifact::<stage::Curvature>(&mut staged, &mut run, path)?;
     }
     if let Some(path) = &args.export_tsv {
-        staged.write(path, |w| write_tsv(w, &curvature.field))?;
+        let load = run.output::<stage::Load>()?;
+        let repair = run.output::<stage::Repair>()?;
+        let vertex_order = &repair.working(&load).vertex_order;
+        let field = vertex_order.file_curvature(&curvature.field);
+        staged.write(path, |w| write_tsv(w, &field))?;
     }
     staged.finish()?;
     stages.done();

@@ -171,6 +171,9 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
     let stages = crate::progress::Stages::new(&args.input, global);
     let mut run = stages.open(&args.input, params, None)?;
     let load = run.output::<stage::Load>()?;
+    // The repair asked for here runs on the file's vertex order, so that the mesh it writes
+    // keeps that order.
+    let load = load.with_file_order();
     stages.show(StageId::Repair);
     let repaired_at = Instant::now();
     // The repair's own report (counts, step times) is not part of its artifact: call it here.

@@ -274,7 +274,7 @@ pub fn segment_one(
             write_coloured(
                 &mut staged,
                 path,
-                &result.input.mesh,
+                &result.input.in_file_order(),
                 &labels,
                 polygons,
                 false,

@@ -113,7 +113,7 @@ pub fn run(args: &Args, global: Global) -> Result<()> {
             write_coloured(
                 &mut staged,
                 path,
-                &result.input.mesh,
+                &result.input.in_file_order(),
                 &labels,
                 input_polygons(&result.input),
                 args.vertex_colours,

@@ -973,8 +973,9 @@ fn segment_output_is_byte_identical_on_one_and_two_threads() {
 
 #[test]
 fn a_scattered_mesh_is_written_in_file_order_whatever_the_thread_count() {
-    // The default curvature (Rusinkiewicz) computes a mesh this scattered on a copy in
-    // locality order; the outputs are the file's own vertices and faces, in the file's order.
+    // The load renumbers a mesh this scattered (its vertices in first-use order) and the
+    // curvature computes it on a copy in locality order; the outputs are the file's own
+    // vertices and faces, in the file's order.
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("sphere.ply");
     let sphere = morphoseg_test_support::shapes::benchmark_icosphere(6);
@@ -984,6 +985,60 @@ fn a_scattered_mesh_is_written_in_file_order_whatever_the_thread_count() {
     assert_eq!(morphoseg_io::read_mesh(&ply).unwrap().mesh, sphere);
     let labels = std::fs::read_to_string(seg).unwrap();
     assert_eq!(labels.lines().count(), sphere.faces.len());
+}
+
+#[test]
+fn a_scattered_mesh_renumbered_by_the_load_is_shown_in_file_order() {
+    // The stages run on the sphere with its vertices renumbered (`MeshArtifact::
+    // renumbered_for_locality`); the curvature's rows and the meshes `repair` and `convert`
+    // write are the file's vertices, in the file's order.
+    let dir = tempfile::tempdir().unwrap();
+    let sphere = morphoseg_test_support::shapes::benchmark_icosphere(6);
+    let order = morphoseg_mesh::locality::LocalityOrder::of(&sphere);
+    let local = order.apply(&sphere);
+    assert!(morphoseg_mesh::locality::is_scattered(&sphere));
+    assert!(!morphoseg_mesh::locality::is_scattered(&local));
+    let rows = |mesh: &morphoseg_mesh::Mesh, name: &str| -> Vec<Vec<f64>> {
+        let (path, tsv) = (
+            dir.path().join(name),
+            dir.path().join(format!("{name}.tsv")),
+        );
+        morphoseg_io::write_mesh(&path, mesh, &morphoseg_io::WriteOptions::default()).unwrap();
+        let args = ["curvature", path.to_str().unwrap(), "--export-tsv"];
+        succeeded(&morphoseg(&[&args[..], &[tsv.to_str().unwrap()]].concat()));
+        let text = std::fs::read_to_string(tsv).unwrap();
+        let row = |line: &str| line.split('\t').map(|x| x.parse().unwrap()).collect();
+        text.lines().skip(1).map(row).collect()
+    };
+    let (scattered, in_order) = (rows(&sphere, "scattered.ply"), rows(&local, "local.ply"));
+    assert_eq!(scattered.len(), sphere.positions.len());
+    for (v, row) in scattered.iter().enumerate() {
+        // The same vertex in the other file: the same curvatures and normal, up to the order
+        // of the sums (a sphere's principal directions are any two: not compared).
+        let same = &in_order[order.new_vertex[v] as usize];
+        for k in [0, 1, 8, 9, 10] {
+            let (a, b) = (row[k], same[k]);
+            assert!(
+                (a - b).abs() <= 1e-9 * (1.0 + b.abs()),
+                "vertex {v}: {row:?} {same:?}"
+            );
+        }
+    }
+    let input = dir.path().join("scattered.ply");
+    for command in ["repair", "convert"] {
+        let output = dir.path().join(format!("{command}.ply"));
+        let (from, to) = (input.to_str().unwrap(), output.to_str().unwrap());
+        let args = match command {
+            "repair" => vec![command, from, "-o", to],
+            _ => vec![command, from, to],
+        };
+        succeeded(&morphoseg(&args));
+        assert_eq!(
+            morphoseg_io::read_mesh(&output).unwrap().mesh,
+            sphere,
+            "{command}"
+        );
+    }
 }
 
 /// Runs `segment MESH EXTRA... -o .ply --seg .seg` on one thread and on two, beside `mesh`,

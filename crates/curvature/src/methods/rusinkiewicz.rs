@@ -37,14 +37,8 @@ pub fn curvature(mesh: &Mesh) -> CurvatureField {
         return curvature_with(mesh, &VertexCorners::new(mesh));
     };
     let local = order.apply(mesh);
-    let field = curvature_with(&local, &VertexCorners::ranked(&local, &order.old_face));
-    CurvatureField {
-        kmax: order.vertex_values_back(&field.kmax),
-        kmin: order.vertex_values_back(&field.kmin),
-        dir_max: order.vertex_values_back(&field.dir_max),
-        dir_min: order.vertex_values_back(&field.dir_min),
-        normals: order.vertex_values_back(&field.normals),
-    }
+    curvature_with(&local, &VertexCorners::ranked(&local, &order.old_face))
+        .gathered(&order.new_vertex)
 }
 
 /// The field of `mesh`, each vertex summing over its corners in the order `corners` lists them.

@@ -1,6 +1,10 @@
 //! The locality order: a renumbering that keeps every face, taken only when it pays.
 
-use morphoseg_mesh::locality::{LocalityOrder, MIN_FACES, is_scattered, spatial_order};
+use morphoseg_mesh::Mesh;
+use morphoseg_mesh::locality::{
+    LocalityOrder, MIN_FACES, is_scattered, renumber_by_first_use, spatial_order,
+};
+use morphoseg_mesh::provenance::VertexOrder;
 use morphoseg_test_support::shapes;
 
 fn is_permutation(p: &[u32]) -> bool {
@@ -93,4 +97,71 @@ fn the_spatial_order_walks_the_same_points_whatever_order_they_come_in() {
     let order = spatial_order(&odd);
     assert!(is_permutation(&order));
     assert_eq!(order, spatial_order(&odd));
+}
+
+#[test]
+fn first_use_order_numbers_vertices_as_the_faces_meet_them() {
+    // Checked by hand: corners 3 1 2, 2 1 0, then the unused vertex 4.
+    let mesh = Mesh {
+        positions: (0..5).map(|i| [f64::from(i), 0.0, 0.0]).collect(),
+        faces: vec![[3, 1, 2], [2, 1, 0]],
+    };
+    let mut renumbered = mesh.clone();
+    let new_vertex = renumber_by_first_use(&mut renumbered);
+    assert_eq!(new_vertex, vec![3, 1, 2, 0, 4]);
+    assert_eq!(renumbered.faces, vec![[0, 1, 2], [2, 1, 3]]);
+    let xs: Vec<f64> = renumbered.positions.iter().map(|p| p[0]).collect();
+    assert_eq!(xs, vec![3.0, 1.0, 2.0, 0.0, 4.0]);
+    // The map back as the load keeps it.
+    let back = VertexOrder {
+        in_mesh: new_vertex,
+    };
+    assert!(back.validate(5).is_ok());
+    assert_eq!(*back.file_mesh(&renumbered), mesh);
+    assert_eq!(*back.per_file_vertex(&xs), [0.0, 1.0, 2.0, 3.0, 4.0]);
+}
+
+#[test]
+fn first_use_order_keeps_every_face_of_a_scattered_mesh_and_is_undone_exactly() {
+    let mut mesh = shapes::benchmark_icosphere(6);
+    mesh.positions.push([5.0, 5.0, 5.0]);
+    mesh.faces.push([7, 7, 9]);
+    let mut renumbered = mesh.clone();
+    let new_vertex = renumber_by_first_use(&mut renumbered);
+    assert!(is_permutation(&new_vertex));
+    assert_eq!(renumbered.faces.len(), mesh.faces.len());
+    for (face, old) in renumbered.faces.iter().zip(&mesh.faces) {
+        for j in 0..3 {
+            assert_eq!(face[j], new_vertex[old[j] as usize]);
+            assert_eq!(
+                renumbered.positions[face[j] as usize],
+                mesh.positions[old[j] as usize]
+            );
+        }
+    }
+    // The vertex no face uses comes last.
+    assert_eq!(
+        *new_vertex.last().unwrap() as usize,
+        mesh.positions.len() - 1
+    );
+    let mut again = mesh.clone();
+    assert_eq!(
+        renumber_by_first_use(&mut again),
+        new_vertex,
+        "a function of the mesh"
+    );
+    let back = VertexOrder {
+        in_mesh: new_vertex,
+    };
+    assert_eq!(*back.file_mesh(&renumbered), mesh);
+}
+
+#[test]
+fn a_vertex_order_must_be_a_permutation_of_the_vertices() {
+    let order = |in_mesh: Vec<u32>| VertexOrder { in_mesh };
+    assert!(order(vec![]).validate(3).is_ok(), "empty: the file's order");
+    assert!(order(vec![2, 0, 1]).validate(3).is_ok());
+    for bad in [vec![0, 1], vec![0, 1, 1], vec![0, 1, 3]] {
+        assert!(order(bad.clone()).validate(3).is_err(), "{bad:?}");
+    }
 }

@@ -317,6 +317,7 @@ fn assert_order_free(mesh: &morphoseg_mesh::Mesh, cut: &morphoseg_comptree::CutP
             provenance: morphoseg_mesh::provenance::FaceProvenance::identity(mesh.faces.len()),
             mesh: mesh.clone(),
             welded_vertices: 0,
+            vertex_order: morphoseg_mesh::provenance::VertexOrder::default(),
         };
         let params = PipelineParams {
             cut: cut.clone(),
