@@ -21,7 +21,7 @@ use std::io::Write as _;
 use morphoseg_mesh::descriptors::DescriptorLayout;
 use morphoseg_retrieval::distance::Geometry;
 use morphoseg_retrieval::encode::quantise;
-use morphoseg_retrieval::index::{SearchParams, ranking_weights, resolve_mode};
+use morphoseg_retrieval::index::{SearchParams, resolve_mode};
 use morphoseg_retrieval::sections::{
     INDEX_VERSION, IndexCatalog, IndexEntry, IndexObjects, IndexRegions,
 };
@@ -172,8 +172,8 @@ fn layout_text(layout: &DescriptorLayout) -> String {
 fn weights_text(params: &SearchParams) -> String {
     format!(
         "object {:?} partial {:?}, histograms without the EGI",
-        ranking_weights(Mode::Object, params.weights.of(Mode::Object)),
-        ranking_weights(Mode::Regions, params.weights.of(Mode::Regions))
+        params.ranking_weights(Mode::Object),
+        params.ranking_weights(Mode::Regions)
     )
 }
 
@@ -480,8 +480,8 @@ impl Database {
         }
         let geometry = Geometry::new(&catalog.object_layout);
         let dims = geometry.ranking_len();
-        let object_weights = ranking_weights(Mode::Object, params.weights.of(Mode::Object));
-        let partial_weights = ranking_weights(Mode::Regions, params.weights.of(Mode::Regions));
+        let object_weights = params.ranking_weights(Mode::Object);
+        let partial_weights = params.ranking_weights(Mode::Regions);
         let mut tx = self.client.transaction()?;
         if existing.is_none() {
             create_tables(&mut tx, &t, dims, &ours)?;
@@ -615,7 +615,7 @@ impl Database {
         let mode = resolve_mode(query, params);
         let layout = query.descriptors.object_layout;
         let geometry = Geometry::new(&layout);
-        let weights = ranking_weights(mode, params.weights.of(mode));
+        let weights = params.ranking_weights(mode);
         let query_bytes = quantise(&query.descriptors.object);
         let prepared = geometry.prepare(&query_bytes);
         let vector = geometry.ranking_vector(&query_bytes, weights);

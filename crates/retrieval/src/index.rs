@@ -399,6 +399,15 @@ impl Default for SearchParams {
     }
 }
 
+impl SearchParams {
+    /// The part weights the first pass ranks every object by in `mode` (resolved):
+    /// [`ranking_weights`] of that mode's own weights.
+    #[must_use]
+    pub fn ranking_weights(&self, mode: Mode) -> &[f32; 6] {
+        ranking_weights(mode, self.weights.of(mode))
+    }
+}
+
 /// One result.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hit {
@@ -752,7 +761,7 @@ fn search_rows(
     // First pass: candidates by the weighted part distances (by the object weights when the
     // mode gives the parts none). Bounds hold for finite weights that are not negative.
     let row_len = objects.row_len as usize;
-    let ranking_weights = ranking_weights(mode, weights);
+    let ranking_weights = params.ranking_weights(mode);
     let candidates = params.candidates.max(params.k).min(catalog.entries.len());
     let weights_bound = ranking_weights.iter().all(|w| w.is_finite() && *w >= 0.0);
     let order = match bounded {
