@@ -103,8 +103,8 @@ pub enum ArtifactKind {
     Graph = 13,
 }
 
-/// Kinds older builds wrote, with what they held: a file with one is named as stale, not as
-/// damaged.
+/// Kinds older builds wrote, with what they held: a file with one is named as out of date
+/// ([`ArtifactError::RetiredKind`]), not as damaged.
 const RETIRED_KINDS: [(u32, &str); 4] = [
     (1, "a mesh without its vertex order"),
     (3, "a dual graph with its adjacency stored"),
@@ -312,6 +312,17 @@ pub enum ArtifactError {
     /// The section table is inconsistent (unknown kind, overlap, duplicate, bad count).
     #[error("damaged artifact: {0}")]
     BadTable(String),
+    /// A section of a kind older builds wrote and this one reads no more: out of date, not
+    /// damaged.
+    #[error(
+        "artifact from an older build: section kind {kind} ({held}); re-run the stage that wrote it"
+    )]
+    RetiredKind {
+        /// The kind's number in the file.
+        kind: u32,
+        /// What it held, in words.
+        held: &'static str,
+    },
     /// Shorter than its header says.
     #[error("truncated artifact: {expected} bytes expected, {found} present")]
     Truncated {
@@ -563,12 +574,10 @@ pub fn decode_header(bytes: &[u8]) -> Result<ArtifactHeader, ArtifactError> {
         let o = HEADER_LEN + i * SECTION_ENTRY_LEN;
         let raw_kind = u32_at(o);
         let kind = ArtifactKind::from_u32(raw_kind).ok_or_else(|| {
-            ArtifactError::BadTable(match RETIRED_KINDS.iter().find(|r| r.0 == raw_kind) {
-                Some((_, held)) => format!(
-                    "section kind {raw_kind} ({held}) is from an older build; re-run the stage that wrote it"
-                ),
-                None => format!("unknown section kind {raw_kind}"),
-            })
+            match RETIRED_KINDS.iter().find(|r| r.0 == raw_kind) {
+                Some(&(kind, held)) => ArtifactError::RetiredKind { kind, held },
+                None => ArtifactError::BadTable(format!("unknown section kind {raw_kind}")),
+            }
         })?;
         let stage = u32_at(o + 4);
         if sections.iter().any(|s| (s.kind, s.stage) == (kind, stage)) {

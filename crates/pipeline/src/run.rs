@@ -389,8 +389,14 @@ impl Cache {
             Err(error) if matches!(&error.kind, ArtifactError::Io(_)) && !path.exists() => {
                 return Err((Reason::NotCached, String::new()));
             }
-            // Written by another build's container format: out of date, not damaged.
-            Err(error) if matches!(&error.kind, ArtifactError::VersionMismatch { .. }) => {
+            // Written by another build's container format or with a retired section kind: out
+            // of date, not damaged.
+            Err(error)
+                if matches!(
+                    &error.kind,
+                    ArtifactError::VersionMismatch { .. } | ArtifactError::RetiredKind { .. }
+                ) =>
+            {
                 return Err((Reason::Changed, String::new()));
             }
             Err(error) => return Err((Reason::Damaged, error.to_string())),

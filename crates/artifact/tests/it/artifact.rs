@@ -335,11 +335,16 @@ fn a_mesh_section_of_an_older_build_is_named_as_such() {
     let mut bytes = encoded();
     bytes[HEADER_LEN..HEADER_LEN + 4].copy_from_slice(&1u32.to_le_bytes());
     let error = morphoseg_artifact::decode::<MeshArtifact>(&bytes).unwrap_err();
-    assert!(
-        error
-            .to_string()
-            .contains("a mesh without its vertex order")
-            && error.to_string().contains("older build"),
-        "{error}"
+    assert_eq!(
+        error,
+        ArtifactError::RetiredKind {
+            kind: 1,
+            held: "a mesh without its vertex order"
+        }
+    );
+    assert_eq!(
+        error.to_string(),
+        "artifact from an older build: section kind 1 (a mesh without its vertex order); \
+         re-run the stage that wrote it"
     );
 }

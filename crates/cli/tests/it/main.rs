@@ -1420,6 +1420,46 @@ fn a_damaged_cache_artifact_is_recomputed_with_a_warning() {
     );
 }
 
+#[test]
+fn a_cache_artifact_of_an_older_build_is_recomputed_without_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    let mesh = dir.path().join("torus.obj");
+    std::fs::write(&mesh, morphoseg_core_torus_obj()).unwrap();
+    let mesh = mesh.to_str().unwrap().to_owned();
+    let segment = |seg: &str, report: &str| {
+        let (seg, report, work) = (path(seg), path(report), path("work"));
+        morphoseg(&[
+            "segment", &mesh, "--seg", &seg, "--report", &report, "--work", &work,
+        ])
+    };
+    succeeded(&segment("a.seg", "a.json"));
+    let cached = std::fs::read_dir(path("work"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.to_string_lossy().ends_with(".mesh.art"))
+        .unwrap();
+    // The loaded mesh as a build before the vertex order wrote it: section kind 1.
+    let mut bytes = std::fs::read(&cached).unwrap();
+    let kind = morphoseg_artifact::HEADER_LEN;
+    bytes[kind..kind + 4].copy_from_slice(&1u32.to_le_bytes());
+    std::fs::write(&cached, bytes).unwrap();
+    let out = segment("b.seg", "b.json");
+    succeeded(&out);
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report = read_json(path("b.json"));
+    assert_eq!(report["stages"]["load"]["status"], "computed");
+    assert_eq!(report["stages"]["load"]["reason"], "changed");
+    assert_eq!(
+        std::fs::read(path("a.seg")).unwrap(),
+        std::fs::read(path("b.seg")).unwrap()
+    );
+}
+
 /// Issue 10: `morphoseg repair` writes a manifold, its face map and a report, and its artifact
 /// carries the map back to the input's faces into `segment`.
 #[test]
