@@ -215,7 +215,7 @@ pub fn spatial_order(points: &[[f64; 3]]) -> Vec<u32> {
 }
 
 /// The inverse of a permutation of `0..n`.
-fn inverse(permutation: &[u32]) -> Vec<u32> {
+pub(crate) fn inverse(permutation: &[u32]) -> Vec<u32> {
     let mut inverse = vec![0u32; permutation.len()];
     for (i, &p) in permutation.iter().enumerate() {
         inverse[p as usize] = i as u32;

@@ -11,7 +11,7 @@ use std::borrow::Cow;
 use rayon::prelude::*;
 
 use crate::curvature::CurvatureField;
-use crate::locality::gather;
+use crate::locality::{gather, inverse};
 use crate::{InvariantError, Mesh};
 
 /// Marks a working face that comes from no input face (a face a repair added to fill a hole).
@@ -201,6 +201,99 @@ impl FaceProvenance {
     }
 }
 
+/// Where the vertices of a loaded mesh are in its input file: the load renumbers a scattered
+/// mesh's vertices in the order its faces first use them
+/// ([`crate::locality::renumber_by_first_use`]), so that every stage reads nearby vertices together;
+/// what a user is shown of them (a written mesh, per-vertex values) is put back in the file's
+/// order through this map. The faces are not moved, so the [`FaceProvenance`] is unchanged.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "wincode", derive(wincode::SchemaWrite, wincode::SchemaRead))]
+pub struct VertexOrder {
+    /// For each vertex of the input file, its index in the mesh. Empty when the mesh keeps the
+    /// file's order (every mesh a repair made keeps its own).
+    pub in_mesh: Vec<u32>,
+}
+
+impl VertexOrder {
+    /// True when the mesh's vertices are in the file's order.
+    #[must_use]
+    pub fn is_identity(&self) -> bool {
+        self.in_mesh.is_empty()
+    }
+
+    /// Per-vertex values of the mesh, in the file's vertex order.
+    #[must_use]
+    pub fn per_file_vertex<'v, T: Copy + Send + Sync>(&self, values: &'v [T]) -> Cow<'v, [T]> {
+        if self.is_identity() {
+            Cow::Borrowed(values)
+        } else {
+            Cow::Owned(gather(values, &self.in_mesh))
+        }
+    }
+
+    /// A curvature field of the mesh, in the file's vertex order.
+    #[must_use]
+    pub fn file_curvature<'f>(&self, field: &'f CurvatureField) -> Cow<'f, CurvatureField> {
+        if self.is_identity() {
+            Cow::Borrowed(field)
+        } else {
+            Cow::Owned(field.gathered(&self.in_mesh))
+        }
+    }
+
+    /// Faces of the mesh with their corners numbered as in the file.
+    #[must_use]
+    pub fn file_faces<'f>(&self, faces: &'f [[u32; 3]]) -> Cow<'f, [[u32; 3]]> {
+        if self.is_identity() {
+            return Cow::Borrowed(faces);
+        }
+        let in_file = inverse(&self.in_mesh);
+        Cow::Owned(
+            faces
+                .par_iter()
+                .map(|face| face.map(|v| in_file[v as usize]))
+                .collect(),
+        )
+    }
+
+    /// `mesh` with its vertices back in the file's order (its faces, each with its corners in
+    /// order, as they are).
+    #[must_use]
+    pub fn file_mesh<'m>(&self, mesh: &'m Mesh) -> Cow<'m, Mesh> {
+        if self.is_identity() {
+            return Cow::Borrowed(mesh);
+        }
+        Cow::Owned(Mesh {
+            positions: self.per_file_vertex(&mesh.positions).into_owned(),
+            faces: self.file_faces(&mesh.faces).into_owned(),
+        })
+    }
+
+    /// Checks the map against a mesh of `vertices` vertices: empty, or a permutation of them.
+    pub fn validate(&self, vertices: usize) -> Result<(), InvariantError> {
+        if self.is_identity() {
+            return Ok(());
+        }
+        if self.in_mesh.len() != vertices {
+            return Err(InvariantError::LengthMismatch {
+                what: "vertex order: index of each file vertex",
+                expected: vertices,
+                found: self.in_mesh.len(),
+            });
+        }
+        let mut seen = vec![false; vertices];
+        for (file, &v) in self.in_mesh.iter().enumerate() {
+            if seen.get(v as usize).copied() != Some(false) {
+                return Err(InvariantError::Other(format!(
+                    "vertex order: file vertex {file} maps to vertex {v}, out of range or taken"
+                )));
+            }
+            seen[v as usize] = true;
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::{FaceProvenance, NO_FACE};
@@ -262,92 +355,5 @@ mod tests {
             face_of_input: vec![0, 0, 1],
         };
         dropped.validate(2).unwrap();
-    }
-}
-
-/// Where the vertices of a loaded mesh are in its input file: the load renumbers a scattered
-/// mesh's vertices in the order its faces first use them
-/// ([`crate::locality::renumber_by_first_use`]), so that every stage reads nearby vertices together;
-/// what a user is shown of them (a written mesh, per-vertex values) is put back in the file's
-/// order through this map. The faces are not moved, so the [`FaceProvenance`] is unchanged.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-#[cfg_attr(feature = "wincode", derive(wincode::SchemaWrite, wincode::SchemaRead))]
-pub struct VertexOrder {
-    /// For each vertex of the input file, its index in the mesh. Empty when the mesh keeps the
-    /// file's order (every mesh a repair made keeps its own).
-    pub in_mesh: Vec<u32>,
-}
-
-impl VertexOrder {
-    /// True when the mesh's vertices are in the file's order.
-    #[must_use]
-    pub fn is_identity(&self) -> bool {
-        self.in_mesh.is_empty()
-    }
-
-    /// Per-vertex values of the mesh, in the file's vertex order.
-    #[must_use]
-    pub fn per_file_vertex<'v, T: Copy + Send + Sync>(&self, values: &'v [T]) -> Cow<'v, [T]> {
-        if self.is_identity() {
-            Cow::Borrowed(values)
-        } else {
-            Cow::Owned(gather(values, &self.in_mesh))
-        }
-    }
-
-    /// A curvature field of the mesh, in the file's vertex order.
-    #[must_use]
-    pub fn file_curvature<'f>(&self, field: &'f CurvatureField) -> Cow<'f, CurvatureField> {
-        if self.is_identity() {
-            Cow::Borrowed(field)
-        } else {
-            Cow::Owned(field.gathered(&self.in_mesh))
-        }
-    }
-
-    /// `mesh` with its vertices back in the file's order (its faces, each with its corners in
-    /// order, as they are).
-    #[must_use]
-    pub fn file_mesh<'m>(&self, mesh: &'m Mesh) -> Cow<'m, Mesh> {
-        if self.is_identity() {
-            return Cow::Borrowed(mesh);
-        }
-        let mut in_file = vec![0u32; self.in_mesh.len()];
-        for (file, &v) in self.in_mesh.iter().enumerate() {
-            in_file[v as usize] = file as u32;
-        }
-        let faces = mesh
-            .faces
-            .par_iter()
-            .map(|face| face.map(|v| in_file[v as usize]))
-            .collect();
-        Cow::Owned(Mesh {
-            positions: gather(&mesh.positions, &self.in_mesh),
-            faces,
-        })
-    }
-
-    /// Checks the map against a mesh of `vertices` vertices: empty, or a permutation of them.
-    pub fn validate(&self, vertices: usize) -> Result<(), InvariantError> {
-        if self.is_identity() {
-            return Ok(());
-        }
-        if self.in_mesh.len() != vertices {
-            return Err(InvariantError::LengthMismatch {
-                what: "vertex order: index of each file vertex",
-                expected: vertices,
-                found: self.in_mesh.len(),
-            });
-        }
-        let mut seen = vec![false; vertices];
-        for (file, &v) in self.in_mesh.iter().enumerate() {
-            if seen.get(v as usize).copied() != Some(false) {
-                return Err(InvariantError::Other(format!(
-                    "vertex order: file vertex {file} maps to vertex {v}, out of range or taken"
-                )));
-            }
-            seen[v as usize] = true;
-        }
-        Ok(())
     }
 }

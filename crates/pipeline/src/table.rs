@@ -30,6 +30,7 @@ use morphoseg_mesh::geometry::FaceAreas;
 use morphoseg_mesh::graph::DualGraph;
 use morphoseg_mesh::mesh::power_of_two;
 use morphoseg_mesh::params::StageParams;
+use morphoseg_mesh::provenance::VertexOrder;
 use morphoseg_mesh::thickness::Thickness;
 use morphoseg_mesh::tree::Hierarchy;
 use morphoseg_mesh_repair::RepairParams;
@@ -486,7 +487,7 @@ pub fn repair_mesh(
             mesh,
             provenance: load.provenance.then(&provenance),
             welded_vertices: load.welded_vertices,
-            vertex_order: morphoseg_mesh::provenance::VertexOrder::default(),
+            vertex_order: VertexOrder::default(),
         }),
     };
     Ok((artifact, outcome.report))

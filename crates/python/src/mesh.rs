@@ -3,7 +3,6 @@
 //! a mesh (a `Mesh`, a path, or anything with `.vertices` and `.faces`, like a
 //! `trimesh.Trimesh`).
 
-use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -43,11 +42,9 @@ impl Mesh {
     /// The vertex positions, (n, 3) float64, in the file's order (a new array each time).
     #[getter]
     fn vertices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let positions = match self.inner.in_file_order() {
-            Cow::Borrowed(mesh) => mesh.positions.clone(),
-            Cow::Owned(mesh) => mesh.positions,
-        };
-        array_rows(py, positions)
+        let positions = &self.inner.mesh.positions;
+        let positions = self.inner.vertex_order.per_file_vertex(positions);
+        array_rows(py, positions.into_owned())
     }
 
     /// The triangles, (m, 3) int64 vertex ids (a new array each time).
@@ -55,8 +52,8 @@ impl Mesh {
     fn faces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
         let rows = self
             .inner
-            .in_file_order()
-            .faces
+            .vertex_order
+            .file_faces(&self.inner.mesh.faces)
             .iter()
             .map(|f| f.map(i64::from))
             .collect();

@@ -1371,33 +1371,39 @@ fn per_face_outputs_are_per_input_polygon_on_every_path() {
     assert_eq!(refused.status.code(), Some(1));
 }
 
+/// `segment` of the bundled torus in `dir` with a work directory there (`dir/work`), writing
+/// `dir/SEG` and `dir/REPORT`, with `extra` options.
+fn segment_torus_with_work(dir: &Path, seg: &str, report: &str, extra: &[&str]) -> Output {
+    let mesh = dir.join("torus.obj");
+    if !mesh.exists() {
+        std::fs::write(&mesh, morphoseg_core_torus_obj()).unwrap();
+    }
+    let path = |name: &str| dir.join(name).to_str().unwrap().to_owned();
+    let (mesh, seg, report, work) = (path("torus.obj"), path(seg), path(report), path("work"));
+    let mut args = vec!["segment", mesh.as_str()];
+    args.extend_from_slice(extra);
+    args.extend(["--seg", &seg, "--report", &report, "--work", &work]);
+    morphoseg(&args)
+}
+
+/// The file of `dir/work` whose name ends with `suffix` (one stage's cached artifact).
+fn cached_file(dir: &Path, suffix: &str) -> std::path::PathBuf {
+    std::fs::read_dir(dir.join("work"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.to_string_lossy().ends_with(suffix))
+        .unwrap()
+}
+
 #[test]
 fn a_damaged_cache_artifact_is_recomputed_with_a_warning() {
     let dir = tempfile::tempdir().unwrap();
     let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
-    let mesh = dir.path().join("torus.obj");
-    std::fs::write(&mesh, morphoseg_core_torus_obj()).unwrap();
-    let mesh = mesh.to_str().unwrap().to_owned();
     let segment = |seg: &str, report: &str| {
-        morphoseg(&[
-            "segment",
-            &mesh,
-            "--regions",
-            "3",
-            "--seg",
-            &path(seg),
-            "--report",
-            &path(report),
-            "--work",
-            &path("work"),
-        ])
+        segment_torus_with_work(dir.path(), seg, report, &["--regions", "3"])
     };
     succeeded(&segment("a.seg", "a.json"));
-    let graph = std::fs::read_dir(path("work"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .find(|p| p.to_string_lossy().ends_with(".hier.art"))
-        .unwrap();
+    let graph = cached_file(dir.path(), ".hier.art");
     let mut bytes = std::fs::read(&graph).unwrap();
     let last = bytes.len() - 3;
     bytes[last] ^= 0x55;
@@ -1424,21 +1430,9 @@ fn a_damaged_cache_artifact_is_recomputed_with_a_warning() {
 fn a_cache_artifact_of_an_older_build_is_recomputed_without_a_warning() {
     let dir = tempfile::tempdir().unwrap();
     let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
-    let mesh = dir.path().join("torus.obj");
-    std::fs::write(&mesh, morphoseg_core_torus_obj()).unwrap();
-    let mesh = mesh.to_str().unwrap().to_owned();
-    let segment = |seg: &str, report: &str| {
-        let (seg, report, work) = (path(seg), path(report), path("work"));
-        morphoseg(&[
-            "segment", &mesh, "--seg", &seg, "--report", &report, "--work", &work,
-        ])
-    };
+    let segment = |seg: &str, report: &str| segment_torus_with_work(dir.path(), seg, report, &[]);
     succeeded(&segment("a.seg", "a.json"));
-    let cached = std::fs::read_dir(path("work"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .find(|p| p.to_string_lossy().ends_with(".mesh.art"))
-        .unwrap();
+    let cached = cached_file(dir.path(), ".mesh.art");
     // The loaded mesh as a build before the vertex order wrote it: section kind 1.
     let mut bytes = std::fs::read(&cached).unwrap();
     let kind = morphoseg_artifact::HEADER_LEN;
